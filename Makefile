@@ -1,0 +1,34 @@
+# Bootstrap a virtual environment from this repository's own files, then test.
+PYTHON ?= python3
+VENV ?= .venv
+TORCH ?= torch==2.13.0
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+
+.PHONY: test lint train reproduce bench clean
+
+$(STAMP): pyproject.toml Makefile
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q "$(TORCH)"
+	$(PY) -m pip install -q -e ".[dev]"
+	touch $(STAMP)
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check softland tests
+
+test: lint
+	$(PY) -m pytest
+
+train: $(STAMP)
+	$(PY) -m softland.train --algo sac
+
+reproduce: $(STAMP)
+	$(PY) -m softland.experiments experiments/paper.yaml
+
+bench: $(STAMP)
+	$(PY) -m softland.bench sim
+	$(PY) -m softland.bench update
+
+clean:
+	rm -rf $(VENV)
