@@ -1,0 +1,27 @@
+"""softland: learning planetary soft landing (Xu, Chen, Bai, Sensors 2021).
+
+``import softland`` registers the Gymnasium id ``softland/Lander6DOF-v0`` when
+gymnasium is installed (the ``gym`` extra).
+"""
+
+from softland.env import Outcome, VectorLanderEnv
+from softland.scenario import ScenarioConfig, load_scenario
+
+__version__ = "0.1.0"
+__all__ = ["Outcome", "ScenarioConfig", "VectorLanderEnv", "load_scenario", "__version__"]
+
+
+def _register_gymnasium() -> None:
+    try:
+        import gymnasium
+    except ImportError:
+        return
+    if "softland/Lander6DOF-v0" not in gymnasium.registry:
+        gymnasium.register(
+            id="softland/Lander6DOF-v0",
+            entry_point="softland.env.gym:LanderEnv",
+            vector_entry_point="softland.env.gym:LanderVectorEnv",
+        )
+
+
+_register_gymnasium()

@@ -1,0 +1,5 @@
+"""The paper's MDP (Section 3): batched environment, reference velocity, reward, wind."""
+
+from softland.env.vector import ACT_DIM, OBS_DIM, OUTCOME_NAMES, Outcome, VectorLanderEnv
+
+__all__ = ["ACT_DIM", "OBS_DIM", "OUTCOME_NAMES", "Outcome", "VectorLanderEnv"]

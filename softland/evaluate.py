@@ -1,0 +1,153 @@
+"""Batched Monte Carlo evaluation of a controller or trained policy.
+
+    python -m softland.evaluate --controller baseline --episodes 1000 --seed 0 [--scenario FILE] [--json OUT]
+    python -m softland.evaluate --policy RUN_DIR_OR_FILE --episodes 100 --seed 100000
+
+All episodes run as one batch, lander i seeded by SeedSequence(seed).spawn(episodes)[i];
+each lander flies exactly one episode.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from softland.env.vector import OUTCOME_NAMES, Outcome, VectorLanderEnv
+from softland.scenario import ScenarioConfig, load_scenario
+from softland.stats import summarize, wilson_interval
+
+Policy = Callable[[np.ndarray], np.ndarray]
+
+
+def run_episodes(
+    scenario: ScenarioConfig,
+    make_policy: Callable[[VectorLanderEnv], Policy],
+    episodes: int,
+    seed: int,
+    record: bool = False,
+) -> dict:
+    """Fly ``episodes`` landers once each; return per-episode arrays (and trajectories if ``record``)."""
+    env = VectorLanderEnv(episodes, scenario)
+    policy = make_policy(env)
+    obs, _ = env.reset(seed=seed)
+    n = episodes
+    keys = ("episode_return", "episode_length", "landing_error", "touchdown_speed", "fuel_used", "flight_time")
+    out = {k: np.full(n, np.nan) for k in keys}
+    out["outcome"] = np.zeros(n, dtype=np.int8)
+    finished = np.zeros(n, dtype=bool)
+    traj_pos, traj_dv = [env.state[:, 0:3].copy()], [obs[:, 0:3].copy()]
+    while not finished.all():
+        obs, _, terminated, truncated, info = env.step(policy(obs))
+        done = (terminated | truncated) & ~finished
+        if record:
+            alive = ~finished
+            pos = np.where(alive[:, None], env.state[:, 0:3], np.nan)
+            dv = np.where(alive[:, None], obs[:, 0:3], np.nan)
+            if done.any():
+                pos[done] = np.nan
+                dv[done] = info["final_obs"][done, 0:3]
+            traj_pos.append(pos)
+            traj_dv.append(dv)
+        if done.any():
+            for k in keys:
+                out[k][done] = info[k][done]
+            out["outcome"][done] = info["outcome"][done]
+            finished |= done
+    if record:
+        out["trajectory_position"] = np.stack(traj_pos, axis=1)  # (n, T, 3), NaN after the end
+        out["trajectory_dv_body"] = np.stack(traj_dv, axis=1)
+    return out
+
+
+def report(results: dict) -> dict:
+    """Success rate with Wilson interval, counts per outcome, metric medians and p95."""
+    outcome = results["outcome"]
+    n = int(outcome.size)
+    landed = outcome == Outcome.LANDED
+    touched = landed | (outcome == Outcome.HARD_LANDING)
+    k = int(landed.sum())
+    lo, hi = wilson_interval(k, n)
+    return {
+        "episodes": n,
+        "success_rate": k / n,
+        "success_ci95": [lo, hi],
+        "outcomes": {name: int((outcome == o).sum()) for o, name in OUTCOME_NAMES.items()},
+        "landing_error_m": summarize(results["landing_error"][touched]),
+        "touchdown_speed_mps": summarize(results["touchdown_speed"][touched]),
+        "fuel_used_kg": summarize(results["fuel_used"]),
+        "flight_time_s": summarize(results["flight_time"]),
+        "episode_return": summarize(results["episode_return"]),
+    }
+
+
+def format_report(rep: dict, title: str = "") -> str:
+    lo, hi = rep["success_ci95"]
+    lines = []
+    if title:
+        lines.append(title)
+    lines.append(
+        f"success rate: {rep['success_rate']:.1%} ({int(round(rep['success_rate'] * rep['episodes']))}"
+        f"/{rep['episodes']}), 95% Wilson CI [{lo:.1%}, {hi:.1%}]"
+    )
+    lines.append("outcomes: " + ", ".join(f"{k} {v}" for k, v in rep["outcomes"].items()))
+    for key, label in (
+        ("landing_error_m", "landing error (m, touchdowns)"),
+        ("touchdown_speed_mps", "touchdown speed (m/s, touchdowns)"),
+        ("fuel_used_kg", "fuel used (kg)"),
+        ("flight_time_s", "flight time (s)"),
+        ("episode_return", "episode return"),
+    ):
+        s = rep[key]
+        if s["n"]:
+            lines.append(f"{label}: median {s['median']:.3g}, p95 {s['p95']:.3g} (n={s['n']})")
+        else:
+            lines.append(f"{label}: none")
+    return "\n".join(lines)
+
+
+def baseline_policy(env: VectorLanderEnv) -> Policy:
+    from softland.control.baseline import BaselineController
+
+    return BaselineController(env)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m softland.evaluate", description=__doc__.split("\n")[0])
+    src = ap.add_mutually_exclusive_group(required=True)
+    src.add_argument("--controller", choices=["baseline"], help="a classical controller")
+    src.add_argument("--policy", type=Path, help="a run directory or a policy file (.pt)")
+    ap.add_argument("--episodes", type=int, default=100)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--scenario", type=Path, help="scenario YAML (default: the policy's own, else the paper's)")
+    ap.add_argument("--json", type=Path, help="write the report as JSON here")
+    args = ap.parse_args(argv)
+    if args.episodes < 1:
+        ap.error("--episodes must be >= 1")
+    try:
+        if args.controller:
+            scenario = load_scenario(args.scenario)
+            make_policy, title = baseline_policy, "controller: baseline"
+        else:
+            from softland.policy import load_policy
+
+            loaded = load_policy(args.policy)
+            scenario = load_scenario(args.scenario) if args.scenario else loaded.scenario
+            make_policy, title = (lambda env: loaded), f"policy: {args.policy}"
+    except (ValueError, OSError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    rep = report(run_episodes(scenario, make_policy, args.episodes, args.seed))
+    print(format_report(rep, f"{title}, {args.episodes} episodes, seed {args.seed}"))
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(rep, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

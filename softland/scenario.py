@@ -1,0 +1,191 @@
+"""The landing scenario as typed config: lander (Table 1), world, reward (Eqs. 30-36),
+limits, reference velocity (Eq. 31), initial-state box and wind.
+
+``experiments/scenarios/paper.yaml`` holds the defaults below; every value the
+paper leaves unstated is documented in ``docs/paper-notes.md``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal
+
+from softland.config import check, from_dict, read_yaml
+
+Vec3 = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class LanderConfig:
+    """Vehicle (Table 1). Thrusters sit on a regular hexagon of radius ``arm`` (L)."""
+
+    wet_mass: float = 1700.0  # m0
+    fuel_mass: float = 300.0  # unstated in the paper
+    size: Vec3 = (3.0, 3.0, 1.0)  # a x b x c; c along z_b
+    isp: float = 225.0  # s
+    g0: float = 9.80665  # m/s^2, standard gravity for Eq. (8)
+    t_min: float = 1080.0  # N
+    t_max: float = 2880.0  # N
+    arm: float = 2.0  # L, m
+    cant_deg: float = 27.0  # phi
+    azimuths_deg: tuple[float, ...] = (180.0, 240.0, 300.0, 0.0, 60.0, 120.0)
+
+    def __post_init__(self):
+        for key in ("wet_mass", "isp", "g0", "arm", "t_max"):
+            check(getattr(self, key) > 0, key, f"must be > 0, got {getattr(self, key)}")
+        check(self.fuel_mass >= 0, "fuel_mass", f"must be >= 0, got {self.fuel_mass}")
+        check(self.fuel_mass < self.wet_mass, "fuel_mass", "must be < wet_mass (the dry mass must be positive)")
+        check(all(s > 0 for s in self.size), "size", f"all sides must be > 0, got {self.size}")
+        check(self.t_min >= 0, "t_min", f"must be >= 0, got {self.t_min}")
+        check(self.t_min <= self.t_max, "t_min", f"must be <= t_max ({self.t_max}), got {self.t_min}")
+        check(0 <= self.cant_deg < 90, "cant_deg", f"must be in [0, 90), got {self.cant_deg}")
+        check(len(self.azimuths_deg) == 6, "azimuths_deg", "six thrusters: need 6 azimuths")
+
+    @property
+    def dry_mass(self) -> float:
+        return self.wet_mass - self.fuel_mass
+
+
+@dataclass(frozen=True)
+class WorldConfig:
+    gravity: float = 3.7114  # Mars, m/s^2, acting along -z of the surface frame
+
+    def __post_init__(self):
+        check(self.gravity >= 0, "gravity", f"must be >= 0, got {self.gravity}")
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    dt: float = 0.2  # Ts: control period, thrust held constant over it
+    substeps: int = 1  # RK4 steps per control period
+    t_final: float = 50.0  # Tf: episode time limit (truncation)
+
+    def __post_init__(self):
+        check(self.dt > 0, "dt", f"must be > 0, got {self.dt}")
+        check(self.substeps >= 1, "substeps", f"must be >= 1, got {self.substeps}")
+        check(self.t_final >= self.dt, "t_final", f"must be >= dt ({self.dt}), got {self.t_final}")
+
+
+@dataclass(frozen=True)
+class WindConfig:
+    """Horizontal disturbance force (Section 2.1): a constant per-episode part plus
+    sinusoidal gusts, all drawn at reset from the lander's own generator."""
+
+    enabled: bool = True
+    steady_force: float = 20.0  # N, each horizontal component of the steady part is uniform in +-this
+    gust_amplitude: float = 10.0  # N, each gust component's amplitude is uniform in [0, this]
+    gust_period: tuple[float, float] = (4.0, 20.0)  # s, range of gust periods
+    gust_components: int = 3
+
+    def __post_init__(self):
+        check(self.steady_force >= 0, "steady_force", "must be >= 0")
+        check(self.gust_amplitude >= 0, "gust_amplitude", "must be >= 0")
+        check(0 < self.gust_period[0] <= self.gust_period[1], "gust_period", "need 0 < low <= high")
+        check(self.gust_components >= 0, "gust_components", "must be >= 0")
+
+
+@dataclass(frozen=True)
+class ReferenceConfig:
+    """Reference velocity. ``guidance``: Eq. (31); ``constant``: v_ref = ``velocity`` (Fig. 6)."""
+
+    mode: Literal["guidance", "constant"] = "guidance"
+    k_v1: float = 20.0
+    k_v2: float = 20.0
+    h1: float = 50.0
+    r1: Vec3 = (0.0, 0.0, -50.0)
+    r2: Vec3 = (0.0, 0.0, -30.0)
+    velocity: Vec3 = (0.0, 0.0, 0.0)
+
+    def __post_init__(self):
+        check(self.k_v1 > 0, "k_v1", f"must be > 0, got {self.k_v1}")
+        check(self.k_v2 > 0, "k_v2", f"must be > 0, got {self.k_v2}")
+        check(self.h1 >= 0, "h1", f"must be >= 0, got {self.h1}")
+
+
+@dataclass(frozen=True)
+class RewardConfig:
+    """Signed coefficients of Eq. (36): r = r_fuel + r_vel + r_crash + r_constant + r_goal."""
+
+    goal: float = 200.0  # lambda, Eq. (30)
+    velocity: float = -0.5  # beta, per m/s of |v - v_ref|, Eq. (32)
+    crash: float = -100.0  # eta, Eq. (33); also charged for a hard landing or running out of fuel
+    fuel: float = -0.1  # alpha, per kg/s of mass flow, Eq. (34)
+    constant: float = 1.0  # kappa, Eq. (35)
+
+    def __post_init__(self):
+        check(self.goal >= 0, "goal", "lambda is a bonus: must be >= 0")
+        check(self.velocity <= 0, "velocity", "beta is a penalty: must be <= 0")
+        check(self.crash <= 0, "crash", "eta is a penalty: must be <= 0")
+        check(self.fuel <= 0, "fuel", "alpha is a penalty: must be <= 0")
+
+
+@dataclass(frozen=True)
+class LimitsConfig:
+    """Soft-landing limits (Eq. 30) and the attitude-crash limit (Eq. 33)."""
+
+    touchdown_speed: float = 2.0  # v_lim, m/s
+    touchdown_attitude_deg: float = 10.0  # |phi|, |theta| at touchdown
+    touchdown_yaw_deg: float | None = None  # |psi| at touchdown; None: no yaw limit (no yaw torque, Eq. 3)
+    touchdown_rate: float = 0.2  # omega_lim, rad/s
+    crash_attitude_deg: float = 30.0  # |phi| or |theta| beyond this ends the episode
+
+    def __post_init__(self):
+        check(self.touchdown_speed > 0, "touchdown_speed", "must be > 0")
+        check(0 < self.touchdown_attitude_deg <= 90, "touchdown_attitude_deg", "must be in (0, 90]")
+        check(self.touchdown_yaw_deg is None or self.touchdown_yaw_deg > 0, "touchdown_yaw_deg", "must be > 0")
+        check(self.touchdown_rate > 0, "touchdown_rate", "must be > 0")
+        check(0 < self.crash_attitude_deg <= 90, "crash_attitude_deg", "must be in (0, 90]")
+
+
+def _check_box(low: tuple, high: tuple, key: str) -> None:
+    for i, (lo, hi) in enumerate(zip(low, high)):
+        check(lo <= hi, key, f"range is inverted in component {i}: low {lo} > high {hi}")
+
+
+@dataclass(frozen=True)
+class InitialConfig:
+    """Initial-state box, sampled uniformly per lander at reset.
+
+    Velocity is v_ref(r0) + C_b^e dv_b0 (Table 1's dv_b0 ranges).
+    """
+
+    position_low: Vec3 = (-100.0, -100.0, 250.0)
+    position_high: Vec3 = (100.0, 100.0, 350.0)
+    dv_body_low: Vec3 = (-3.0, -3.0, -12.0)
+    dv_body_high: Vec3 = (3.0, 3.0, 5.0)
+    roll_pitch_deg: float = 5.0  # |phi|, |theta| <= this
+    yaw_deg: float = 180.0  # |psi| <= this
+    rate: float = 0.01  # |p|, |q| <= this, rad/s; r = 0
+
+    def __post_init__(self):
+        _check_box(self.position_low, self.position_high, "position_low")
+        _check_box(self.dv_body_low, self.dv_body_high, "dv_body_low")
+        check(self.position_low[2] > 0, "position_low", "initial altitude must be > 0")
+        check(0 <= self.roll_pitch_deg < 90, "roll_pitch_deg", "must be in [0, 90)")
+        check(0 <= self.yaw_deg <= 180, "yaw_deg", "must be in [0, 180]")
+        check(self.rate >= 0, "rate", "must be >= 0")
+
+
+@dataclass(frozen=True)
+class ScenarioConfig:
+    lander: LanderConfig = field(default_factory=LanderConfig)
+    world: WorldConfig = field(default_factory=WorldConfig)
+    sim: SimConfig = field(default_factory=SimConfig)
+    wind: WindConfig = field(default_factory=WindConfig)
+    reference: ReferenceConfig = field(default_factory=ReferenceConfig)
+    reward: RewardConfig = field(default_factory=RewardConfig)
+    limits: LimitsConfig = field(default_factory=LimitsConfig)
+    initial: InitialConfig = field(default_factory=InitialConfig)
+
+
+SCENARIO_DIR = Path(__file__).resolve().parent.parent / "experiments" / "scenarios"
+
+
+def load_scenario(path: str | Path | None = None) -> ScenarioConfig:
+    """Load a scenario YAML (default: the paper's, ``experiments/scenarios/paper.yaml``)."""
+    if path is None:
+        path = SCENARIO_DIR / "paper.yaml"
+        if not path.exists():  # installed without the experiments folder
+            return ScenarioConfig()
+    return from_dict(ScenarioConfig, read_yaml(path))
