@@ -17,7 +17,7 @@ from softland.env.reward import REWARD_TERMS, reward_terms
 from softland.env.wind import WindParams, wind_force, wind_from_uniforms, wind_uniforms
 from softland.scenario import ScenarioConfig, load_scenario
 from softland.sim.dynamics import STATE_DIM, fuel_limited_thrust, make_params, rk4_step
-from softland.sim.rotation import dcm_earth_to_body, euler_from_dcm, quat_from_euler
+from softland.sim.rotation import dcm_earth_to_body, euler_trig_from_dcm, quat_from_euler
 from softland.sim.thrusters import thrust_from_action
 
 OBS_DIM = 16
@@ -56,7 +56,7 @@ class VectorLanderEnv:
         self.num_envs = int(num_envs)
         self.scenario = scenario if scenario is not None else load_scenario()
         self.params = make_params(self.scenario)
-        self.state = np.zeros((self.num_envs, STATE_DIM))
+        self.state = np.zeros((self.num_envs, STATE_DIM), order="F")  # columns contiguous, see sim.dynamics
         self.time = np.zeros(self.num_envs)
         self.wind: WindParams | None = None
         self._rngs: list[np.random.Generator] | None = None
@@ -114,16 +114,16 @@ class VectorLanderEnv:
         return self._observation(self.state, dcm_earth_to_body(self.state[:, 6:10]))[0]
 
     def _observation(self, s: np.ndarray, c_eb: np.ndarray):
-        euler = euler_from_dcm(c_eb)
+        sin, cos = euler_trig_from_dcm(c_eb)
         v_err = s[:, 3:6] - reference_velocity(s[:, 0:3], self.scenario.reference)
         dv_b = np.einsum("nij,nj->ni", c_eb, v_err)  # Eq. (37)
         obs = np.empty((s.shape[0], OBS_DIM), dtype=np.float32)
         obs[:, 0:3] = dv_b
-        obs[:, 3:9:2] = np.sin(euler)
-        obs[:, 4:9:2] = np.cos(euler)
+        obs[:, 3:9:2] = sin
+        obs[:, 4:9:2] = cos
         obs[:, 9:12] = s[:, 10:13]
         obs[:, 12:16] = s[:, 6:10]
-        return obs, euler, v_err
+        return obs, cos, v_err
 
     # ------------------------------------------------------------------- step
     def check_action(self, action) -> np.ndarray:
@@ -152,26 +152,26 @@ class VectorLanderEnv:
         self._length += 1
 
         c_eb = dcm_earth_to_body(s[:, 6:10])
-        obs, euler, v_err = self._observation(s, c_eb)
+        obs, cos_euler, v_err = self._observation(s, c_eb)
         lim = cfg.limits
         touchdown = s[:, 2] < 0.0
         speed = np.sqrt(np.einsum("ni,ni->n", s[:, 3:6], s[:, 3:6]))
-        tilt = np.abs(euler[:, :2]).max(axis=1)
+        cos_tilt = np.minimum(cos_euler[:, 0], cos_euler[:, 1])  # cos of the larger of |phi|, |theta|
         soft = (
             touchdown
             & (s[:, 5] < 0.0)
             & (speed < lim.touchdown_speed)
-            & (tilt < np.deg2rad(lim.touchdown_attitude_deg))
+            & (cos_tilt > np.cos(np.deg2rad(lim.touchdown_attitude_deg)))
             & (np.sqrt(np.einsum("ni,ni->n", s[:, 10:13], s[:, 10:13])) < lim.touchdown_rate)
         )
         if lim.touchdown_yaw_deg is not None:
-            soft &= np.abs(euler[:, 2]) < np.deg2rad(lim.touchdown_yaw_deg)
-        attitude_crash = ~touchdown & (tilt > np.deg2rad(lim.crash_attitude_deg))
+            soft &= cos_euler[:, 2] > np.cos(np.deg2rad(lim.touchdown_yaw_deg))
+        attitude_crash = ~touchdown & (cos_tilt < np.cos(np.deg2rad(lim.crash_attitude_deg)))
         out_of_fuel = ~touchdown & ~attitude_crash & self._exhausted
         terminated = touchdown | attitude_crash | out_of_fuel
         truncated = ~terminated & (self.time >= cfg.sim.t_final - 1e-9)
 
-        mass_rate = thrust.sum(axis=1) / self.params.exhaust_velocity
+        mass_rate = thrust @ np.full(ACT_DIM, 1.0 / self.params.exhaust_velocity)
         terms = reward_terms(np.sqrt(np.einsum("ni,ni->n", v_err, v_err)), mass_rate, soft, terminated & ~soft, cfg.reward)
         reward = sum(terms[k] for k in REWARD_TERMS)
         self._return += reward

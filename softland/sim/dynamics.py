@@ -9,6 +9,9 @@ literally and compares). Rotation: omega' = I^-1 (M_b - omega x I omega), Eq. (6
 with the torque the paper drops; Q' = 1/2 Q (0, omega). Mass: Eq. (8) with g0,
 m' = -sum(T_i) / (I_sp g0). Inertia: Eq. (9), a uniform box recomputed from the
 current mass; because I is proportional to m, I^-1 (omega x I omega) is mass-free.
+
+The code works column by column, so states are best kept in Fortran order
+(``np.zeros((N, 14), order="F")``): each state component is then contiguous.
 """
 
 from __future__ import annotations
@@ -38,10 +41,11 @@ class LanderParams(NamedTuple):
 def make_params(scenario: ScenarioConfig) -> LanderParams:
     lander = scenario.lander
     a, b, c = lander.size
+    k = np.array([b * b + c * c, a * a + c * c, a * a + b * b]) / 12.0
     return LanderParams(
         force_matrix=force_matrix(lander),
         torque_matrix=torque_matrix(lander),
-        inertia_per_mass=np.array([b * b + c * c, a * a + c * c, a * a + b * b]) / 12.0,
+        inertia_per_mass=k,
         gravity=scenario.world.gravity,
         exhaust_velocity=lander.isp * lander.g0,
         dry_mass=lander.dry_mass,
@@ -103,7 +107,7 @@ def rk4_step(
     """
     force_b = thrust @ params.force_matrix.T
     torque_b = thrust @ params.torque_matrix.T
-    mass_rate = thrust.sum(axis=1) / params.exhaust_velocity
+    mass_rate = thrust @ np.full(thrust.shape[1], 1.0 / params.exhaust_velocity)
     h = dt / substeps
 
     def f(x):
@@ -115,7 +119,8 @@ def rk4_step(
         k3 = f(s + (0.5 * h) * k2)
         k4 = f(s + h * k3)
         s = s + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
-        s[:, QUAT] /= np.sqrt(np.einsum("ni,ni->n", s[:, QUAT], s[:, QUAT]))[:, None]
+        q = s[:, QUAT]
+        q /= np.sqrt((q * q).sum(axis=1, keepdims=True))
     return s
 
 
@@ -127,7 +132,7 @@ def fuel_limited_thrust(thrust: np.ndarray, mass: np.ndarray, params: LanderPara
     scaled thrust empties the tank exactly at the period's end.
     """
     fuel_left = np.maximum(mass - params.dry_mass, 0.0)
-    burn = thrust.sum(axis=1) * (dt / params.exhaust_velocity)
+    burn = thrust @ np.full(thrust.shape[1], dt / params.exhaust_velocity)
     scale = np.where(burn > fuel_left, fuel_left / np.maximum(burn, 1e-300), 1.0)
     exhausted = scale < 1.0
     return thrust * scale[:, None], exhausted

@@ -3,12 +3,69 @@
 Conventions (Eq. 5): C_e^b = Cx(phi) Cy(theta) Cz(psi) maps surface-frame vectors
 into the body frame; C_b^e = (C_e^b)^T. The quaternion Q = (q0, q1, q2, q3)
 rotates body vectors into the surface frame, v_e = Q v_b Q*, and evolves as
-Q' = 1/2 Q (0, omega_b). All functions take a leading batch axis.
+Q' = 1/2 Q (0, omega_b). All batch functions take a leading batch axis.
+
+C_e^b is quadratic in Q, so the batched code evaluates it as one matrix product
+of the outer product Q Q^T with a constant tensor; the tensor is derived once
+from the textbook formula in :func:`dcm_single` (polarisation identity).
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+
+def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product a b of quaternions (..., 4), scalar first."""
+    a0, a1, a2, a3 = np.moveaxis(np.asarray(a, dtype=float), -1, 0)
+    b0, b1, b2, b3 = np.moveaxis(np.asarray(b, dtype=float), -1, 0)
+    return np.stack(
+        [
+            a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3,
+            a0 * b1 + a1 * b0 + a2 * b3 - a3 * b2,
+            a0 * b2 - a1 * b3 + a2 * b0 + a3 * b1,
+            a0 * b3 + a1 * b2 - a2 * b1 + a3 * b0,
+        ],
+        axis=-1,
+    )
+
+
+def dcm_single(q: np.ndarray) -> np.ndarray:
+    """C_e^b (3, 3) of one quaternion (4,), the textbook formula."""
+    q0, q1, q2, q3 = q
+    return np.array(
+        [
+            [q0 * q0 + q1 * q1 - q2 * q2 - q3 * q3, 2 * (q1 * q2 + q0 * q3), 2 * (q1 * q3 - q0 * q2)],
+            [2 * (q1 * q2 - q0 * q3), q0 * q0 - q1 * q1 + q2 * q2 - q3 * q3, 2 * (q2 * q3 + q0 * q1)],
+            [2 * (q1 * q3 + q0 * q2), 2 * (q2 * q3 - q0 * q1), q0 * q0 - q1 * q1 - q2 * q2 + q3 * q3],
+        ]
+    )
+
+
+def _dcm_tensor() -> np.ndarray:
+    """D (16, 9) with C_e^b(q).ravel() = (q q^T).ravel() @ D, by polarisation of dcm_single."""
+    e = np.eye(4)
+    d = np.zeros((4, 4, 9))
+    for k in range(4):
+        d[k, k] = dcm_single(e[k]).ravel()
+    for k in range(4):
+        for j in range(k + 1, 4):
+            cross = (dcm_single(e[k] + e[j]) - dcm_single(e[k]) - dcm_single(e[j])).ravel()
+            d[k, j] = d[j, k] = 0.5 * cross
+    return d.reshape(16, 9)
+
+
+DCM_TENSOR = _dcm_tensor()
+
+
+def quat_outer(q: np.ndarray) -> np.ndarray:
+    """(q q^T) flattened, (N, 16)."""
+    return (q[:, :, None] * q[:, None, :]).reshape(q.shape[0], 16)
+
+
+def dcm_earth_to_body(q: np.ndarray) -> np.ndarray:
+    """C_e^b (N, 3, 3) from quaternions (N, 4)."""
+    return (quat_outer(q) @ DCM_TENSOR).reshape(q.shape[0], 3, 3)
 
 
 def quat_from_euler(phi: np.ndarray, theta: np.ndarray, psi: np.ndarray) -> np.ndarray:
@@ -27,17 +84,30 @@ def quat_from_euler(phi: np.ndarray, theta: np.ndarray, psi: np.ndarray) -> np.n
     )
 
 
-def dcm_earth_to_body(q: np.ndarray) -> np.ndarray:
-    """C_e^b (N, 3, 3) from quaternions (N, 4)."""
-    q0, q1, q2, q3 = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+def euler_from_dcm(c: np.ndarray) -> np.ndarray:
+    """Euler angles (phi, theta, psi) (N, 3) of Eq. (5) from C_e^b (N, 3, 3)."""
     return np.stack(
         [
-            np.stack([q0 * q0 + q1 * q1 - q2 * q2 - q3 * q3, 2 * (q1 * q2 + q0 * q3), 2 * (q1 * q3 - q0 * q2)], -1),
-            np.stack([2 * (q1 * q2 - q0 * q3), q0 * q0 - q1 * q1 + q2 * q2 - q3 * q3, 2 * (q2 * q3 + q0 * q1)], -1),
-            np.stack([2 * (q1 * q3 + q0 * q2), 2 * (q2 * q3 - q0 * q1), q0 * q0 - q1 * q1 - q2 * q2 + q3 * q3], -1),
+            np.arctan2(c[:, 1, 2], c[:, 2, 2]),
+            -np.arcsin(np.clip(c[:, 0, 2], -1.0, 1.0)),
+            np.arctan2(c[:, 0, 1], c[:, 0, 0]),
         ],
-        axis=-2,
+        axis=-1,
     )
+
+
+def euler_trig_from_dcm(c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(sin, cos) of (phi, theta, psi), each (N, 3), straight from C_e^b without inverse trig.
+
+    C13 = -sin(theta); C23 = sin(phi) cos(theta), C33 = cos(phi) cos(theta);
+    C12 = sin(psi) cos(theta), C11 = cos(psi) cos(theta); cos(theta) >= 0 on Eq. (5)'s range.
+    """
+    sin_t = np.clip(-c[:, 0, 2], -1.0, 1.0)
+    cos_t = np.sqrt(1.0 - sin_t * sin_t)
+    inv = 1.0 / np.maximum(cos_t, 1e-12)
+    sin = np.stack([c[:, 1, 2] * inv, sin_t, c[:, 0, 1] * inv], axis=-1)
+    cos = np.stack([c[:, 2, 2] * inv, cos_t, c[:, 0, 0] * inv], axis=-1)
+    return sin, cos
 
 
 def euler_from_quat(q: np.ndarray) -> np.ndarray:
@@ -62,11 +132,3 @@ def rotate_body_to_earth(q: np.ndarray, v: np.ndarray) -> np.ndarray:
 def rotate_earth_to_body(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """C_e^b v for quaternions (N, 4) and surface-frame vectors (N, 3)."""
     return np.einsum("nij,nj->ni", dcm_earth_to_body(q), v)
-
-
-def euler_from_dcm(c: np.ndarray) -> np.ndarray:
-    """Euler angles (N, 3) of Eq. (5) from C_e^b (N, 3, 3)."""
-    return np.stack(
-        [np.arctan2(c[:, 1, 2], c[:, 2, 2]), -np.arcsin(np.clip(c[:, 0, 2], -1.0, 1.0)), np.arctan2(c[:, 0, 1], c[:, 0, 0])],
-        axis=-1,
-    )

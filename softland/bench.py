@@ -1,0 +1,87 @@
+"""Benchmarks (speed targets live here, never in tests).
+
+    python -m softland.bench sim [--json OUT]            env-steps/s for N = 1, 64, 1024, 4096
+    python -m softland.bench update [--algo ...] [--json OUT]   gradient updates/s, FLOPs, matmul fraction
+    python -m softland.bench train [--steps N] [--json OUT]     end-to-end SAC env-steps/s vs Stable-Baselines3
+
+Each figure is the median of several repeats in one process, single thread.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def _median_rate(fn, count: int, repeats: int) -> float:
+    rates = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        rates.append(count / (time.perf_counter() - t0))
+    return statistics.median(rates)
+
+
+def bench_sim(sizes=(1, 64, 1024, 4096), steps_per_env: int = 20000, repeats: int = 5) -> list[dict]:
+    from softland.env.vector import VectorLanderEnv
+
+    rows = []
+    for n in sizes:
+        env = VectorLanderEnv(n)
+        env.reset(seed=0)
+        steps = max(20, steps_per_env // n) if n > 1 else 5000
+        rng = np.random.default_rng(0)
+        actions = rng.uniform(-0.2, 0.2, size=(16, n, 6))
+
+        def run(env=env, steps=steps, actions=actions):
+            for i in range(steps):
+                env.step(actions[i % 16])
+
+        run()  # warm up
+        rate = _median_rate(run, steps * n, repeats)
+        rows.append({"num_envs": n, "steps_per_s": rate})
+        print(f"N={n:5d}: {rate:12,.0f} env-steps/s", flush=True)
+    return rows
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m softland.bench", description="softland benchmarks")
+    sub = ap.add_subparsers(dest="what", required=True)
+    p = sub.add_parser("sim", help="simulator env-steps/s")
+    p.add_argument("--json", type=Path)
+    p = sub.add_parser("update", help="gradient updates/s of each algorithm")
+    p.add_argument("--algo", nargs="+", default=["ddpg", "td3", "sac"], choices=["ddpg", "td3", "sac"])
+    p.add_argument("--json", type=Path)
+    p = sub.add_parser("train", help="end-to-end SAC training env-steps/s, softland vs Stable-Baselines3")
+    p.add_argument("--steps", type=int, default=3000)
+    p.add_argument("--env", default="softland/Lander6DOF-v0")
+    p.add_argument("--json", type=Path)
+    args = ap.parse_args(argv)
+
+    import torch
+
+    torch.set_num_threads(1)
+    if args.what == "sim":
+        result = bench_sim()
+    elif args.what == "update":
+        from softland.bench_agents import bench_update
+
+        result = bench_update(args.algo)
+    else:
+        from softland.bench_agents import bench_train
+
+        result = bench_train(args.env, args.steps)
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(result, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,95 @@
+"""Gymnasium 1.x adapters over :class:`VectorLanderEnv` (needs the ``gym`` extra).
+
+``gymnasium.make("softland/Lander6DOF-v0")`` gives :class:`LanderEnv` (one lander);
+``gymnasium.make_vec("softland/Lander6DOF-v0", num_envs=N)`` gives
+:class:`LanderVectorEnv`, which steps all N landers in one batched call with
+same-step autoreset. Both accept ``scenario=`` (a ScenarioConfig or a YAML path).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.vector import AutoresetMode
+from gymnasium.vector.utils import batch_space
+
+from softland.env.vector import ACT_DIM, OBS_DIM, OUTCOME_NAMES, VectorLanderEnv
+from softland.scenario import ScenarioConfig, load_scenario
+
+
+def _scenario(scenario: ScenarioConfig | str | Path | None) -> ScenarioConfig:
+    if scenario is None or isinstance(scenario, ScenarioConfig):
+        return scenario if scenario is not None else load_scenario()
+    return load_scenario(scenario)
+
+
+def _spaces() -> tuple[gym.spaces.Box, gym.spaces.Box]:
+    # Eq. (38): dv_b and (p, q, r) are unbounded; sines, cosines and quaternion lie in [-1, 1]
+    bound = np.ones(OBS_DIM, dtype=np.float32)
+    bound[[0, 1, 2, 9, 10, 11]] = np.inf
+    obs = gym.spaces.Box(-bound, bound, dtype=np.float32)
+    act = gym.spaces.Box(-1.0, 1.0, shape=(ACT_DIM,), dtype=np.float32)
+    return obs, act
+
+
+class LanderEnv(gym.Env):
+    """One lander (``num_envs=1`` of the batched env). ``info`` carries each reward term
+    and, at an episode end, ``outcome`` (landed, hard_landing, attitude_crash, out_of_fuel, timeout)."""
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, scenario: ScenarioConfig | str | Path | None = None):
+        self.core = VectorLanderEnv(1, _scenario(scenario))
+        self.observation_space, self.action_space = _spaces()
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        obs, _ = self.core.reset(seed=seed)
+        return obs[0], {}
+
+    def step(self, action):
+        a = np.asarray(action)
+        if a.shape != (ACT_DIM,):
+            raise ValueError(f"action must have shape ({ACT_DIM},), got {a.shape}")
+        obs, reward, terminated, truncated, info = self.core.step(a[None, :])
+        done = bool(terminated[0] or truncated[0])
+        out = {f"reward_{k}": float(v[0]) for k, v in info["reward_terms"].items()}
+        if done:
+            obs = info["final_obs"]
+            out["outcome"] = OUTCOME_NAMES[int(info["outcome"][0])]
+            for k in ("landing_error", "touchdown_speed", "fuel_used", "flight_time"):
+                out[k] = float(info[k][0])
+        return obs[0], float(reward[0]), bool(terminated[0]), bool(truncated[0]), out
+
+
+class LanderVectorEnv(gym.vector.VectorEnv):
+    """N landers in one batched call; same-step autoreset (``infos["final_obs"]`` where an episode ended)."""
+
+    metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
+
+    def __init__(self, num_envs: int = 1, scenario: ScenarioConfig | str | Path | None = None, **kwargs):
+        if kwargs:
+            raise TypeError(f"unexpected arguments: {sorted(kwargs)}")
+        self.core = VectorLanderEnv(num_envs, _scenario(scenario))
+        self.num_envs = num_envs
+        self.single_observation_space, self.single_action_space = _spaces()
+        self.observation_space = batch_space(self.single_observation_space, num_envs)
+        self.action_space = batch_space(self.single_action_space, num_envs)
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        obs, _ = self.core.reset(seed=seed)
+        return obs, {}
+
+    def step(self, actions):
+        obs, reward, terminated, truncated, info = self.core.step(actions)
+        done = terminated | truncated
+        infos = {f"reward_{k}": v for k, v in info["reward_terms"].items()}
+        infos["outcome"] = info["outcome"]
+        if done.any():
+            infos["final_obs"] = info["final_obs"]
+            infos["_final_obs"] = done
+            for k in ("episode_return", "episode_length", "landing_error", "fuel_used"):
+                infos[k] = info[k]
+        return obs, reward, terminated, truncated, infos

@@ -1,0 +1,81 @@
+"""Scenario config: typed loading, clear errors naming the key."""
+
+import pytest
+
+from softland.config import ConfigError, apply_overrides, from_dict, read_yaml, to_dict
+from softland.scenario import SCENARIO_DIR, ScenarioConfig, load_scenario
+
+
+def test_paper_yaml_matches_the_documented_defaults():
+    assert load_scenario(SCENARIO_DIR / "paper.yaml") == ScenarioConfig()
+
+
+def test_round_trip():
+    cfg = load_scenario()
+    assert from_dict(ScenarioConfig, to_dict(cfg)) == cfg
+
+
+def test_velocity_tracking_scenario_loads():
+    cfg = load_scenario(SCENARIO_DIR / "velocity_tracking.yaml")
+    assert cfg.reference.mode == "constant"
+    assert cfg.initial.dv_body_low == (-2.0, 2.0, 10.0)
+
+
+@pytest.mark.parametrize(
+    "data, key",
+    [
+        ({"lander": {"t_mni": 1.0}}, "lander.t_mni"),
+        ({"landr": {}}, "landr"),
+        ({"lander": {"t_min": "lots"}}, "lander.t_min"),
+        ({"lander": {"t_min": 3000.0}}, "lander.t_min"),
+        ({"lander": {"wet_mass": 0.0}}, "lander.wet_mass"),
+        ({"lander": {"wet_mass": -5.0}}, "lander.wet_mass"),
+        ({"lander": {"isp": 0}}, "lander.isp"),
+        ({"lander": {"size": [3.0, 3.0]}}, "lander.size"),
+        ({"lander": {"fuel_mass": 1700.0}}, "lander.fuel_mass"),
+        ({"sim": {"dt": 0.0}}, "sim.dt"),
+        ({"sim": {"substeps": 0}}, "sim.substeps"),
+        ({"sim": {"substeps": 1.5}}, "sim.substeps"),
+        ({"wind": {"enabled": "yes"}}, "wind.enabled"),
+        ({"reference": {"mode": "spiral"}}, "reference.mode"),
+        ({"initial": {"position_low": [0, 0, 400], "position_high": [1, 1, 300]}}, "initial.position_low"),
+        ({"initial": {"dv_body_low": [5, 0, 0], "dv_body_high": [-5, 0, 0]}}, "initial.dv_body_low"),
+        ({"wind": {"gust_period": [10.0, 2.0]}}, "wind.gust_period"),
+        ({"reward": {"crash": 100.0}}, "reward.crash"),
+        ({"lander": {"t_min": float("nan")}}, "lander.t_min"),
+        ({"lander": 5}, "lander"),
+    ],
+)
+def test_bad_config_names_the_key(data, key):
+    with pytest.raises(ConfigError) as err:
+        from_dict(ScenarioConfig, data)
+    assert err.value.key == key
+    assert str(err.value).startswith(key + ":")
+
+
+def test_malformed_yaml_names_the_file(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("lander: {t_min: [1, 2\n")
+    with pytest.raises(ConfigError, match="malformed YAML in .*bad.yaml"):
+        read_yaml(bad)
+
+
+def test_missing_file_and_non_mapping(tmp_path):
+    with pytest.raises(ConfigError, match="cannot read config file"):
+        read_yaml(tmp_path / "nope.yaml")
+    lst = tmp_path / "list.yaml"
+    lst.write_text("- 1\n- 2\n")
+    with pytest.raises(ConfigError, match="mapping at the top level"):
+        read_yaml(lst)
+
+
+def test_overrides_are_typed_and_checked():
+    data = apply_overrides({}, ["lander.t_min=1000", "wind.enabled=false", "initial.yaw_deg=0"])
+    cfg = from_dict(ScenarioConfig, data)
+    assert cfg.lander.t_min == 1000.0 and cfg.wind.enabled is False and cfg.initial.yaw_deg == 0.0
+    with pytest.raises(ConfigError, match="lander.t_mni"):
+        from_dict(ScenarioConfig, apply_overrides({}, ["lander.t_mni=3"]))
+    with pytest.raises(ConfigError, match="key=value"):
+        apply_overrides({}, ["lander.t_min"])
+    with pytest.raises(ConfigError, match="is not a section"):
+        apply_overrides({"lander": {"t_min": 1.0}}, ["lander.t_min.x=3"])

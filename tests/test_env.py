@@ -1,0 +1,168 @@
+"""The MDP of Section 3 on the batched environment."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from softland.env.reference import reference_velocity
+from softland.env.reward import REWARD_TERMS
+from softland.env.vector import OBS_DIM, Outcome, VectorLanderEnv
+from softland.scenario import ReferenceConfig
+from softland.sim.rotation import dcm_earth_to_body, quat_from_euler
+from softland.sim.thrusters import action_from_thrust, thrust_from_action
+
+
+def test_action_maps_to_thrust_eq39(paper):
+    lander = paper.lander
+    np.testing.assert_allclose(thrust_from_action(np.array([-1.0, 0.0, 1.0]), lander), [1080.0, 1980.0, 2880.0])
+    a = np.linspace(-1, 1, 7)
+    np.testing.assert_allclose(action_from_thrust(thrust_from_action(a, lander), lander), a)
+
+
+def test_reference_velocity_eq31():
+    cfg = ReferenceConfig()
+    r = np.array([[100.0, -40.0, 250.0], [10.0, 0.0, 20.0], [0.0, 0.0, 0.0]])
+    v = reference_velocity(r, cfg)
+    np.testing.assert_allclose(v[0], [-5.0, 2.0, -300.0 / 20.0])
+    np.testing.assert_allclose(v[1], [-0.5, 0.0, -50.0 / 20.0])
+    np.testing.assert_allclose(v[2], [0.0, 0.0, -1.5])
+    const = reference_velocity(r, ReferenceConfig(mode="constant", velocity=(1.0, 2.0, 3.0)))
+    np.testing.assert_allclose(const, [[1.0, 2.0, 3.0]] * 3)
+
+
+def test_observation_is_eq38(paper):
+    env = VectorLanderEnv(5, paper)
+    obs, _ = env.reset(seed=3)
+    assert obs.shape == (5, OBS_DIM) and obs.dtype == np.float32
+    s = env.state
+    c = dcm_earth_to_body(s[:, 6:10])
+    dv_b = np.einsum("nij,nj->ni", c, s[:, 3:6] - reference_velocity(s[:, 0:3], paper.reference))
+    np.testing.assert_allclose(obs[:, 0:3], dv_b, rtol=1e-5, atol=1e-5)
+    phi = np.arctan2(c[:, 1, 2], c[:, 2, 2])
+    theta = -np.arcsin(c[:, 0, 2])
+    psi = np.arctan2(c[:, 0, 1], c[:, 0, 0])
+    expected = np.stack([np.sin(phi), np.cos(phi), np.sin(theta), np.cos(theta), np.sin(psi), np.cos(psi)], 1)
+    np.testing.assert_allclose(obs[:, 3:9], expected, atol=1e-6)
+    np.testing.assert_allclose(obs[:, 9:12], s[:, 10:13], atol=1e-7)
+    np.testing.assert_allclose(obs[:, 12:16], s[:, 6:10], atol=1e-7)
+
+
+def test_initial_states_respect_the_box(paper):
+    env = VectorLanderEnv(2000, paper)
+    obs, _ = env.reset(seed=0)
+    s, init = env.state, paper.initial
+    assert (s[:, 0:3] >= init.position_low).all() and (s[:, 0:3] <= init.position_high).all()
+    assert (obs[:, 0:3] >= np.array(init.dv_body_low) - 1e-4).all()
+    assert (obs[:, 0:3] <= np.array(init.dv_body_high) + 1e-4).all()
+    assert obs[:, 2].min() < -11.0 and obs[:, 2].max() > 4.0  # the whole Table 1 range is used
+    assert (s[:, 13] == 1700.0).all() and (s[:, 12] == 0.0).all()
+
+
+def test_bad_actions_raise(paper):
+    env = VectorLanderEnv(2, paper)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"shape \(2, 6\)"):
+        env.step(np.zeros((2, 5)))
+    with pytest.raises(ValueError, match="NaN or inf.*lander 1, thruster 3"):
+        a = np.zeros((2, 6))
+        a[1, 3] = np.nan
+        env.step(a)
+    with pytest.raises(ValueError, match="NaN or inf"):
+        env.step(np.full((2, 6), np.inf))
+    with pytest.raises(RuntimeError, match="reset"):
+        VectorLanderEnv(1, paper).step(np.zeros((1, 6)))
+
+
+def test_out_of_range_actions_are_clipped(paper):
+    a, b = VectorLanderEnv(1, paper), VectorLanderEnv(1, paper)
+    a.reset(seed=1)
+    b.reset(seed=1)
+    oa = a.step(np.full((1, 6), 7.0))[0]
+    ob = b.step(np.full((1, 6), 1.0))[0]
+    np.testing.assert_array_equal(oa, ob)
+
+
+def test_same_seed_same_numbers_and_lander_streams_independent_of_batch(paper):
+    def roll(n, seed):
+        env = VectorLanderEnv(n, paper)
+        obs, _ = env.reset(seed=seed)
+        rng = np.random.default_rng(0)
+        out = [obs]
+        for _ in range(30):
+            out.append(env.step(rng.uniform(-1, 1, (n, 6)))[0])
+        return np.stack(out)
+
+    np.testing.assert_array_equal(roll(4, 7), roll(4, 7))
+    assert not np.array_equal(roll(4, 7), roll(4, 8))
+    e1, e4 = VectorLanderEnv(1, paper), VectorLanderEnv(4, paper)
+    np.testing.assert_array_equal(e1.reset(seed=5)[0][0], e4.reset(seed=5)[0][0])
+
+
+def test_reward_is_the_sum_of_its_terms(paper):
+    env = VectorLanderEnv(3, paper)
+    env.reset(seed=0)
+    _, reward, _, _, info = env.step(np.zeros((3, 6)))
+    terms = info["reward_terms"]
+    assert set(terms) == set(REWARD_TERMS)
+    np.testing.assert_allclose(reward, sum(terms[k] for k in REWARD_TERMS))
+    np.testing.assert_allclose(terms["constant"], paper.reward.constant)
+    np.testing.assert_allclose(terms["fuel"], paper.reward.fuel * 6 * 1980.0 / (225 * 9.80665))
+    assert (terms["velocity"] < 0).all() and (terms["goal"] == 0).all()
+
+
+def _place(env, i, r, v, euler=(0.0, 0.0, 0.0), w=(0.0, 0.0, 0.0)):
+    s = env.state
+    s[i, 0:3], s[i, 3:6] = r, v
+    s[i, 6:10] = quat_from_euler(*(np.array([a]) for a in euler))[0]
+    s[i, 10:13] = w
+
+
+def test_touchdown_outcomes_eq30_and_crash_eq33(calm):
+    env = VectorLanderEnv(6, calm)
+    env.reset(seed=0)
+    hover = action_from_thrust(np.full((6, 6), 1700 * 3.7114 / (6 * np.cos(np.deg2rad(27)))), calm.lander)
+    _place(env, 0, (3.0, 4.0, 0.05), (0.0, 0.0, -1.5))  # soft
+    _place(env, 1, (0.0, 0.0, 0.5), (0.0, 0.0, -5.0))  # too fast
+    _place(env, 2, (0.0, 0.0, 0.05), (0.0, 0.0, -1.5), euler=(np.deg2rad(15), 0, 0))  # tilted 15 deg
+    _place(env, 3, (0.0, 0.0, 200.0), (0.0, 0.0, -5.0), euler=(0, np.deg2rad(31), 0))  # attitude crash
+    _place(env, 4, (0.0, 0.0, 0.05), (0.0, 0.0, -1.5), euler=(0, 0, 3.0))  # any yaw is fine
+    _place(env, 5, (0.0, 0.0, 200.0), (0.0, 0.0, -5.0))  # flying on
+    _, reward, terminated, truncated, info = env.step(hover)
+    assert info["outcome"].tolist() == [
+        Outcome.LANDED, Outcome.HARD_LANDING, Outcome.HARD_LANDING, Outcome.ATTITUDE_CRASH, Outcome.LANDED, 0
+    ]
+    assert terminated.tolist() == [True] * 5 + [False]
+    assert not truncated.any()
+    assert info["reward_terms"]["goal"].tolist() == [200.0, 0, 0, 0, 200.0, 0]
+    assert info["reward_terms"]["crash"].tolist() == [0, -100.0, -100.0, -100.0, 0, 0]
+    assert info["landing_error"][0] == pytest.approx(5.0, abs=0.01)
+    # same-step autoreset: the finished landers start over, the final observation is kept
+    assert (env.state[:5, 2] >= calm.initial.position_low[2]).all()
+    assert info["final_obs"].shape == (6, OBS_DIM)
+
+
+def test_time_limit_truncates(calm):
+    short = dataclasses.replace(calm, sim=dataclasses.replace(calm.sim, t_final=1.0))
+    env = VectorLanderEnv(2, short)
+    env.reset(seed=0)
+    for _ in range(5):
+        _, _, terminated, truncated, info = env.step(np.zeros((2, 6)))
+    assert truncated.all() and not terminated.any()
+    assert (info["outcome"] == Outcome.TIMEOUT).all()
+    assert (info["episode_length"] == 5).all()
+
+
+def test_running_out_of_fuel_ends_the_episode(calm):
+    low = dataclasses.replace(calm, lander=dataclasses.replace(calm.lander, fuel_mass=2.0))
+    env = VectorLanderEnv(1, low)
+    env.reset(seed=0)
+    outcomes = []
+    for _ in range(10):
+        _, _, terminated, _, info = env.step(np.ones((1, 6)))
+        outcomes.append(int(info["outcome"][0]))
+        if terminated[0]:
+            break
+    assert outcomes[-1] == Outcome.OUT_OF_FUEL
+    assert info["fuel_used"][0] == pytest.approx(2.0)
+    assert info["reward_terms"]["crash"][0] == -100.0
