@@ -108,6 +108,30 @@ class VectorLanderEnv:
         self._length[idx] = 0
         self._exhausted[idx] = False
 
+    def state_dict(self) -> dict:
+        """Everything needed to continue bit for bit: states, clocks, wind, generators, tallies."""
+        return {
+            "state": self.state.copy(),
+            "time": self.time.copy(),
+            "wind": [a.copy() for a in self.wind] if self.wind is not None else None,
+            "rngs": [g.bit_generator.state for g in self._rngs] if self._rngs is not None else None,
+            "return": self._return.copy(),
+            "length": self._length.copy(),
+            "exhausted": self._exhausted.copy(),
+        }
+
+    def load_state_dict(self, d: dict) -> None:
+        if d["state"].shape != self.state.shape:
+            raise ValueError(f"env state has shape {d['state'].shape}, this env needs {self.state.shape}")
+        self.state = np.asfortranarray(d["state"])
+        self.time = d["time"].copy()
+        self.wind = WindParams(*(a.copy() for a in d["wind"])) if d["wind"] is not None else None
+        if d["rngs"] is not None:
+            self._rngs = [np.random.default_rng() for _ in d["rngs"]]
+            for g, st in zip(self._rngs, d["rngs"]):
+                g.bit_generator.state = st
+        self._return, self._length, self._exhausted = d["return"].copy(), d["length"].copy(), d["exhausted"].copy()
+
     # ------------------------------------------------------------ observation
     def observe(self) -> np.ndarray:
         """Eq. (38) for the current states."""

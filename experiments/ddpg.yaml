@@ -1,0 +1,23 @@
+# DDPG on the paper's scenario: Table 2 values; unstated ones are marked and explained in docs/paper-notes.md.
+algo: ddpg
+agent:
+  hidden: [200, 200, 200]   # Fig. 4
+  actor_lr: 1.0e-3          # Table 2
+  critic_lr: 5.0e-4         # Table 2
+  polyak: 0.998             # rho, Table 2
+  exploration_noise: 0.02   # sigma, Table 2
+  gamma: 0.99               # unstated: ~100-step horizon against ~250-step episodes
+  batch_size: 256           # unstated: a common choice for 3x200 networks
+train:
+  total_steps: 100000
+  num_envs: 1
+  warmup_steps: 5000        # unstated: uniform random actions fill the buffer first
+  updates_per_step: 1.0     # unstated
+  buffer_size: 1000000      # D, Table 2
+  eval_every: 10000
+  eval_episodes: 20
+  checkpoint_every: 10000
+  log_every: 1000
+  torch_threads: 1
+  seed: 0
+env: scenarios/paper.yaml

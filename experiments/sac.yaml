@@ -1,0 +1,27 @@
+# SAC on the paper's scenario: Table 4 values; unstated ones are marked and explained in docs/paper-notes.md.
+algo: sac
+agent:
+  hidden: [200, 200, 200]   # Fig. 4
+  actor_lr: 1.0e-3          # Table 4
+  critic_lr: 1.0e-3         # Table 4
+  polyak: 0.995             # rho, Table 4
+  alpha: 0.05               # Table 4 (fixed)
+  autotune: false           # the paper keeps alpha fixed
+  log_std_min: -20.0        # unstated: the usual clamp
+  log_std_max: 2.0
+  shared_trunk: false       # Fig. 4c: two separate paths
+  gamma: 0.99               # unstated: ~100-step horizon against ~250-step episodes
+  batch_size: 256           # unstated: a common choice for 3x200 networks
+train:
+  total_steps: 100000
+  num_envs: 1
+  warmup_steps: 5000        # unstated: uniform random actions fill the buffer first
+  updates_per_step: 1.0     # unstated
+  buffer_size: 1000000      # D, Table 4
+  eval_every: 10000
+  eval_episodes: 20
+  checkpoint_every: 10000
+  log_every: 1000
+  torch_threads: 1
+  seed: 0
+env: scenarios/paper.yaml

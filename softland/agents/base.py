@@ -1,0 +1,104 @@
+"""What every agent offers the trainer and the evaluator, and the pieces they share."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import NamedTuple
+
+import numpy as np
+import torch
+from torch import nn
+
+
+class Batch(NamedTuple):
+    """A minibatch of transitions (s, a, r, s', d); d = 1 where the episode terminated."""
+
+    obs: torch.Tensor
+    act: torch.Tensor
+    rew: torch.Tensor
+    next_obs: torch.Tensor
+    done: torch.Tensor
+
+
+def adam(params, lr: float) -> torch.optim.Adam:
+    """Adam with the fused CPU kernel where this torch has it."""
+    try:
+        return torch.optim.Adam(params, lr=lr, fused=True)
+    except (RuntimeError, TypeError):
+        return torch.optim.Adam(params, lr=lr, foreach=True)
+
+
+class Agent(ABC):
+    """An off-policy actor-critic agent acting in the normalised action space [-1, 1]^A."""
+
+    name: str
+    actor: nn.Module  # actor(obs) -> deterministic action in [-1, 1]
+
+    def __init__(self, seed: int):
+        # The agent's own generator: exploration noise never touches torch's global RNG.
+        self.generator = torch.Generator().manual_seed(seed)
+        self.updates = 0
+
+    @torch.no_grad()
+    def act(self, obs: np.ndarray, deterministic: bool = False) -> np.ndarray:
+        """Actions (N, A) for observations (N, obs_dim); exploration unless ``deterministic``."""
+        o = torch.as_tensor(obs, dtype=torch.float32)
+        a = self.actor(o) if deterministic else self.explore(o)
+        return a.numpy()
+
+    @abstractmethod
+    def explore(self, obs: torch.Tensor) -> torch.Tensor:
+        """Exploratory actions in [-1, 1]."""
+
+    @abstractmethod
+    def update(self, batch: Batch) -> dict[str, torch.Tensor]:
+        """One gradient step on a batch; returns detached scalar metrics."""
+
+    def modules(self) -> dict[str, nn.Module]:
+        return {k: v for k, v in vars(self).items() if isinstance(v, nn.Module)}
+
+    def optimizers(self) -> dict[str, torch.optim.Optimizer]:
+        return {k: v for k, v in vars(self).items() if isinstance(v, torch.optim.Optimizer)}
+
+    def state_dict(self) -> dict:
+        """Everything an exact resume needs: networks, targets, optimisers, RNG, counters."""
+        return {
+            "modules": {k: m.state_dict() for k, m in self.modules().items()},
+            "optimizers": {k: o.state_dict() for k, o in self.optimizers().items()},
+            "generator": self.generator.get_state(),
+            "updates": self.updates,
+            "extra": self.extra_state(),
+        }
+
+    def load_state_dict(self, state: dict) -> None:
+        for k, m in self.modules().items():
+            m.load_state_dict(state["modules"][k])
+        for k, o in self.optimizers().items():
+            o.load_state_dict(state["optimizers"][k])
+        self.generator.set_state(state["generator"])
+        self.updates = state["updates"]
+        self.load_extra_state(state["extra"])
+
+    def extra_state(self) -> dict:
+        return {}
+
+    def load_extra_state(self, state: dict) -> None:
+        pass
+
+
+def frozen(module: nn.Module):
+    """Context manager: ``module``'s parameters take no gradient inside it."""
+    return _Frozen(module)
+
+
+class _Frozen:
+    def __init__(self, module: nn.Module):
+        self.params = list(module.parameters())
+
+    def __enter__(self):
+        for p in self.params:
+            p.requires_grad_(False)
+
+    def __exit__(self, *exc):
+        for p in self.params:
+            p.requires_grad_(True)

@@ -1,0 +1,83 @@
+"""DDPG (Section 2.2 (1), Algorithm 1, Eqs. 12-15).
+
+Critic: minimise (Q(s, a) - y)^2 with y = r + gamma (1 - d) Q_targ(s', mu_targ(s'))   (Eqs. 14-15)
+Actor:  maximise Q(s, mu(s))
+Targets: theta_targ <- rho theta_targ + (1 - rho) theta; exploration a = clip(mu(s) + sigma eps, -1, 1).
+Defaults are Table 2.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+
+import torch
+
+from softland.agents.base import Agent, Batch, adam, frozen
+from softland.agents.networks import Critics, DeterministicActor, polyak_update
+from softland.config import check
+
+
+@dataclass(frozen=True)
+class DDPGConfig:
+    hidden: tuple[int, ...] = (200, 200, 200)  # Fig. 4
+    actor_lr: float = 1e-3  # Table 2
+    critic_lr: float = 5e-4  # Table 2
+    polyak: float = 0.998  # rho, Table 2
+    exploration_noise: float = 0.02  # sigma, Table 2
+    gamma: float = 0.99  # unstated in the paper
+    batch_size: int = 256  # unstated in the paper
+
+    def __post_init__(self):
+        check(len(self.hidden) > 0 and all(h > 0 for h in self.hidden), "hidden", "need positive layer sizes")
+        check(self.actor_lr > 0, "actor_lr", "must be > 0")
+        check(self.critic_lr > 0, "critic_lr", "must be > 0")
+        check(0.0 <= self.polyak < 1.0, "polyak", "must be in [0, 1)")
+        check(self.exploration_noise >= 0, "exploration_noise", "must be >= 0")
+        check(0.0 <= self.gamma <= 1.0, "gamma", "must be in [0, 1]")
+        check(self.batch_size >= 1, "batch_size", "must be >= 1")
+
+
+class DDPG(Agent):
+    name = "ddpg"
+
+    def __init__(self, obs_dim: int, act_dim: int, cfg: DDPGConfig, seed: int = 0):
+        super().__init__(seed)
+        self.cfg = cfg
+        init = torch.Generator().manual_seed(seed + 1)
+        self.actor = DeterministicActor(obs_dim, act_dim, cfg.hidden, init)
+        self.critic = Critics(obs_dim, act_dim, cfg.hidden, n=1, generator=init)
+        self.actor_targ = copy.deepcopy(self.actor).requires_grad_(False)
+        self.critic_targ = copy.deepcopy(self.critic).requires_grad_(False)
+        self.actor_opt = adam(self.actor.parameters(), cfg.actor_lr)
+        self.critic_opt = adam(self.critic.parameters(), cfg.critic_lr)
+
+    def explore(self, obs: torch.Tensor) -> torch.Tensor:
+        a = self.actor(obs)
+        noise = self.cfg.exploration_noise * torch.randn(a.shape, generator=self.generator)
+        return (a + noise).clamp(-1.0, 1.0)
+
+    @torch.no_grad()
+    def target(self, batch: Batch) -> torch.Tensor:
+        """y of Eqs. (14)-(15)."""
+        q_targ = self.critic_targ(batch.next_obs, self.actor_targ(batch.next_obs))[0]
+        return batch.rew + self.cfg.gamma * (1.0 - batch.done) * q_targ
+
+    def update(self, batch: Batch) -> dict[str, torch.Tensor]:
+        y = self.target(batch)
+        q = self.critic(batch.obs, batch.act)[0]
+        loss_q = (q - y).pow(2).mean()
+        self.critic_opt.zero_grad(set_to_none=True)
+        loss_q.backward()
+        self.critic_opt.step()
+
+        with frozen(self.critic):
+            loss_pi = -self.critic(batch.obs, self.actor(batch.obs))[0].mean()
+        self.actor_opt.zero_grad(set_to_none=True)
+        loss_pi.backward()
+        self.actor_opt.step()
+
+        polyak_update(self.actor_targ, self.actor, self.cfg.polyak)
+        polyak_update(self.critic_targ, self.critic, self.cfg.polyak)
+        self.updates += 1
+        return {"loss_q1": loss_q.detach(), "q1": q.detach().mean(), "loss_pi": loss_pi.detach()}

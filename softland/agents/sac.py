@@ -1,0 +1,128 @@
+"""SAC (Section 2.2 (3), Eqs. 25-29).
+
+Critics: y = r + gamma (1 - d) (min_j Q_targ,j(s', a') - alpha log pi(a'|s')), a' ~ pi(.|s')  (Eq. 25)
+Actor:   minimise E[alpha log pi(a~|s) - min_j Q_j(s, a~)], a~ = tanh(mu + sigma xi)         (Eqs. 27-29)
+Temperature: fixed alpha (Table 4), or tuned towards entropy -|A| when ``autotune``.
+Targets: Polyak averaging with rho every update. Defaults are Table 4.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+
+import torch
+
+from softland.agents.base import Agent, Batch, adam, frozen
+from softland.agents.networks import Critics, GaussianActor, polyak_update
+from softland.config import check
+
+
+@dataclass(frozen=True)
+class SACConfig:
+    hidden: tuple[int, ...] = (200, 200, 200)  # Fig. 4
+    actor_lr: float = 1e-3  # Table 4
+    critic_lr: float = 1e-3  # Table 4
+    polyak: float = 0.995  # rho, Table 4
+    alpha: float = 0.05  # Table 4 (initial value when autotune)
+    autotune: bool = False  # the paper keeps alpha fixed
+    target_entropy: float | None = None  # None: -|A|
+    alpha_lr: float = 3e-4
+    log_std_min: float = -20.0
+    log_std_max: float = 2.0
+    shared_trunk: bool = False  # Fig. 4c has two separate paths
+    gamma: float = 0.99  # unstated in the paper
+    batch_size: int = 256  # unstated in the paper
+
+    def __post_init__(self):
+        check(len(self.hidden) > 0 and all(h > 0 for h in self.hidden), "hidden", "need positive layer sizes")
+        check(self.actor_lr > 0, "actor_lr", "must be > 0")
+        check(self.critic_lr > 0, "critic_lr", "must be > 0")
+        check(0.0 <= self.polyak < 1.0, "polyak", "must be in [0, 1)")
+        check(self.alpha > 0, "alpha", "must be > 0")
+        check(self.alpha_lr > 0, "alpha_lr", "must be > 0")
+        check(self.log_std_min < self.log_std_max, "log_std_min", "must be < log_std_max")
+        check(0.0 <= self.gamma <= 1.0, "gamma", "must be in [0, 1]")
+        check(self.batch_size >= 1, "batch_size", "must be >= 1")
+
+
+class SAC(Agent):
+    name = "sac"
+
+    def __init__(self, obs_dim: int, act_dim: int, cfg: SACConfig, seed: int = 0):
+        super().__init__(seed)
+        self.cfg = cfg
+        init = torch.Generator().manual_seed(seed + 1)
+        self.actor = GaussianActor(obs_dim, act_dim, cfg.hidden, cfg.log_std_min, cfg.log_std_max, cfg.shared_trunk, init)
+        self.critic = Critics(obs_dim, act_dim, cfg.hidden, n=2, generator=init)  # Q1, Q2
+        self.critic_targ = copy.deepcopy(self.critic).requires_grad_(False)
+        self.actor_opt = adam(self.actor.parameters(), cfg.actor_lr)
+        self.critic_opt = adam(self.critic.parameters(), cfg.critic_lr)
+        self.log_alpha = torch.tensor(float(cfg.alpha)).log()
+        self.target_entropy = -float(act_dim) if cfg.target_entropy is None else cfg.target_entropy
+        if cfg.autotune:
+            self.log_alpha.requires_grad_(True)
+            self.alpha_opt = adam([self.log_alpha], cfg.alpha_lr)
+
+    @property
+    def alpha(self) -> float:
+        return float(self.log_alpha.exp())
+
+    def explore(self, obs: torch.Tensor) -> torch.Tensor:
+        return self.actor.sample(obs, self.generator)[0]
+
+    @torch.no_grad()
+    def target(self, batch: Batch, next_act: torch.Tensor, next_logp: torch.Tensor) -> torch.Tensor:
+        """y of Eq. (25) for a given a' ~ pi(.|s') and log pi(a'|s')."""
+        q1_targ, q2_targ = self.critic_targ(batch.next_obs, next_act)
+        alpha = self.log_alpha.detach().exp()
+        return batch.rew + self.cfg.gamma * (1.0 - batch.done) * (torch.min(q1_targ, q2_targ) - alpha * next_logp)
+
+    def update(self, batch: Batch) -> dict[str, torch.Tensor]:
+        with torch.no_grad():
+            next_act, next_logp = self.actor.sample(batch.next_obs, self.generator)
+        y = self.target(batch, next_act, next_logp)
+        q1, q2 = self.critic(batch.obs, batch.act)
+        loss_q1, loss_q2 = (q1 - y).pow(2).mean(), (q2 - y).pow(2).mean()
+        self.critic_opt.zero_grad(set_to_none=True)
+        (loss_q1 + loss_q2).backward()
+        self.critic_opt.step()
+
+        loss_pi, logp_pi = self.actor_loss(batch.obs)
+        self.actor_opt.zero_grad(set_to_none=True)
+        loss_pi.backward()
+        self.actor_opt.step()
+
+        metrics = {
+            "loss_q1": loss_q1.detach(),
+            "loss_q2": loss_q2.detach(),
+            "q1": q1.detach().mean(),
+            "q2": q2.detach().mean(),
+            "loss_pi": loss_pi.detach(),
+            "entropy": -logp_pi.detach().mean(),
+        }
+        if self.cfg.autotune:
+            loss_alpha = -(self.log_alpha * (logp_pi.detach() + self.target_entropy)).mean()
+            self.alpha_opt.zero_grad(set_to_none=True)
+            loss_alpha.backward()
+            self.alpha_opt.step()
+            metrics["loss_alpha"] = loss_alpha.detach()
+        metrics["alpha"] = self.log_alpha.detach().exp()
+        polyak_update(self.critic_targ, self.critic, self.cfg.polyak)
+        self.updates += 1
+        return metrics
+
+    def actor_loss(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Eq. (29) as a loss; the critics are frozen so no gradient reaches them."""
+        act, logp_pi = self.actor.sample(obs, self.generator)
+        with frozen(self.critic):
+            q1_pi, q2_pi = self.critic(obs, act)
+        alpha = self.log_alpha.detach().exp()
+        return (alpha * logp_pi - torch.min(q1_pi, q2_pi)).mean(), logp_pi
+
+    def extra_state(self) -> dict:
+        return {"log_alpha": self.log_alpha.detach().clone()}
+
+    def load_extra_state(self, state: dict) -> None:
+        with torch.no_grad():
+            self.log_alpha.copy_(state["log_alpha"])

@@ -1,0 +1,99 @@
+"""TD3 (Section 2.2 (2), Eqs. 16-17): DDPG plus three tricks.
+
+Clipped double-Q:   y = r + gamma (1 - d) min_j Q_targ,j(s', a~')                     (Eq. 16)
+Policy smoothing:   a~' = clip(mu_targ(s') + clip(eps, -c, c), -1, 1), eps ~ N(0, sigma2) (Eq. 17)
+Delayed updates:    actor and all targets every ``policy_delay`` critic updates.
+Defaults are Table 3 (sigma1 = exploration, sigma2 = policy_noise, c = noise_clip).
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+
+import torch
+
+from softland.agents.base import Agent, Batch, adam, frozen
+from softland.agents.networks import Critics, DeterministicActor, polyak_update
+from softland.config import check
+
+
+@dataclass(frozen=True)
+class TD3Config:
+    hidden: tuple[int, ...] = (200, 200, 200)  # Fig. 4
+    actor_lr: float = 1e-3  # Table 3
+    critic_lr: float = 1e-3  # Table 3
+    polyak: float = 0.995  # rho, Table 3
+    exploration_noise: float = 0.02  # sigma1, Table 3
+    policy_noise: float = 0.02  # sigma2, Table 3
+    noise_clip: float = 0.02  # c, Table 3
+    policy_delay: int = 2  # the TD3 authors' value; unstated in the paper
+    gamma: float = 0.99  # unstated in the paper
+    batch_size: int = 256  # unstated in the paper
+
+    def __post_init__(self):
+        check(len(self.hidden) > 0 and all(h > 0 for h in self.hidden), "hidden", "need positive layer sizes")
+        check(self.actor_lr > 0, "actor_lr", "must be > 0")
+        check(self.critic_lr > 0, "critic_lr", "must be > 0")
+        check(0.0 <= self.polyak < 1.0, "polyak", "must be in [0, 1)")
+        check(self.exploration_noise >= 0, "exploration_noise", "must be >= 0")
+        check(self.policy_noise >= 0, "policy_noise", "must be >= 0")
+        check(self.noise_clip >= 0, "noise_clip", "must be >= 0")
+        check(self.policy_delay >= 1, "policy_delay", "must be >= 1")
+        check(0.0 <= self.gamma <= 1.0, "gamma", "must be in [0, 1]")
+        check(self.batch_size >= 1, "batch_size", "must be >= 1")
+
+
+class TD3(Agent):
+    name = "td3"
+
+    def __init__(self, obs_dim: int, act_dim: int, cfg: TD3Config, seed: int = 0):
+        super().__init__(seed)
+        self.cfg = cfg
+        init = torch.Generator().manual_seed(seed + 1)
+        self.actor = DeterministicActor(obs_dim, act_dim, cfg.hidden, init)
+        self.critic = Critics(obs_dim, act_dim, cfg.hidden, n=2, generator=init)  # Q1, Q2
+        self.actor_targ = copy.deepcopy(self.actor).requires_grad_(False)
+        self.critic_targ = copy.deepcopy(self.critic).requires_grad_(False)
+        self.actor_opt = adam(self.actor.parameters(), cfg.actor_lr)
+        self.critic_opt = adam(self.critic.parameters(), cfg.critic_lr)
+
+    def explore(self, obs: torch.Tensor) -> torch.Tensor:
+        a = self.actor(obs)
+        noise = self.cfg.exploration_noise * torch.randn(a.shape, generator=self.generator)
+        return (a + noise).clamp(-1.0, 1.0)
+
+    @torch.no_grad()
+    def target_action(self, next_obs: torch.Tensor) -> torch.Tensor:
+        """a~' of Eq. (17)."""
+        a = self.actor_targ(next_obs)
+        eps = self.cfg.policy_noise * torch.randn(a.shape, generator=self.generator)
+        c = self.cfg.noise_clip
+        return (a + eps.clamp(-c, c)).clamp(-1.0, 1.0)
+
+    @torch.no_grad()
+    def target(self, batch: Batch, next_act: torch.Tensor) -> torch.Tensor:
+        """y of Eq. (16)."""
+        q1_targ, q2_targ = self.critic_targ(batch.next_obs, next_act)
+        return batch.rew + self.cfg.gamma * (1.0 - batch.done) * torch.min(q1_targ, q2_targ)
+
+    def update(self, batch: Batch) -> dict[str, torch.Tensor]:
+        y = self.target(batch, self.target_action(batch.next_obs))
+        q1, q2 = self.critic(batch.obs, batch.act)
+        loss_q1, loss_q2 = (q1 - y).pow(2).mean(), (q2 - y).pow(2).mean()
+        self.critic_opt.zero_grad(set_to_none=True)
+        (loss_q1 + loss_q2).backward()
+        self.critic_opt.step()
+        self.updates += 1
+        metrics = {"loss_q1": loss_q1.detach(), "loss_q2": loss_q2.detach(), "q1": q1.detach().mean(), "q2": q2.detach().mean()}
+
+        if self.updates % self.cfg.policy_delay == 0:
+            with frozen(self.critic):
+                loss_pi = -self.critic(batch.obs, self.actor(batch.obs))[0].mean()
+            self.actor_opt.zero_grad(set_to_none=True)
+            loss_pi.backward()
+            self.actor_opt.step()
+            polyak_update(self.actor_targ, self.actor, self.cfg.polyak)
+            polyak_update(self.critic_targ, self.critic, self.cfg.polyak)
+            metrics["loss_pi"] = loss_pi.detach()
+        return metrics

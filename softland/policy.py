@@ -1,0 +1,67 @@
+"""Trained policies as small standalone files: the actor, its config and its scenario.
+
+    policy = load_policy("results/policies/sac_seed0.pt")   # or a run directory
+    action = policy(obs)                                    # (N, obs_dim) -> (N, act_dim) in [-1, 1]
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from softland.agents import ALGORITHMS, Agent, make_agent
+from softland.checkpoint import CheckpointError, load_file, save_atomic
+from softland.config import ConfigError, from_dict, to_dict
+from softland.scenario import ScenarioConfig
+
+POLICY_FORMAT = "softland-policy"
+
+
+def save_policy(agent: Agent, algo: str, agent_cfg, obs_dim: int, act_dim: int, scenario, gym_env, path) -> None:
+    save_atomic(
+        {
+            "format": POLICY_FORMAT,
+            "version": 1,
+            "algo": algo,
+            "agent": to_dict(agent_cfg),
+            "obs_dim": obs_dim,
+            "act_dim": act_dim,
+            "scenario": to_dict(scenario) if scenario is not None else None,
+            "gym_env": gym_env,
+            "actor": agent.actor.state_dict(),
+        },
+        path,
+    )
+
+
+class LoadedPolicy:
+    """Deterministic policy: obs (N, obs_dim) -> action (N, act_dim) in [-1, 1]."""
+
+    def __init__(self, actor: torch.nn.Module, algo: str, scenario: ScenarioConfig | None, gym_env: str | None):
+        self.actor, self.algo, self.scenario, self.gym_env = actor, algo, scenario, gym_env
+
+    @torch.no_grad()
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        return self.actor(torch.as_tensor(obs, dtype=torch.float32)).numpy()
+
+
+def load_policy(path: str | Path) -> LoadedPolicy:
+    """Load a policy file, or ``policy.pt`` inside a run directory."""
+    path = Path(path)
+    if path.is_dir():
+        path = path / "policy.pt"
+    data = load_file(path, POLICY_FORMAT)
+    algo = data["algo"]
+    if algo not in ALGORITHMS:
+        raise CheckpointError(f"{path}: unknown algorithm {algo!r}")
+    try:
+        cfg = from_dict(ALGORITHMS[algo][1], data["agent"], "agent")
+        scenario = from_dict(ScenarioConfig, data["scenario"], "scenario") if data["scenario"] is not None else None
+        agent = make_agent(algo, data["obs_dim"], data["act_dim"], cfg, seed=0)
+        agent.actor.load_state_dict(data["actor"])
+    except (ConfigError, KeyError, RuntimeError) as e:
+        raise CheckpointError(f"{path}: cannot rebuild the policy ({e})") from None
+    agent.actor.eval()
+    return LoadedPolicy(agent.actor, algo, scenario, data.get("gym_env"))

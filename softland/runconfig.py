@@ -1,0 +1,111 @@
+"""A training run's config: algorithm, agent (Tables 2-4), trainer and scenario, from one YAML.
+
+    algo: sac
+    agent: {alpha: 0.05, ...}            # the algorithm's config dataclass
+    train: {total_steps: 100000, ...}    # TrainConfig
+    env: scenarios/paper.yaml            # a scenario file (relative to this YAML) or an inline mapping
+    gym_env: null                        # or a Gymnasium id with Box spaces, e.g. Pendulum-v1
+
+``--set agent.batch_size=256`` style overrides apply to the resolved mapping, so
+``--set env.wind.enabled=false`` reaches into the scenario.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from softland.agents import ALGORITHMS
+from softland.config import ConfigError, apply_overrides, check, from_dict, read_yaml, to_dict
+from softland.scenario import ScenarioConfig
+
+EXPERIMENTS_DIR = Path(__file__).resolve().parent.parent / "experiments"
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    total_steps: int = 100_000  # env steps (all envs together)
+    num_envs: int = 1  # landers collected in one batch
+    warmup_steps: int = 5_000  # uniform random actions, no updates, before learning
+    updates_per_step: float = 1.0  # gradient updates per env step
+    buffer_size: int = 1_000_000  # D, Tables 2-4
+    eval_every: int = 10_000  # env steps between deterministic evaluations (0: never)
+    eval_episodes: int = 20
+    eval_seed: int = 1_000_003  # evaluation landers, disjoint from training seeds
+    checkpoint_every: int = 10_000  # env steps between checkpoints (0: only at the end)
+    log_every: int = 1_000  # env steps between tensorboard scalars
+    torch_threads: int = 1  # small networks run fastest on one thread per process
+    seed: int = 0
+
+    def __post_init__(self):
+        check(self.total_steps >= 1, "total_steps", "must be >= 1")
+        check(self.num_envs >= 1, "num_envs", "must be >= 1")
+        check(self.warmup_steps >= 0, "warmup_steps", "must be >= 0")
+        check(self.updates_per_step > 0, "updates_per_step", "must be > 0")
+        check(self.buffer_size >= 1, "buffer_size", "must be >= 1")
+        check(self.eval_every >= 0, "eval_every", "must be >= 0")
+        check(self.eval_episodes >= 1, "eval_episodes", "must be >= 1")
+        check(self.checkpoint_every >= 0, "checkpoint_every", "must be >= 0")
+        check(self.log_every >= 1, "log_every", "must be >= 1")
+        check(self.torch_threads >= 1, "torch_threads", "must be >= 1")
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    algo: str
+    agent: Any  # DDPGConfig | TD3Config | SACConfig
+    train: TrainConfig = field(default_factory=TrainConfig)
+    env: ScenarioConfig = field(default_factory=ScenarioConfig)
+    gym_env: str | None = None
+
+
+def resolve(data: dict, base_dir: Path) -> dict:
+    """Inline the scenario file named by ``env`` (relative to ``base_dir``)."""
+    data = dict(data)
+    env = data.get("env")
+    if isinstance(env, str):
+        path = Path(env) if Path(env).is_absolute() else base_dir / env
+        data["env"] = read_yaml(path)
+    return data
+
+
+def from_mapping(data: dict) -> RunConfig:
+    """Typed RunConfig from a resolved mapping; errors name the dotted key."""
+    if not isinstance(data, dict):
+        raise ConfigError("", "run config must be a mapping")
+    unknown = [k for k in data if k not in ("algo", "agent", "train", "env", "gym_env")]
+    if unknown:
+        raise ConfigError(unknown[0], "unknown key (known keys: algo, agent, train, env, gym_env)")
+    algo = data.get("algo")
+    if algo not in ALGORITHMS:
+        raise ConfigError("algo", f"must be one of {sorted(ALGORITHMS)}, got {algo!r}")
+    gym_env = data.get("gym_env")
+    if gym_env is not None and not isinstance(gym_env, str):
+        raise ConfigError("gym_env", f"expected a Gymnasium id string, got {gym_env!r}")
+    return RunConfig(
+        algo=algo,
+        agent=from_dict(ALGORITHMS[algo][1], data.get("agent"), "agent"),
+        train=from_dict(TrainConfig, data.get("train"), "train"),
+        env=from_dict(ScenarioConfig, data.get("env"), "env"),
+        gym_env=gym_env,
+    )
+
+
+def load_run_config(path: str | Path | None = None, overrides: list[str] = (), algo: str | None = None) -> RunConfig:
+    """Load ``path`` (default ``experiments/{algo}.yaml``), apply ``key=value`` overrides."""
+    if path is None:
+        if algo is None:
+            raise ConfigError("algo", "give a config file or an algorithm")
+        path = EXPERIMENTS_DIR / f"{algo}.yaml"
+    path = Path(path)
+    data = resolve(read_yaml(path), path.parent)
+    if algo is not None:
+        if data.get("algo", algo) != algo:
+            raise ConfigError("algo", f"--algo {algo} disagrees with {path}'s algo: {data['algo']}")
+        data["algo"] = algo
+    return from_mapping(apply_overrides(data, list(overrides)))
+
+
+def run_config_to_dict(cfg: RunConfig) -> dict:
+    return to_dict(cfg)

@@ -1,0 +1,80 @@
+"""Train DDPG, TD3 or SAC.
+
+    python -m softland.train --algo sac                       # experiments/sac.yaml on the paper scenario
+    python -m softland.train --algo td3 --steps 50000 --seed 1 --set agent.batch_size=128
+    python -m softland.train --resume runs/sac-seed0          # continue exactly where it stopped
+    python -m softland.train --algo sac --env Pendulum-v1     # any Gymnasium env with Box spaces
+
+Torch uses one thread per process by default (fastest for these small networks on
+a 2-core machine); ``--set train.torch_threads=2`` changes it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from softland.agents import ALGORITHMS
+from softland.checkpoint import CheckpointError
+from softland.config import ConfigError, read_yaml
+from softland.runconfig import from_mapping, load_run_config
+
+
+def parse_args(argv):
+    ap = argparse.ArgumentParser(prog="python -m softland.train", description="Train DDPG, TD3 or SAC on the soft-landing task.")
+    ap.add_argument("--algo", choices=sorted(ALGORITHMS))
+    ap.add_argument("--config", type=Path, help="run config YAML (default experiments/{algo}.yaml)")
+    ap.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help="override a config key (repeatable)")
+    ap.add_argument("--steps", type=int, help="total env steps (train.total_steps)")
+    ap.add_argument("--seed", type=int, help="train.seed")
+    ap.add_argument("--num-envs", type=int, help="landers collected together (train.num_envs)")
+    ap.add_argument("--env", help="a Gymnasium id to train on instead of the lander, e.g. Pendulum-v1")
+    ap.add_argument("--run-dir", type=Path, help="where to write (default runs/{algo}-seed{seed})")
+    ap.add_argument("--resume", type=Path, metavar="RUN_DIR", help="continue the run in RUN_DIR from its checkpoint")
+    ap.add_argument("--no-progress", action="store_true", help="no tqdm bar")
+    args = ap.parse_args(argv)
+    if not args.resume and not args.algo and not args.config:
+        ap.error("give --algo, --config or --resume")
+    return args
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    overrides = list(args.overrides)
+    for flag, key in ((args.steps, "train.total_steps"), (args.seed, "train.seed"), (args.num_envs, "train.num_envs")):
+        if flag is not None:
+            overrides.append(f"{key}={flag}")
+    if args.env:
+        overrides.append(f"gym_env={args.env}")
+    try:
+        if args.resume:
+            run_dir = args.resume
+            base = read_yaml(run_dir / "config.yaml")
+            from softland.config import apply_overrides
+
+            cfg = from_mapping(apply_overrides(base, overrides))
+        else:
+            cfg = load_run_config(args.config, overrides, args.algo)
+            run_dir = args.run_dir or Path("runs") / f"{cfg.algo}-seed{cfg.train.seed}"
+            if (run_dir / "checkpoint.pt").exists():
+                print(f"error: {run_dir} already holds a run; use --resume {run_dir} or another --run-dir", file=sys.stderr)
+                return 2
+        from softland.trainer import Trainer
+
+        trainer = Trainer(cfg, run_dir, resume=bool(args.resume), progress=not args.no_progress)
+    except (ConfigError, CheckpointError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    print(f"softland: training {cfg.algo} ({cfg.gym_env or 'lander'}) for {cfg.train.total_steps} steps into {run_dir}")
+    print(f"  watch it: tensorboard --logdir {run_dir / 'tb'}")
+    summary = trainer.run()
+    if not summary["finished"]:
+        print(f"stopped at step {summary['step']}; checkpoint saved. Continue with: python -m softland.train --resume {run_dir}")
+        return 130
+    print(f"done: {summary['episodes']} episodes; policy at {run_dir / 'policy.pt'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,337 @@
+"""The one training loop for every agent: collect, store, update, log, evaluate, checkpoint.
+
+A run directory holds ``config.yaml`` (resolved), ``tb/`` (tensorboard events),
+``episodes.csv`` and ``evals.csv`` (the curves behind Fig. 5), ``checkpoint.pt``
+(everything for an exact resume) and ``policy.pt`` (the final policy).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import signal
+import threading
+import time
+from collections import deque
+from pathlib import Path
+
+import numpy as np
+import torch
+import yaml
+
+from softland.agents import make_agent
+from softland.buffers import ReplayBuffer
+from softland.checkpoint import CheckpointError, load_file, save_atomic
+from softland.config import to_dict
+from softland.env.reward import REWARD_TERMS
+from softland.env.vector import OBS_DIM, Outcome, VectorLanderEnv
+from softland.runconfig import RunConfig, from_mapping
+
+CHECKPOINT_FORMAT = "softland-checkpoint"
+EPISODE_FIELDS = ["step", "episode", "return", "length", "outcome"] + [f"reward_{k}" for k in REWARD_TERMS]
+
+
+class GymnasiumVectorEnv:
+    """Any Gymnasium env with Box spaces behind the trainer's interface (actions in [-1, 1])."""
+
+    def __init__(self, env_id: str, num_envs: int):
+        import gymnasium as gym
+        from gymnasium.vector import AutoresetMode
+
+        self.env = gym.make_vec(
+            env_id, num_envs=num_envs, vectorization_mode="sync", vector_kwargs={"autoreset_mode": AutoresetMode.SAME_STEP}
+        )
+        obs_space, act_space = self.env.single_observation_space, self.env.single_action_space
+        if not isinstance(obs_space, gym.spaces.Box) or not isinstance(act_space, gym.spaces.Box):
+            raise ValueError(f"{env_id}: softland's agents need Box observation and action spaces")
+        self.num_envs = num_envs
+        self.obs_dim = int(np.prod(obs_space.shape))
+        self.act_dim = int(np.prod(act_space.shape))
+        self.low, self.high = act_space.low.astype(np.float64), act_space.high.astype(np.float64)
+
+    def reset(self, seed: int | None = None):
+        obs, _ = self.env.reset(seed=seed)
+        return obs.reshape(self.num_envs, -1).astype(np.float32), {}
+
+    def step(self, action: np.ndarray):
+        scaled = self.low + 0.5 * (np.clip(action, -1, 1) + 1.0) * (self.high - self.low)
+        obs, reward, terminated, truncated, infos = self.env.step(scaled.reshape((self.num_envs, *self.env.single_action_space.shape)))
+        obs = obs.reshape(self.num_envs, -1).astype(np.float32)
+        info = {}
+        done = terminated | truncated
+        if done.any():
+            final = obs.copy()
+            for i in np.flatnonzero(done):
+                final[i] = np.asarray(infos["final_obs"][i], dtype=np.float32).reshape(-1)
+            info["final_obs"] = final
+        return obs, np.asarray(reward, dtype=np.float64), terminated, truncated, info
+
+
+def make_train_env(cfg: RunConfig):
+    if cfg.gym_env is not None:
+        return GymnasiumVectorEnv(cfg.gym_env, cfg.train.num_envs)
+    env = VectorLanderEnv(cfg.train.num_envs, cfg.env)
+    env.obs_dim, env.act_dim = OBS_DIM, 6
+    return env
+
+
+def evaluate_policy(cfg: RunConfig, policy, episodes: int, seed: int) -> dict:
+    """Deterministic evaluation on fixed seeds: the lander's Monte Carlo report, or mean return for a Gymnasium env."""
+    if cfg.gym_env is None:
+        from softland.evaluate import report, run_episodes
+
+        return report(run_episodes(cfg.env, lambda env: policy, episodes, seed))
+    env = GymnasiumVectorEnv(cfg.gym_env, 1)
+    returns = []
+    for i in range(episodes):
+        obs, _ = env.reset(seed=seed + i)
+        total, done = 0.0, False
+        while not done:
+            obs, r, te, tr, _ = env.step(policy(obs))
+            total += float(r[0])
+            done = bool(te[0] or tr[0])
+        returns.append(total)
+    return {"episodes": episodes, "episode_return": {"mean": float(np.mean(returns)), "median": float(np.median(returns))}}
+
+
+class Trainer:
+    """Train ``cfg`` into ``run_dir``; ``resume=True`` continues from its checkpoint exactly."""
+
+    def __init__(self, cfg: RunConfig, run_dir: str | Path, resume: bool = False, progress: bool = True):
+        self.cfg, self.run_dir, self.progress = cfg, Path(run_dir), progress
+        tc = cfg.train
+        torch.set_num_threads(tc.torch_threads)
+        self.env = make_train_env(cfg)
+        self.agent = make_agent(cfg.algo, self.env.obs_dim, self.env.act_dim, cfg.agent, seed=tc.seed)
+        self.buffer = ReplayBuffer(self.env.obs_dim, self.env.act_dim, min(tc.buffer_size, tc.total_steps), seed=tc.seed + 2)
+        self.rng = np.random.default_rng(tc.seed + 3)  # warm-up actions
+        self.step = 0
+        self.episodes = 0
+        self.update_credit = 0.0
+        self.recent: deque = deque(maxlen=100)  # (return, landed) of the latest episodes
+        n = tc.num_envs
+        self.ep_return, self.ep_length = np.zeros(n), np.zeros(n, dtype=np.int64)
+        self.ep_terms = {k: np.zeros(n) for k in REWARD_TERMS}
+        self.pending_rows: list[list] = []
+        self.metrics: dict[str, torch.Tensor] = {}
+        self.stop_requested = False
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        if resume:
+            self._load_checkpoint()
+        else:
+            self.obs, _ = self.env.reset(seed=tc.seed)
+            (self.run_dir / "config.yaml").write_text(yaml.safe_dump(to_dict(cfg), sort_keys=False))
+            for name, header in (("episodes.csv", EPISODE_FIELDS), ("evals.csv", ["step", "success_rate", "return_mean", "landing_error_median"])):
+                with open(self.run_dir / name, "w", newline="") as f:
+                    csv.writer(f).writerow(header)
+
+    # ---------------------------------------------------------------- checkpoints
+    @property
+    def checkpoint_path(self) -> Path:
+        return self.run_dir / "checkpoint.pt"
+
+    def save_checkpoint(self) -> None:
+        with open(self.run_dir / "episodes.csv", "a", newline="") as f:
+            csv.writer(f).writerows(self.pending_rows)
+        self.pending_rows = []
+        env_state = self.env.state_dict() if hasattr(self.env, "state_dict") else None
+        save_atomic(
+            {
+                "format": CHECKPOINT_FORMAT,
+                "config": to_dict(self.cfg),
+                "agent": self.agent.state_dict(),
+                "buffer": self.buffer.state_dict(),
+                "env": env_state,
+                "trainer": {
+                    "step": self.step,
+                    "episodes": self.episodes,
+                    "update_credit": self.update_credit,
+                    "rng": self.rng.bit_generator.state,
+                    "obs": self.obs,
+                    "recent": list(self.recent),
+                    "ep_return": self.ep_return,
+                    "ep_length": self.ep_length,
+                    "ep_terms": self.ep_terms,
+                },
+            },
+            self.checkpoint_path,
+        )
+
+    def _load_checkpoint(self) -> None:
+        ck = load_file(self.checkpoint_path, CHECKPOINT_FORMAT)
+        saved = from_mapping(ck["config"])
+        if saved.algo != self.cfg.algo or saved.agent != self.cfg.agent or saved.env != self.cfg.env:
+            raise CheckpointError(f"{self.checkpoint_path} was written for a different algorithm, agent or scenario config")
+        self.agent.load_state_dict(ck["agent"])
+        self.buffer.load_state_dict(ck["buffer"])
+        t = ck["trainer"]
+        self.step, self.episodes, self.update_credit = t["step"], t["episodes"], t["update_credit"]
+        self.rng.bit_generator.state = t["rng"]
+        self.recent.extend(t["recent"])
+        self.ep_return, self.ep_length, self.ep_terms = t["ep_return"], t["ep_length"], t["ep_terms"]
+        if ck["env"] is not None:
+            self.env.load_state_dict(ck["env"])
+            self.obs = t["obs"]
+        else:  # a Gymnasium env cannot be restored: episodes in flight restart
+            self.obs, _ = self.env.reset(seed=self.cfg.train.seed + self.step)
+            self.ep_return[:] = 0
+            self.ep_length[:] = 0
+        _truncate_csv(self.run_dir / "episodes.csv", self.step)
+        _truncate_csv(self.run_dir / "evals.csv", self.step)
+
+    # ---------------------------------------------------------------- the loop
+    def run(self) -> dict:
+        tc = self.cfg.train
+        from torch.utils.tensorboard import SummaryWriter
+        from tqdm import tqdm
+
+        writer = SummaryWriter(str(self.run_dir / "tb"), purge_step=self.step if self.step else None)
+        bar = tqdm(total=tc.total_steps, initial=self.step, unit="step", disable=not self.progress, dynamic_ncols=True)
+        old_handler = None
+        if threading.current_thread() is threading.main_thread():
+            old_handler = signal.signal(signal.SIGINT, self._request_stop)
+        t_last, step_last = time.perf_counter(), self.step
+        try:
+            while self.step < tc.total_steps and not self.stop_requested:
+                prev = self.step
+                self._collect(writer)
+                self._learn()
+                if _crossed(prev, self.step, tc.log_every):
+                    now = time.perf_counter()
+                    sps = (self.step - step_last) / max(now - t_last, 1e-9)
+                    t_last, step_last = now, self.step
+                    self._log(writer, sps)
+                    bar.set_postfix(self._postfix(), refresh=False)
+                if tc.eval_every and _crossed(prev, self.step, tc.eval_every):
+                    self._evaluate(writer)
+                if tc.checkpoint_every and _crossed(prev, self.step, tc.checkpoint_every):
+                    self.save_checkpoint()
+                bar.update(self.step - prev)
+            self.save_checkpoint()
+            finished = self.step >= tc.total_steps
+            summary = {"step": self.step, "episodes": self.episodes, "finished": finished, **self._postfix_values()}
+            if finished:
+                from softland.policy import save_policy
+
+                save_policy(
+                    self.agent, self.cfg.algo, self.cfg.agent, self.env.obs_dim, self.env.act_dim,
+                    self.cfg.env if self.cfg.gym_env is None else None, self.cfg.gym_env, self.run_dir / "policy.pt",
+                )
+                (self.run_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+            return summary
+        finally:
+            bar.close()
+            writer.close()
+            if old_handler is not None:
+                signal.signal(signal.SIGINT, old_handler)
+
+    def _request_stop(self, signum, frame) -> None:
+        self.stop_requested = True
+
+    def _collect(self, writer) -> None:
+        tc = self.cfg.train
+        if self.step < tc.warmup_steps:
+            action = self.rng.uniform(-1.0, 1.0, size=(tc.num_envs, self.env.act_dim)).astype(np.float32)
+        else:
+            action = self.agent.act(self.obs)
+        next_obs, reward, terminated, truncated, info = self.env.step(action)
+        done = terminated | truncated
+        real_next = next_obs
+        if done.any():
+            real_next = next_obs.copy()
+            real_next[done] = info["final_obs"][done]
+        self.buffer.add(self.obs, action, reward, real_next, terminated)
+        self.ep_return += reward
+        self.ep_length += 1
+        terms = info.get("reward_terms")
+        if terms is not None:
+            for k in REWARD_TERMS:
+                self.ep_terms[k] += terms[k]
+        self.obs = next_obs
+        self.step += tc.num_envs
+        for i in np.flatnonzero(done):
+            outcome = int(info["outcome"][i]) if "outcome" in info else -1
+            landed = outcome == Outcome.LANDED
+            self.episodes += 1
+            self.recent.append((float(self.ep_return[i]), landed, outcome))
+            self.pending_rows.append(
+                [self.step, self.episodes, float(self.ep_return[i]), int(self.ep_length[i]), outcome]
+                + [float(self.ep_terms[k][i]) for k in REWARD_TERMS]
+            )
+            writer.add_scalar("train/episode_return", self.ep_return[i], self.step)
+            writer.add_scalar("train/episode_length", self.ep_length[i], self.step)
+            if terms is not None:
+                for k in REWARD_TERMS:
+                    writer.add_scalar(f"reward/{k}", self.ep_terms[k][i], self.step)
+            self.ep_return[i], self.ep_length[i] = 0.0, 0
+            for k in REWARD_TERMS:
+                self.ep_terms[k][i] = 0.0
+
+    def _learn(self) -> None:
+        tc = self.cfg.train
+        if self.step < tc.warmup_steps:
+            return
+        self.update_credit += tc.num_envs * tc.updates_per_step
+        batch_size = self.cfg.agent.batch_size
+        while self.update_credit >= 1.0:
+            self.metrics = self.agent.update(self.buffer.sample(batch_size))
+            self.update_credit -= 1.0
+
+    def _postfix_values(self) -> dict:
+        if not self.recent:
+            return {"recent_return": None, "recent_success": None}
+        rets = [r for r, _, _ in self.recent]
+        lander = self.cfg.gym_env is None
+        return {
+            "recent_return": float(np.mean(rets)),
+            "recent_success": float(np.mean([s for _, s, _ in self.recent])) if lander else None,
+        }
+
+    def _postfix(self) -> dict:
+        v = self._postfix_values()
+        out = {"ep": self.episodes}
+        if v["recent_return"] is not None:
+            out["ret"] = f"{v['recent_return']:.1f}"
+        if v["recent_success"] is not None:
+            out["success"] = f"{v['recent_success']:.0%}"
+        return out
+
+    def _log(self, writer, steps_per_s: float) -> None:
+        writer.add_scalar("perf/steps_per_s", steps_per_s, self.step)
+        v = self._postfix_values()
+        if v["recent_success"] is not None:
+            writer.add_scalar("train/success_rate", v["recent_success"], self.step)
+        for k, t in self.metrics.items():
+            group = "loss" if k.startswith("loss") else ("q" if k.startswith("q") else "agent")
+            writer.add_scalar(f"{group}/{k}", float(t), self.step)
+
+    def _evaluate(self, writer) -> dict:
+        tc = self.cfg.train
+        rep = evaluate_policy(self.cfg, lambda o: self.agent.act(o, deterministic=True), tc.eval_episodes, tc.eval_seed)
+        ret = rep["episode_return"]["mean"]
+        writer.add_scalar("eval/return", ret, self.step)
+        success = rep.get("success_rate")
+        err = rep.get("landing_error_m", {}).get("median")
+        if success is not None:
+            writer.add_scalar("eval/success_rate", success, self.step)
+        if err is not None:
+            writer.add_scalar("eval/landing_error_median", err, self.step)
+        with open(self.run_dir / "evals.csv", "a", newline="") as f:
+            csv.writer(f).writerow([self.step, success, ret, err])
+        return rep
+
+
+def _crossed(prev: int, now: int, every: int) -> bool:
+    return now // every > prev // every
+
+
+def _truncate_csv(path: Path, step: int) -> None:
+    """Drop rows logged after ``step`` (written after the checkpoint being resumed)."""
+    if not path.exists():
+        return
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    keep = rows[:1] + [r for r in rows[1:] if r and int(r[0]) <= step]
+    with open(path, "w", newline="") as f:
+        csv.writer(f).writerows(keep)
+
