@@ -97,13 +97,15 @@ def evaluate_policy(cfg: RunConfig, policy, episodes: int, seed: int) -> dict:
 class Trainer:
     """Train ``cfg`` into ``run_dir``; ``resume=True`` continues from its checkpoint exactly."""
 
-    def __init__(self, cfg: RunConfig, run_dir: str | Path, resume: bool = False, progress: bool = True):
+    def __init__(self, cfg: RunConfig, run_dir: str | Path, resume: bool = False, progress: bool = True, env=None):
+        """``env`` replaces the configured environment with any object of the same batched
+        interface (num_envs, obs_dim, act_dim, reset, step; state_dict for exact resumes)."""
         self.cfg, self.run_dir, self.progress = cfg, Path(run_dir), progress
         tc = cfg.train
         torch.set_num_threads(tc.torch_threads)
-        self.env = make_train_env(cfg)
+        self.env = env if env is not None else make_train_env(cfg)
         self.agent = make_agent(cfg.algo, self.env.obs_dim, self.env.act_dim, cfg.agent, seed=tc.seed)
-        self.buffer = ReplayBuffer(self.env.obs_dim, self.env.act_dim, min(tc.buffer_size, tc.total_steps), seed=tc.seed + 2)
+        self.buffer = ReplayBuffer(self.env.obs_dim, self.env.act_dim, tc.buffer_size, seed=tc.seed + 2)
         self.rng = np.random.default_rng(tc.seed + 3)  # warm-up actions
         self.step = 0
         self.episodes = 0

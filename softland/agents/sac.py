@@ -66,7 +66,7 @@ class SAC(Agent):
 
     @property
     def alpha(self) -> float:
-        return float(self.log_alpha.exp())
+        return float(self.log_alpha.detach().exp())
 
     def explore(self, obs: torch.Tensor) -> torch.Tensor:
         return self.actor.sample(obs, self.generator)[0]

@@ -1,0 +1,138 @@
+"""Trainer: exact resume, checkpoints, policy files, CLI errors."""
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from softland import train
+from softland.checkpoint import CheckpointError
+from softland.config import ConfigError
+from softland.policy import load_policy
+from softland.runconfig import from_mapping, load_run_config
+from softland.trainer import Trainer
+
+
+def _cfg(algo="sac", steps=2000, **train_kw):
+    return from_mapping(
+        {
+            "algo": algo,
+            "agent": {"hidden": [32, 32], "batch_size": 32},
+            "train": {"total_steps": steps, "warmup_steps": 300, "eval_every": 0, "checkpoint_every": 0, **train_kw},
+            "env": {"wind": {"enabled": True}},
+        }
+    )
+
+
+def _params(trainer):
+    return [p.detach().clone() for m in trainer.agent.modules().values() for p in m.parameters()]
+
+
+@pytest.mark.parametrize("algo", ["sac", "td3"])
+def test_resume_is_bitwise_exact(tmp_path, algo):
+    straight = Trainer(_cfg(algo, 2000), tmp_path / "straight", progress=False)
+    straight.run()
+    first = Trainer(_cfg(algo, 1000), tmp_path / "split", progress=False)
+    first.run()
+    second = Trainer(_cfg(algo, 2000), tmp_path / "split", resume=True, progress=False)
+    assert second.step == 1000
+    second.run()
+    for a, b in zip(_params(straight), _params(second)):
+        assert torch.equal(a, b)
+    assert straight.episodes == second.episodes
+    np.testing.assert_array_equal(straight.buffer.obs[:2000], second.buffer.obs[:2000])
+    lines = (tmp_path / "split" / "episodes.csv").read_text().splitlines()
+    assert lines == (tmp_path / "straight" / "episodes.csv").read_text().splitlines()
+
+
+def test_run_dir_contents_and_policy_file(tmp_path):
+    cfg = dataclasses.replace(_cfg("ddpg", 600), train=dataclasses.replace(_cfg().train, total_steps=600, eval_every=300, eval_episodes=3))
+    Trainer(cfg, tmp_path, progress=False).run()
+    for name in ("config.yaml", "checkpoint.pt", "policy.pt", "episodes.csv", "evals.csv", "summary.json"):
+        assert (tmp_path / name).exists(), name
+    assert list((tmp_path / "tb").iterdir())
+    assert len((tmp_path / "evals.csv").read_text().splitlines()) == 3  # header + 2 evaluations
+    policy = load_policy(tmp_path)
+    a = policy(np.zeros((4, 16), dtype=np.float32))
+    assert a.shape == (4, 6) and np.abs(a).max() <= 1.0
+    assert policy.scenario == cfg.env
+    assert json.loads((tmp_path / "summary.json").read_text())["finished"] is True
+
+
+def test_truncated_checkpoint_and_policy_give_clear_errors(tmp_path):
+    Trainer(_cfg("sac", 400), tmp_path, progress=False).run()
+    for name, kind in (("checkpoint.pt", "softland-checkpoint"), ("policy.pt", "softland-policy")):
+        path = tmp_path / name
+        data = path.read_bytes()
+        path.write_bytes(data[: len(data) // 2])
+    with pytest.raises(CheckpointError, match="truncated or corrupt"):
+        load_policy(tmp_path / "policy.pt")
+    with pytest.raises(CheckpointError, match="truncated or corrupt"):
+        Trainer(_cfg("sac", 800), tmp_path, resume=True, progress=False)
+    with pytest.raises(CheckpointError, match="does not exist"):
+        load_policy(tmp_path / "nothing.pt")
+    (tmp_path / "foreign.pt").write_bytes(b"hello")
+    with pytest.raises(CheckpointError):
+        load_policy(tmp_path / "foreign.pt")
+
+
+def test_resume_refuses_a_different_agent(tmp_path):
+    Trainer(_cfg("sac", 400), tmp_path, progress=False).run()
+    other = from_mapping({"algo": "sac", "agent": {"hidden": [32, 32], "batch_size": 64}, "train": {"total_steps": 800}})
+    with pytest.raises(CheckpointError, match="different"):
+        Trainer(other, tmp_path, resume=True, progress=False)
+
+
+def test_default_configs_load_with_the_paper_tables():
+    ddpg, td3, sac = (load_run_config(algo=a) for a in ("ddpg", "td3", "sac"))
+    assert (ddpg.agent.exploration_noise, ddpg.agent.polyak, ddpg.agent.actor_lr, ddpg.agent.critic_lr) == (0.02, 0.998, 1e-3, 5e-4)
+    assert (td3.agent.exploration_noise, td3.agent.policy_noise, td3.agent.noise_clip, td3.agent.polyak) == (0.02, 0.02, 0.02, 0.995)
+    assert (td3.agent.actor_lr, td3.agent.critic_lr) == (1e-3, 1e-3)
+    assert (sac.agent.alpha, sac.agent.polyak, sac.agent.autotune, sac.agent.actor_lr, sac.agent.critic_lr) == (0.05, 0.995, False, 1e-3, 1e-3)
+    assert ddpg.train.buffer_size == td3.train.buffer_size == sac.train.buffer_size == 1_000_000
+    assert sac.agent.hidden == (200, 200, 200)
+    assert sac.env.lander.wet_mass == 1700.0
+
+
+def test_overrides_reach_every_section():
+    cfg = load_run_config(algo="sac", overrides=["agent.batch_size=128", "env.wind.enabled=false", "train.seed=4"])
+    assert cfg.agent.batch_size == 128 and cfg.env.wind.enabled is False and cfg.train.seed == 4
+    with pytest.raises(ConfigError, match="agent.batch_sise"):
+        load_run_config(algo="sac", overrides=["agent.batch_sise=3"])
+    with pytest.raises(ConfigError, match="train.total_steps"):
+        load_run_config(algo="sac", overrides=["train.total_steps=many"])
+    with pytest.raises(ConfigError, match="policy_noise"):
+        load_run_config(algo="sac", overrides=["agent.policy_noise=0.1"])  # a TD3 key is unknown to SAC
+
+
+def test_cli_rejects_bad_input_without_training(tmp_path, capsys):
+    assert train.main(["--algo", "sac", "--set", "agent.nope=1", "--run-dir", str(tmp_path / "r")]) == 2
+    assert "agent.nope" in capsys.readouterr().err
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("algo: sac\nagent: [1, 2\n")
+    assert train.main(["--config", str(bad), "--run-dir", str(tmp_path / "r")]) == 2
+    assert "malformed YAML" in capsys.readouterr().err
+    assert not (tmp_path / "r" / "checkpoint.pt").exists()
+
+
+def test_cli_trains_and_refuses_to_overwrite(tmp_path, capsys):
+    args = ["--algo", "td3", "--steps", "300", "--set", "agent.hidden=[16]", "--set", "train.warmup_steps=100",
+            "--set", "train.eval_every=0", "--run-dir", str(tmp_path), "--no-progress"]
+    assert train.main(args) == 0
+    out = capsys.readouterr().out
+    assert "tensorboard --logdir" in out and str(tmp_path) in out
+    assert train.main(args) == 2
+    assert "--resume" in capsys.readouterr().err
+
+
+def test_gymnasium_env_trains(tmp_path):
+    pytest.importorskip("gymnasium")
+    cfg = from_mapping(
+        {"algo": "sac", "agent": {"hidden": [16], "batch_size": 16}, "gym_env": "Pendulum-v1",
+         "train": {"total_steps": 300, "warmup_steps": 100, "eval_every": 300, "eval_episodes": 1, "checkpoint_every": 0}}
+    )
+    summary = Trainer(cfg, tmp_path, progress=False).run()
+    assert summary["finished"] and summary["episodes"] == 1  # Pendulum episodes are 200 steps
+    assert load_policy(tmp_path).gym_env == "Pendulum-v1"
