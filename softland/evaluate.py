@@ -39,6 +39,7 @@ def run_episodes(
     keys = ("episode_return", "episode_length", "landing_error", "touchdown_speed", "fuel_used", "flight_time")
     out = {k: np.full(n, np.nan) for k in keys}
     out["outcome"] = np.zeros(n, dtype=np.int8)
+    out["final_position"] = np.full((n, 3), np.nan)
     finished = np.zeros(n, dtype=bool)
     traj_pos, traj_dv = [env.state[:, 0:3].copy()], [obs[:, 0:3].copy()]
     while not finished.all():
@@ -57,6 +58,7 @@ def run_episodes(
             for k in keys:
                 out[k][done] = info[k][done]
             out["outcome"][done] = info["outcome"][done]
+            out["final_position"][done] = info["final_position"][done]
             finished |= done
     if record:
         out["trajectory_position"] = np.stack(traj_pos, axis=1)  # (n, T, 3), NaN after the end

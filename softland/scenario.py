@@ -108,10 +108,10 @@ class RewardConfig:
     """Signed coefficients of Eq. (36): r = r_fuel + r_vel + r_crash + r_constant + r_goal."""
 
     goal: float = 200.0  # lambda, Eq. (30)
-    velocity: float = -0.5  # beta, per m/s of |v - v_ref|, Eq. (32)
+    velocity: float = -0.2  # beta, per m/s of |v - v_ref|, Eq. (32)
     crash: float = -100.0  # eta, Eq. (33); also charged for a hard landing or running out of fuel
     fuel: float = -0.1  # alpha, per kg/s of mass flow, Eq. (34)
-    constant: float = 1.0  # kappa, Eq. (35)
+    constant: float = 1.5  # kappa, Eq. (35)
 
     def __post_init__(self):
         check(self.goal >= 0, "goal", "lambda is a bonus: must be >= 0")

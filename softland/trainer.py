@@ -115,6 +115,7 @@ class Trainer:
         self.ep_return, self.ep_length = np.zeros(n), np.zeros(n, dtype=np.int64)
         self.ep_terms = {k: np.zeros(n) for k in REWARD_TERMS}
         self.pending_rows: list[list] = []
+        self.wall_s = 0.0  # training wall-clock, summed over resumed attempts
         self.metrics: dict[str, torch.Tensor] = {}
         self.stop_requested = False
         self.run_dir.mkdir(parents=True, exist_ok=True)
@@ -148,6 +149,7 @@ class Trainer:
                     "step": self.step,
                     "episodes": self.episodes,
                     "update_credit": self.update_credit,
+                    "wall_s": self.wall_s,
                     "rng": self.rng.bit_generator.state,
                     "obs": self.obs,
                     "recent": list(self.recent),
@@ -168,6 +170,7 @@ class Trainer:
         self.buffer.load_state_dict(ck["buffer"])
         t = ck["trainer"]
         self.step, self.episodes, self.update_credit = t["step"], t["episodes"], t["update_credit"]
+        self.wall_s = t["wall_s"]
         self.rng.bit_generator.state = t["rng"]
         self.recent.extend(t["recent"])
         self.ep_return, self.ep_length, self.ep_terms = t["ep_return"], t["ep_length"], t["ep_terms"]
@@ -193,6 +196,7 @@ class Trainer:
         if threading.current_thread() is threading.main_thread():
             old_handler = signal.signal(signal.SIGINT, self._request_stop)
         t_last, step_last = time.perf_counter(), self.step
+        t_start, wall_start = t_last, self.wall_s
         try:
             while self.step < tc.total_steps and not self.stop_requested:
                 prev = self.step
@@ -204,14 +208,18 @@ class Trainer:
                     t_last, step_last = now, self.step
                     self._log(writer, sps)
                     bar.set_postfix(self._postfix(), refresh=False)
+                    self._write_progress(sps)
                 if tc.eval_every and _crossed(prev, self.step, tc.eval_every):
                     self._evaluate(writer)
                 if tc.checkpoint_every and _crossed(prev, self.step, tc.checkpoint_every):
+                    self.wall_s = wall_start + time.perf_counter() - t_start
                     self.save_checkpoint()
                 bar.update(self.step - prev)
+            self.wall_s = wall_start + time.perf_counter() - t_start
             self.save_checkpoint()
             finished = self.step >= tc.total_steps
-            summary = {"step": self.step, "episodes": self.episodes, "finished": finished, **self._postfix_values()}
+            summary = {"step": self.step, "episodes": self.episodes, "finished": finished, "wall_s": self.wall_s,
+                       **self._postfix_values()}
             if finished:
                 from softland.policy import save_policy
 
@@ -226,6 +234,14 @@ class Trainer:
             writer.close()
             if old_handler is not None:
                 signal.signal(signal.SIGINT, old_handler)
+
+    def _write_progress(self, steps_per_s: float) -> None:
+        """``progress.json``: where this run is, for whoever watches it from outside."""
+        info = {"step": self.step, "total_steps": self.cfg.train.total_steps, "episodes": self.episodes,
+                "steps_per_s": steps_per_s, **self._postfix_values()}
+        tmp = self.run_dir / "progress.json.tmp"
+        tmp.write_text(json.dumps(info))
+        tmp.replace(self.run_dir / "progress.json")
 
     def _request_stop(self, signum, frame) -> None:
         self.stop_requested = True

@@ -63,7 +63,7 @@ def test_run_dir_contents_and_policy_file(tmp_path):
 
 def test_truncated_checkpoint_and_policy_give_clear_errors(tmp_path):
     Trainer(_cfg("sac", 400), tmp_path, progress=False).run()
-    for name, kind in (("checkpoint.pt", "softland-checkpoint"), ("policy.pt", "softland-policy")):
+    for name in ("checkpoint.pt", "policy.pt"):
         path = tmp_path / name
         data = path.read_bytes()
         path.write_bytes(data[: len(data) // 2])

@@ -33,10 +33,10 @@ reference:                  # Eq. (31)
   velocity: [0.0, 0.0, 0.0] # used only by mode: constant
 reward:                     # Eqs. (30)-(36), signed; unstated in the paper
   goal: 200.0               # lambda
-  velocity: -0.5            # beta, per m/s of |v - v_ref|
+  velocity: -0.2            # beta, per m/s of |v - v_ref|
   crash: -100.0             # eta
   fuel: -0.1                # alpha, per kg/s of mass flow
-  constant: 1.0             # kappa
+  constant: 1.5             # kappa: keeps a surviving step worth more than a crash
 limits:                     # Eqs. (30) and (33); unstated in the paper
   touchdown_speed: 2.0      # v_lim, m/s
   touchdown_attitude_deg: 10.0

@@ -82,8 +82,8 @@ class Agent(ABC):
     def extra_state(self) -> dict:
         return {}
 
-    def load_extra_state(self, state: dict) -> None:
-        pass
+    def load_extra_state(self, state: dict) -> None:  # noqa: B027 - optional hook
+        return None
 
 
 def frozen(module: nn.Module):

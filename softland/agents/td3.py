@@ -85,7 +85,12 @@ class TD3(Agent):
         (loss_q1 + loss_q2).backward()
         self.critic_opt.step()
         self.updates += 1
-        metrics = {"loss_q1": loss_q1.detach(), "loss_q2": loss_q2.detach(), "q1": q1.detach().mean(), "q2": q2.detach().mean()}
+        metrics = {
+            "loss_q1": loss_q1.detach(),
+            "loss_q2": loss_q2.detach(),
+            "q1": q1.detach().mean(),
+            "q2": q2.detach().mean(),
+        }
 
         if self.updates % self.cfg.policy_delay == 0:
             with frozen(self.critic):

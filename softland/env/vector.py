@@ -214,6 +214,7 @@ class VectorLanderEnv:
                 episode_return=self._return.copy(),
                 episode_length=self._length.copy(),
                 landing_error=np.hypot(s[:, 0], s[:, 1]),
+                final_position=s[:, 0:3].copy(),
                 touchdown_speed=speed,
                 fuel_used=cfg.lander.wet_mass - s[:, 13],
                 flight_time=self.time.copy(),

@@ -1,0 +1,123 @@
+"""Agent benchmarks behind ``python -m softland.bench update|train`` (single thread)."""
+
+from __future__ import annotations
+
+import statistics
+import tempfile
+import time
+
+import numpy as np
+import torch
+from torch.utils.flop_counter import FlopCounterMode
+
+from softland.agents import ALGORITHMS, make_agent
+from softland.buffers import ReplayBuffer
+
+
+def matmul_rate(batch: int = 256, width: int = 200, repeats: int = 5, count: int = 200) -> float:
+    """Single-thread FLOP/s of a (batch x width) @ (width x width) matmul, median of repeats."""
+    a, w = torch.randn(batch, width), torch.randn(width, width)
+    for _ in range(20):
+        a @ w
+    rates = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(count):
+            a @ w
+        rates.append(2.0 * batch * width * width * count / (time.perf_counter() - t0))
+    return statistics.median(rates)
+
+
+def _filled_buffer(obs_dim: int, act_dim: int, n: int = 20_000) -> ReplayBuffer:
+    rng = np.random.default_rng(0)
+    buf = ReplayBuffer(obs_dim, act_dim, n, seed=0)
+    buf.add(
+        rng.normal(size=(n, obs_dim)), rng.uniform(-1, 1, (n, act_dim)), rng.normal(size=n),
+        rng.normal(size=(n, obs_dim)), rng.random(n) < 0.01,
+    )
+    return buf
+
+
+def bench_update(algos, obs_dim: int = 16, act_dim: int = 6, count: int = 40, repeats: int = 5) -> list[dict]:
+    rate = matmul_rate()
+    print(f"single-thread matmul 256x200 @ 200x200: {rate / 1e9:.1f} GFLOP/s")
+    rows = []
+    for algo in algos:
+        cfg = ALGORITHMS[algo][1]()  # Tables 2-4 defaults: 3 x 200 networks, batch 256
+        agent = make_agent(algo, obs_dim, act_dim, cfg, seed=0)
+        buf = _filled_buffer(obs_dim, act_dim)
+        for _ in range(5):
+            agent.update(buf.sample(cfg.batch_size))
+        # FLOPs averaged over a whole delay cycle (TD3 updates its actor every other call)
+        cycle = getattr(cfg, "policy_delay", 1)
+        with FlopCounterMode(display=False) as fc:
+            for _ in range(cycle):
+                agent.update(buf.sample(cfg.batch_size))
+        flops = fc.get_total_flops() / cycle
+        batches = [buf.sample(cfg.batch_size) for _ in range(count)]
+        speeds = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            for b in batches:
+                agent.update(b)
+            speeds.append(count / (time.perf_counter() - t0))
+        ups = statistics.median(speeds)
+        frac = flops * ups / rate
+        rows.append({"algo": algo, "updates_per_s": ups, "flops_per_update": flops, "matmul_flops_per_s": rate, "matmul_fraction": frac})
+        print(f"{algo}: {ups:7.1f} updates/s, {flops / 1e6:6.0f} MFLOP/update, {frac:.0%} of the matmul rate")
+    return rows
+
+
+def _time_softland(env_id: str, steps: int, warmup: int, shared_trunk: bool) -> float:
+    from softland.runconfig import from_mapping
+    from softland.trainer import Trainer
+
+    cfg = from_mapping(
+        {
+            "algo": "sac",
+            "agent": {"hidden": [200, 200, 200], "batch_size": 256, "actor_lr": 1e-3, "critic_lr": 1e-3, "shared_trunk": shared_trunk},
+            "train": {"total_steps": steps, "warmup_steps": warmup, "eval_every": 0, "checkpoint_every": 0, "buffer_size": steps},
+            "gym_env": env_id,
+        }
+    )
+    with tempfile.TemporaryDirectory() as d:
+        trainer = Trainer(cfg, d, progress=False)
+        t0 = time.perf_counter()
+        trainer.run()
+        return steps / (time.perf_counter() - t0)
+
+
+def _time_sb3(env_id: str, steps: int, warmup: int) -> float:
+    import gymnasium as gym
+    from stable_baselines3 import SAC as SB3SAC
+
+    env = gym.make(env_id)
+    model = SB3SAC(
+        "MlpPolicy", env, learning_rate=1e-3, buffer_size=steps, learning_starts=warmup, batch_size=256,
+        tau=0.005, gamma=0.99, train_freq=1, gradient_steps=1, ent_coef=0.05,
+        policy_kwargs={"net_arch": [200, 200, 200]}, device="cpu", seed=0, verbose=0,
+    )
+    t0 = time.perf_counter()
+    model.learn(total_timesteps=steps)
+    return steps / (time.perf_counter() - t0)
+
+
+def bench_train(env_id: str, steps: int = 3000, warmup: int = 500) -> dict:
+    """End-to-end SAC env-steps/s through the Gymnasium env: softland vs Stable-Baselines3, same run."""
+    import softland  # noqa: F401  (registers the lander id)
+
+    torch.set_num_threads(1)
+    out = {"env": env_id, "steps": steps, "warmup": warmup}
+    out["softland_shared_trunk"] = _time_softland(env_id, steps, warmup, shared_trunk=True)
+    print(f"softland SAC (shared trunk, as SB3): {out['softland_shared_trunk']:.1f} env-steps/s", flush=True)
+    out["softland_two_paths"] = _time_softland(env_id, steps, warmup, shared_trunk=False)
+    print(f"softland SAC (two paths, Fig. 4c):   {out['softland_two_paths']:.1f} env-steps/s", flush=True)
+    try:
+        out["sb3"] = _time_sb3(env_id, steps, warmup)
+    except ImportError:
+        print("stable-baselines3 is not installed (pip install -e .[bench]); no comparison")
+        return out
+    print(f"Stable-Baselines3 SAC:               {out['sb3']:.1f} env-steps/s")
+    out["speedup_same_networks"] = out["softland_shared_trunk"] / out["sb3"]
+    print(f"speed-up with the same networks: {out['speedup_same_networks']:.2f}x")
+    return out

@@ -1,0 +1,230 @@
+"""The study runner: every (trial, seed) of a study YAML trained, evaluated and reported.
+
+    python -m softland.experiments experiments/paper.yaml [--quick] [--workers N] [--report-only]
+
+Each trial is a pure function of plain data, :func:`run_trial`, so the executor here
+(worker processes, one torch thread each) can be swapped for a cluster engine. Reruns
+skip finished trials and resume interrupted ones from their checkpoints.
+"""
+
+from __future__ import annotations
+
+import argparse
+import concurrent.futures as cf
+import json
+import multiprocessing
+import sys
+import time
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from softland.config import ConfigError, apply_overrides, check, from_dict, read_yaml, to_dict
+
+
+@dataclass(frozen=True)
+class TrialEntry:
+    """A row of the study: a learning run config, or a classical ``controller``."""
+
+    name: str
+    config: str | None = None  # run config YAML relative to the study file
+    controller: str | None = None  # "baseline": the classical controller, evaluated once
+    overrides: tuple[str, ...] = ()
+
+    def __post_init__(self):
+        check((self.config is None) != (self.controller is None), "config", "give exactly one of config and controller")
+        check(self.controller in (None, "baseline"), "controller", "the only controller is 'baseline'")
+
+
+@dataclass(frozen=True)
+class QuickProfile:
+    seeds: tuple[int, ...] = (0,)
+    eval_episodes: int = 10
+    runs_dir: str = "../runs/quick"
+    results_dir: str = "../runs/quick/results"
+    overrides: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class StudyConfig:
+    name: str
+    trials: tuple[TrialEntry, ...]
+    seeds: tuple[int, ...] = (0, 1, 2)
+    workers: int = 2
+    runs_dir: str = "../runs/study"
+    results_dir: str = "../results"
+    eval_episodes: int = 100
+    eval_seed: int = 20211201
+    tracking_scenario: str = "scenarios/velocity_tracking.yaml"
+    overrides: tuple[str, ...] = ()
+    quick: QuickProfile = field(default_factory=QuickProfile)
+
+    def __post_init__(self):
+        check(len(self.trials) > 0, "trials", "need at least one trial")
+        check(len(self.seeds) > 0, "seeds", "need at least one seed")
+        check(self.workers >= 1, "workers", "must be >= 1")
+        check(self.eval_episodes >= 1, "eval_episodes", "must be >= 1")
+        names = [t.name for t in self.trials]
+        check(len(set(names)) == len(names), "trials", f"trial names must be unique, got {names}")
+
+
+def load_study(path: Path, quick: bool = False) -> tuple[StudyConfig, Path]:
+    study = from_dict(StudyConfig, read_yaml(path))
+    if quick:
+        q = study.quick
+        study = replace(study, seeds=q.seeds, eval_episodes=q.eval_episodes, runs_dir=q.runs_dir,
+                        results_dir=q.results_dir, overrides=study.overrides + q.overrides)
+    return study, path.resolve().parent
+
+
+def plan_trials(study: StudyConfig, base: Path) -> list[dict]:
+    """The (trial, seed) specs as plain, picklable data."""
+    from softland.runconfig import from_mapping, resolve
+
+    from softland.scenario import load_scenario
+
+    specs = []
+    for entry in study.trials:
+        for seed in study.seeds[:1] if entry.controller else study.seeds:
+            if entry.controller:
+                cfg, scenario = None, to_dict(load_scenario())
+            else:
+                path = base / entry.config
+                data = resolve(read_yaml(path), path.parent)
+                data = apply_overrides(data, [*study.overrides, *entry.overrides, f"train.seed={seed}"])
+                cfg = to_dict(from_mapping(data))  # validates now, not in a worker
+                scenario = cfg["env"]
+            specs.append(
+                {
+                    "name": entry.name,
+                    "seed": seed,
+                    "run_dir": str((base / study.runs_dir / f"{entry.name}-seed{seed}").resolve()),
+                    "config": cfg,
+                    "scenario": scenario,
+                    "tracking_scenario": str((base / study.tracking_scenario).resolve()),
+                    "eval_episodes": study.eval_episodes,
+                    "eval_seed": study.eval_seed,
+                }
+            )
+    return specs
+
+
+def run_trial(spec: dict) -> dict:
+    """Train (or resume) one trial, evaluate it for Table 5 and Figs. 6-8, write ``result.json``."""
+    import torch
+
+    from softland.evaluate import baseline_policy, report, run_episodes
+    from softland.scenario import ScenarioConfig, load_scenario
+
+    torch.set_num_threads(1)
+    run_dir = Path(spec["run_dir"])
+    result_path = run_dir / "result.json"
+    if result_path.exists():
+        return json.loads(result_path.read_text())
+    run_dir.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    train_info = None
+    if spec["config"] is None:
+        make_policy = baseline_policy
+    else:
+        from softland.policy import load_policy
+        from softland.runconfig import from_mapping
+        from softland.trainer import Trainer
+
+        cfg = from_mapping(spec["config"])
+        resume = (run_dir / "checkpoint.pt").exists()
+        trainer = Trainer(cfg, run_dir, resume=resume, progress=False)
+        summary = trainer.run()
+        if not summary["finished"]:
+            raise RuntimeError(f"trial {spec['name']} seed {spec['seed']} stopped at step {summary['step']}")
+        policy = load_policy(run_dir)
+        make_policy = lambda env: policy  # noqa: E731
+        train_info = {"env_steps": summary["step"], "episodes": summary["episodes"], "wall_s": summary["wall_s"]}
+    scenario = from_dict(ScenarioConfig, spec["scenario"])
+    res = run_episodes(scenario, make_policy, spec["eval_episodes"], spec["eval_seed"], record=True)
+    tracking = run_episodes(load_scenario(spec["tracking_scenario"]), make_policy, 1, spec["eval_seed"], record=True)
+    np.savez_compressed(
+        run_dir / "eval_trajectories.npz",
+        position=res["trajectory_position"].astype(np.float32),
+        final_position=res["final_position"],
+        outcome=res["outcome"],
+        tracking_dv=tracking["trajectory_dv_body"][0].astype(np.float32),
+        **{k: res[k] for k in ("landing_error", "touchdown_speed", "fuel_used", "flight_time", "episode_return")},
+    )
+    out = {
+        "name": spec["name"],
+        "seed": spec["seed"],
+        "table5": report(res),
+        "train": train_info,
+        "eval_wall_s": time.perf_counter() - t0 - (train_info["wall_s"] if train_info else 0.0),
+        "config": spec["config"],
+    }
+    result_path.write_text(json.dumps(out, indent=2) + "\n")
+    return out
+
+
+def _progress(specs: list[dict]) -> tuple[int, int]:
+    done = total = 0
+    for s in specs:
+        steps = s["config"]["train"]["total_steps"] if s["config"] else 0
+        total += steps
+        p = Path(s["run_dir"])
+        if (p / "result.json").exists():
+            done += steps
+        elif (p / "progress.json").exists():
+            try:
+                done += json.loads((p / "progress.json").read_text())["step"]
+            except (ValueError, KeyError):
+                pass
+    return done, total
+
+
+def run_study(study: StudyConfig, base: Path, workers: int | None = None, progress: bool = True) -> list[dict]:
+    from tqdm import tqdm
+
+    specs = plan_trials(study, base)
+    workers = workers or study.workers
+    results: list[dict] = []
+    done0, total = _progress(specs)
+    bar = tqdm(total=max(total, 1), initial=done0, unit="step", disable=not progress, dynamic_ncols=True, desc=study.name)
+    ctx = multiprocessing.get_context("spawn")
+    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+        futures = {pool.submit(run_trial, s): s for s in specs}
+        pending = set(futures)
+        while pending:
+            finished, pending = cf.wait(pending, timeout=2.0)
+            for f in finished:
+                results.append(f.result())  # a failed trial raises here, with its own message
+            running = sum(1 for f in pending if f.running())
+            done, _ = _progress(specs)
+            bar.n = min(done, total)
+            bar.set_postfix_str(f"trials done {len(results)}/{len(specs)}, running {running}, left {len(pending) - running}")
+            bar.refresh()
+    bar.close()
+    order = {(s["name"], s["seed"]): i for i, s in enumerate(specs)}
+    return sorted(results, key=lambda r: order[(r["name"], r["seed"])])
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m softland.experiments", description=__doc__.split("\n")[0])
+    ap.add_argument("study", type=Path, help="study YAML, e.g. experiments/paper.yaml")
+    ap.add_argument("--quick", action="store_true", help="the same pipeline on the study's tiny budgets")
+    ap.add_argument("--workers", type=int, help="parallel trials (default: the study's)")
+    ap.add_argument("--no-progress", action="store_true")
+    args = ap.parse_args(argv)
+    try:
+        study, base = load_study(args.study, args.quick)
+    except ConfigError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    results = run_study(study, base, args.workers, progress=not args.no_progress)
+    from softland.report import write_report
+
+    out = write_report(study, base, results)
+    print(f"report: {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,43 @@
+"""The study runner end to end on the --quick profile (the files, not the numbers)."""
+
+import json
+import shutil
+from pathlib import Path
+
+import yaml
+
+from softland import experiments
+from softland.evaluate import main as evaluate_main
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_quick_study_produces_every_table_and_figure(tmp_path):
+    study = yaml.safe_load((ROOT / "experiments" / "paper.yaml").read_text())
+    study["quick"]["runs_dir"] = str(tmp_path / "runs")
+    study["quick"]["results_dir"] = str(tmp_path / "results")
+    study["workers"] = 2
+    exp = tmp_path / "experiments"
+    shutil.copytree(ROOT / "experiments", exp)
+    (exp / "paper.yaml").write_text(yaml.safe_dump(study))
+    assert experiments.main([str(exp / "paper.yaml"), "--quick", "--no-progress"]) == 0
+    results = tmp_path / "results"
+    report = (results / "report.md").read_text()
+    for heading in ("Table 5", "Table 2", "Table 3", "Table 4", "Fig. 5", "Fig. 6", "Fig. 7", "Fig. 8"):
+        assert heading in report
+    for png in ("fig5_rewards.png", "fig6_velocity_tracking.png", "fig7_trajectories.png", "fig8_landing_points.png"):
+        assert (results / png).stat().st_size > 1000
+        assert f"]({png})" in report
+    for algo in ("ddpg", "td3", "sac"):
+        policy = results / "policies" / f"{algo}_seed0.pt"
+        assert policy.exists()
+    assert "| baseline |" in report
+    # a rerun skips every finished trial
+    stamp = {p: p.stat().st_mtime for p in (tmp_path / "runs").glob("*/result.json")}
+    assert len(stamp) == 4
+    assert experiments.main([str(exp / "paper.yaml"), "--quick", "--no-progress"]) == 0
+    assert stamp == {p: p.stat().st_mtime for p in (tmp_path / "runs").glob("*/result.json")}
+    # the committed-policy path: evaluate straight from a policy file
+    out = tmp_path / "eval.json"
+    assert evaluate_main(["--policy", str(results / "policies" / "sac_seed0.pt"), "--episodes", "5", "--json", str(out)]) == 0
+    assert json.loads(out.read_text())["episodes"] == 5
