@@ -81,7 +81,6 @@ def load_study(path: Path, quick: bool = False) -> tuple[StudyConfig, Path]:
 def plan_trials(study: StudyConfig, base: Path) -> list[dict]:
     """The (trial, seed) specs as plain, picklable data."""
     from softland.runconfig import from_mapping, resolve
-
     from softland.scenario import load_scenario
 
     specs = []

@@ -136,3 +136,33 @@ def test_gymnasium_env_trains(tmp_path):
     summary = Trainer(cfg, tmp_path, progress=False).run()
     assert summary["finished"] and summary["episodes"] == 1  # Pendulum episodes are 200 steps
     assert load_policy(tmp_path).gym_env == "Pendulum-v1"
+
+
+def test_sigint_saves_a_checkpoint_that_resumes(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    run = tmp_path / "run"
+    cmd = [sys.executable, "-m", "softland.train", "--algo", "sac", "--steps", "100000", "--run-dir", str(run), "--no-progress",
+           "--set", "agent.hidden=[16]", "--set", "agent.batch_size=16", "--set", "train.warmup_steps=200",
+           "--set", "train.log_every=100", "--set", "train.eval_every=0", "--set", "train.checkpoint_every=0"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while not (run / "progress.json").exists() and time.time() < deadline:
+        time.sleep(0.2)
+    assert (run / "progress.json").exists(), proc.communicate()
+    os.kill(proc.pid, signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "--resume" in out
+    trainer = Trainer(from_mapping(json.loads(json.dumps(_yaml(run / "config.yaml")))), run, resume=True, progress=False)
+    assert 0 < trainer.step < 100000
+
+
+def _yaml(path):
+    import yaml
+
+    return yaml.safe_load(path.read_text())
