@@ -7,10 +7,10 @@ results_dir: ../results         # report.md, figures, policies
 eval_episodes: 100              # Table 5: landings per trained policy
 eval_seed: 20211201             # Table 5 landers; disjoint from every training and in-training evaluation seed
 tracking_scenario: scenarios/velocity_tracking.yaml   # Fig. 6
-trials:
-  - {name: ddpg, config: ddpg.yaml}
-  - {name: td3, config: td3.yaml}
+trials:                         # longest first, so parallel workers finish together
   - {name: sac, config: sac.yaml}
+  - {name: td3, config: td3.yaml}
+  - {name: ddpg, config: ddpg.yaml}
   - {name: baseline, controller: baseline}   # classical reference row of Table 5
 overrides: []                   # key=value applied to every trial
 quick:                          # --quick: the same pipeline on tiny budgets (a test runs it)

@@ -210,10 +210,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("study", type=Path, help="study YAML, e.g. experiments/paper.yaml")
     ap.add_argument("--quick", action="store_true", help="the same pipeline on the study's tiny budgets")
     ap.add_argument("--workers", type=int, help="parallel trials (default: the study's)")
+    ap.add_argument("--seeds", type=int, nargs="+", help="run only these seeds (default: the study's)")
     ap.add_argument("--no-progress", action="store_true")
     args = ap.parse_args(argv)
     try:
         study, base = load_study(args.study, args.quick)
+        if args.seeds:
+            study = replace(study, seeds=tuple(args.seeds))
     except ConfigError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 import torch
 from torch import nn
+
+from softland.config import check
 
 
 class Batch(NamedTuple):
@@ -18,6 +21,33 @@ class Batch(NamedTuple):
     rew: torch.Tensor
     next_obs: torch.Tensor
     done: torch.Tensor
+
+
+@dataclass(frozen=True)
+class OffPolicyConfig:
+    """What every agent's config has. Fig. 4 fixes the networks and Tables 2-4 the learning
+    rates and rho (each algorithm's config sets its own defaults); gamma and the batch size
+    are unstated in the paper (docs/paper-notes.md)."""
+
+    hidden: tuple[int, ...] = (200, 200, 200)
+    actor_lr: float = 1e-3
+    critic_lr: float = 1e-3
+    polyak: float = 0.995
+    gamma: float = 0.99
+    batch_size: int = 256
+
+    def __post_init__(self):
+        check(len(self.hidden) > 0 and all(h > 0 for h in self.hidden), "hidden", "need positive layer sizes")
+        check(self.actor_lr > 0, "actor_lr", "must be > 0")
+        check(self.critic_lr > 0, "critic_lr", "must be > 0")
+        check(0.0 <= self.polyak < 1.0, "polyak", "must be in [0, 1)")
+        check(0.0 <= self.gamma <= 1.0, "gamma", "must be in [0, 1]")
+        check(self.batch_size >= 1, "batch_size", "must be >= 1")
+
+
+def gaussian_exploration(action: torch.Tensor, sigma: float, generator: torch.Generator) -> torch.Tensor:
+    """a + sigma * eps, eps ~ N(0, I), clipped to [-1, 1] (DDPG's sigma, TD3's sigma1)."""
+    return (action + sigma * torch.randn(action.shape, generator=generator)).clamp(-1.0, 1.0)
 
 
 def adam(params, lr: float) -> torch.optim.Adam:

@@ -13,29 +13,20 @@ from dataclasses import dataclass
 
 import torch
 
-from softland.agents.base import Agent, Batch, adam, frozen
+from softland.agents.base import Agent, Batch, OffPolicyConfig, adam, frozen, gaussian_exploration
 from softland.agents.networks import Critics, DeterministicActor, polyak_update
 from softland.config import check
 
 
 @dataclass(frozen=True)
-class DDPGConfig:
-    hidden: tuple[int, ...] = (200, 200, 200)  # Fig. 4
-    actor_lr: float = 1e-3  # Table 2
-    critic_lr: float = 5e-4  # Table 2
+class DDPGConfig(OffPolicyConfig):
+    critic_lr: float = 5e-4  # Table 2 (actor_lr 1e-3 is the shared default)
     polyak: float = 0.998  # rho, Table 2
     exploration_noise: float = 0.02  # sigma, Table 2
-    gamma: float = 0.99  # unstated in the paper
-    batch_size: int = 256  # unstated in the paper
 
     def __post_init__(self):
-        check(len(self.hidden) > 0 and all(h > 0 for h in self.hidden), "hidden", "need positive layer sizes")
-        check(self.actor_lr > 0, "actor_lr", "must be > 0")
-        check(self.critic_lr > 0, "critic_lr", "must be > 0")
-        check(0.0 <= self.polyak < 1.0, "polyak", "must be in [0, 1)")
+        super().__post_init__()
         check(self.exploration_noise >= 0, "exploration_noise", "must be >= 0")
-        check(0.0 <= self.gamma <= 1.0, "gamma", "must be in [0, 1]")
-        check(self.batch_size >= 1, "batch_size", "must be >= 1")
 
 
 class DDPG(Agent):
@@ -53,9 +44,7 @@ class DDPG(Agent):
         self.critic_opt = adam(self.critic.parameters(), cfg.critic_lr)
 
     def explore(self, obs: torch.Tensor) -> torch.Tensor:
-        a = self.actor(obs)
-        noise = self.cfg.exploration_noise * torch.randn(a.shape, generator=self.generator)
-        return (a + noise).clamp(-1.0, 1.0)
+        return gaussian_exploration(self.actor(obs), self.cfg.exploration_noise, self.generator)
 
     @torch.no_grad()
     def target(self, batch: Batch) -> torch.Tensor:

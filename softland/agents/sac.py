@@ -13,17 +13,14 @@ from dataclasses import dataclass
 
 import torch
 
-from softland.agents.base import Agent, Batch, adam, frozen
+from softland.agents.base import Agent, Batch, OffPolicyConfig, adam, frozen
 from softland.agents.networks import Critics, GaussianActor, polyak_update
 from softland.config import check
 
 
 @dataclass(frozen=True)
-class SACConfig:
-    hidden: tuple[int, ...] = (200, 200, 200)  # Fig. 4
-    actor_lr: float = 1e-3  # Table 4
-    critic_lr: float = 1e-3  # Table 4
-    polyak: float = 0.995  # rho, Table 4
+class SACConfig(OffPolicyConfig):
+    # Table 4: actor_lr = critic_lr = 1e-3 and rho = 0.995 are the shared defaults
     alpha: float = 0.05  # Table 4 (initial value when autotune)
     autotune: bool = False  # the paper keeps alpha fixed
     target_entropy: float | None = None  # None: -|A|
@@ -31,19 +28,12 @@ class SACConfig:
     log_std_min: float = -20.0
     log_std_max: float = 2.0
     shared_trunk: bool = False  # Fig. 4c has two separate paths
-    gamma: float = 0.99  # unstated in the paper
-    batch_size: int = 256  # unstated in the paper
 
     def __post_init__(self):
-        check(len(self.hidden) > 0 and all(h > 0 for h in self.hidden), "hidden", "need positive layer sizes")
-        check(self.actor_lr > 0, "actor_lr", "must be > 0")
-        check(self.critic_lr > 0, "critic_lr", "must be > 0")
-        check(0.0 <= self.polyak < 1.0, "polyak", "must be in [0, 1)")
+        super().__post_init__()
         check(self.alpha > 0, "alpha", "must be > 0")
         check(self.alpha_lr > 0, "alpha_lr", "must be > 0")
         check(self.log_std_min < self.log_std_max, "log_std_min", "must be < log_std_max")
-        check(0.0 <= self.gamma <= 1.0, "gamma", "must be in [0, 1]")
-        check(self.batch_size >= 1, "batch_size", "must be >= 1")
 
 
 class SAC(Agent):

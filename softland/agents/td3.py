@@ -13,35 +13,25 @@ from dataclasses import dataclass
 
 import torch
 
-from softland.agents.base import Agent, Batch, adam, frozen
+from softland.agents.base import Agent, Batch, OffPolicyConfig, adam, frozen, gaussian_exploration
 from softland.agents.networks import Critics, DeterministicActor, polyak_update
 from softland.config import check
 
 
 @dataclass(frozen=True)
-class TD3Config:
-    hidden: tuple[int, ...] = (200, 200, 200)  # Fig. 4
-    actor_lr: float = 1e-3  # Table 3
-    critic_lr: float = 1e-3  # Table 3
-    polyak: float = 0.995  # rho, Table 3
+class TD3Config(OffPolicyConfig):
+    # Table 3: actor_lr = critic_lr = 1e-3 and rho = 0.995 are the shared defaults
     exploration_noise: float = 0.02  # sigma1, Table 3
     policy_noise: float = 0.02  # sigma2, Table 3
     noise_clip: float = 0.02  # c, Table 3
     policy_delay: int = 2  # the TD3 authors' value; unstated in the paper
-    gamma: float = 0.99  # unstated in the paper
-    batch_size: int = 256  # unstated in the paper
 
     def __post_init__(self):
-        check(len(self.hidden) > 0 and all(h > 0 for h in self.hidden), "hidden", "need positive layer sizes")
-        check(self.actor_lr > 0, "actor_lr", "must be > 0")
-        check(self.critic_lr > 0, "critic_lr", "must be > 0")
-        check(0.0 <= self.polyak < 1.0, "polyak", "must be in [0, 1)")
+        super().__post_init__()
         check(self.exploration_noise >= 0, "exploration_noise", "must be >= 0")
         check(self.policy_noise >= 0, "policy_noise", "must be >= 0")
         check(self.noise_clip >= 0, "noise_clip", "must be >= 0")
         check(self.policy_delay >= 1, "policy_delay", "must be >= 1")
-        check(0.0 <= self.gamma <= 1.0, "gamma", "must be in [0, 1]")
-        check(self.batch_size >= 1, "batch_size", "must be >= 1")
 
 
 class TD3(Agent):
@@ -59,9 +49,7 @@ class TD3(Agent):
         self.critic_opt = adam(self.critic.parameters(), cfg.critic_lr)
 
     def explore(self, obs: torch.Tensor) -> torch.Tensor:
-        a = self.actor(obs)
-        noise = self.cfg.exploration_noise * torch.randn(a.shape, generator=self.generator)
-        return (a + noise).clamp(-1.0, 1.0)
+        return gaussian_exploration(self.actor(obs), self.cfg.exploration_noise, self.generator)
 
     @torch.no_grad()
     def target_action(self, next_obs: torch.Tensor) -> torch.Tensor:
