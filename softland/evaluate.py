@@ -138,6 +138,8 @@ def main(argv: list[str] | None = None) -> int:
             from softland.policy import load_policy
 
             loaded = load_policy(args.policy)
+            if loaded.scenario is None and not args.scenario:
+                raise ValueError(f"{args.policy} was trained on the Gymnasium env {loaded.gym_env}, not the lander")
             scenario = load_scenario(args.scenario) if args.scenario else loaded.scenario
             make_policy, title = (lambda env: loaded), f"policy: {args.policy}"
     except (ValueError, OSError) as e:
