@@ -12,6 +12,18 @@ trials:                         # longest first, so parallel workers finish toge
   - {name: td3, config: td3.yaml}
   - {name: ddpg, config: ddpg.yaml}
   - {name: baseline, controller: baseline}   # classical reference row of Table 5
+  # Tuned rows: deviations from Tables 2-4, beside the paper-faithful rows (docs/experiments-log.md).
+  # batch 128 halves the update cost; TD3/DDPG use the TD3 authors' noise levels instead of 0.02;
+  # SAC tunes alpha towards entropy -6 instead of fixing it.
+  - name: sac-tuned
+    config: sac.yaml
+    overrides: [agent.batch_size=128, agent.autotune=true]
+  - name: td3-tuned
+    config: td3.yaml
+    overrides: [agent.batch_size=128, agent.exploration_noise=0.1, agent.policy_noise=0.2, agent.noise_clip=0.5]
+  - name: ddpg-tuned
+    config: ddpg.yaml
+    overrides: [agent.batch_size=128, agent.exploration_noise=0.1]
 overrides: []                   # key=value applied to every trial
 quick:                          # --quick: the same pipeline on tiny budgets (a test runs it)
   seeds: [0]

@@ -46,7 +46,7 @@ def _tables_2_4(groups: dict) -> list[str]:
         algo = _algo(rows[0])
         if algo is None:
             continue
-        table = {"ddpg": "Table 2", "td3": "Table 3", "sac": "Table 4"}[algo]
+        table = {"ddpg": "Table 2", "td3": "Table 3", "sac": "Table 4"}[algo] + ("" if name == algo else " (deviation)")
         lines += [f"### {table}: {name} ({algo.upper()})", "", "| parameter | config key | used | paper |", "|---|---|---|---|"]
         cfg = rows[0]["config"]
         for label, (key, paper) in PAPER_TABLES[algo].items():

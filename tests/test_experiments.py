@@ -34,7 +34,7 @@ def test_quick_study_produces_every_table_and_figure(tmp_path):
     assert "| baseline |" in report
     # a rerun skips every finished trial
     stamp = {p: p.stat().st_mtime for p in (tmp_path / "runs").glob("*/result.json")}
-    assert len(stamp) == 4
+    assert len(stamp) == 7  # 6 learning trials and the baseline, one seed each
     assert experiments.main([str(exp / "paper.yaml"), "--quick", "--no-progress"]) == 0
     assert stamp == {p: p.stat().st_mtime for p in (tmp_path / "runs").glob("*/result.json")}
     # the committed-policy path: evaluate straight from a policy file
