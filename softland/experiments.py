@@ -179,10 +179,10 @@ def _progress(specs: list[dict]) -> tuple[int, int]:
     return done, total
 
 
-def run_study(study: StudyConfig, base: Path, workers: int | None = None, progress: bool = True) -> list[dict]:
+def run_study(study: StudyConfig, specs: list[dict], workers: int | None = None, progress: bool = True) -> list[dict]:
+    """Run ``specs`` (skipping finished ones) in worker processes, with one progress bar for all."""
     from tqdm import tqdm
 
-    specs = plan_trials(study, base)
     workers = workers or study.workers
     results: list[dict] = []
     done0, total = _progress(specs)
@@ -201,8 +201,19 @@ def run_study(study: StudyConfig, base: Path, workers: int | None = None, progre
             bar.set_postfix_str(f"trials done {len(results)}/{len(specs)}, running {running}, left {len(pending) - running}")
             bar.refresh()
     bar.close()
-    order = {(s["name"], s["seed"]): i for i, s in enumerate(specs)}
-    return sorted(results, key=lambda r: order[(r["name"], r["seed"])])
+    return results
+
+
+def finished_results(specs: list[dict]) -> tuple[list[dict], list[dict]]:
+    """(results of finished trials, specs not finished), in plan order."""
+    done, missing = [], []
+    for s in specs:
+        path = Path(s["run_dir"]) / "result.json"
+        if path.exists():
+            done.append(json.loads(path.read_text()))
+        else:
+            missing.append(s)
+    return done, missing
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -211,6 +222,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="the same pipeline on the study's tiny budgets")
     ap.add_argument("--workers", type=int, help="parallel trials (default: the study's)")
     ap.add_argument("--seeds", type=int, nargs="+", help="run only these seeds (default: the study's)")
+    ap.add_argument("--trials", nargs="+", metavar="NAME", help="run only these trials; the report still shows every finished one")
     ap.add_argument("--no-progress", action="store_true")
     args = ap.parse_args(argv)
     try:
@@ -220,10 +232,16 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    results = run_study(study, base, args.workers, progress=not args.no_progress)
+    specs = plan_trials(study, base)
+    unknown = set(args.trials or ()) - {s["name"] for s in specs}
+    if unknown:
+        print(f"error: no trial named {sorted(unknown)} in {args.study}", file=sys.stderr)
+        return 2
+    run_study(study, [s for s in specs if not args.trials or s["name"] in args.trials], args.workers, not args.no_progress)
     from softland.report import write_report
 
-    out = write_report(study, base, results)
+    results, missing = finished_results(specs)
+    out = write_report(study, base, results, missing)
     print(f"report: {out}")
     return 0
 

@@ -34,6 +34,10 @@ def _algo(result: dict) -> str | None:
     return result["config"]["algo"] if result["config"] else None
 
 
+def _names(specs) -> str:
+    return ", ".join(f"{s['name']} seed {s['seed']}" for s in specs)
+
+
 def _fmt(x, spec=".3g") -> str:
     if isinstance(x, (list, tuple)):
         return "×".join(str(v) for v in x)
@@ -61,7 +65,7 @@ def _load(result: dict, run_dir: Path) -> dict:
     return dict(np.load(run_dir / "eval_trajectories.npz"))
 
 
-def write_report(study, base: Path, results: list[dict]) -> Path:
+def write_report(study, base: Path, results: list[dict], missing: list[dict] = ()) -> Path:
     """Write report.md, the PNG figures and the policies under the study's results_dir."""
     out = (base / study.results_dir).resolve()
     (out / "policies").mkdir(parents=True, exist_ok=True)
@@ -84,6 +88,7 @@ def write_report(study, base: Path, results: list[dict]) -> Path:
         "",
         "## Table 5: landing success",
         "",
+        *([f"Not run yet (no result): {_names(missing)}.", ""] if missing else []),
         "| trial | paper | success (mean ± std over seeds) | pooled | 95% Wilson | outcomes (land/hard/attitude/fuel/timeout) "
         "| landing error m (median, p95) | touchdown speed m/s (median, p95) | fuel kg (median) | flight s (median) "
         "| env steps | train wall-clock min |",
