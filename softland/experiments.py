@@ -223,6 +223,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, help="parallel trials (default: the study's)")
     ap.add_argument("--seeds", type=int, nargs="+", help="run only these seeds (default: the study's)")
     ap.add_argument("--trials", nargs="+", metavar="NAME", help="run only these trials; the report still shows every finished one")
+    ap.add_argument("--report-only", action="store_true", help="train nothing; rewrite the report from finished trials")
     ap.add_argument("--no-progress", action="store_true")
     args = ap.parse_args(argv)
     try:
@@ -237,7 +238,8 @@ def main(argv: list[str] | None = None) -> int:
     if unknown:
         print(f"error: no trial named {sorted(unknown)} in {args.study}", file=sys.stderr)
         return 2
-    run_study(study, [s for s in specs if not args.trials or s["name"] in args.trials], args.workers, not args.no_progress)
+    if not args.report_only:
+        run_study(study, [s for s in specs if not args.trials or s["name"] in args.trials], args.workers, not args.no_progress)
     from softland.report import write_report
 
     results, missing = finished_results(specs)

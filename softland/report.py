@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import json
 import shutil
 from pathlib import Path
 
@@ -126,7 +127,23 @@ def write_report(study, base: Path, results: list[dict], missing: list[dict] = (
               f"{study.eval_seed}", "```", ""]
     path = out / "report.md"
     path.write_text("\n".join(lines))
+    _write_table5_json(study, results, out)
     return path
+
+
+def _write_table5_json(study, results: list[dict], out: Path) -> None:
+    """Per-policy Table 5 counts, so a test can re-evaluate the committed policies against them."""
+    rows = {}
+    for r in results:
+        key = f"{r['name']}_seed{r['seed']}"
+        rows[key] = {
+            "policy": f"policies/{key}.pt" if r["config"] else None,
+            "episodes": r["table5"]["episodes"],
+            "eval_seed": study.eval_seed,
+            "outcomes": r["table5"]["outcomes"],
+            "success_rate": r["table5"]["success_rate"],
+        }
+    (out / "table5.json").write_text(json.dumps(rows, indent=2) + "\n")
 
 
 def _episode_curve(run_dir: Path) -> np.ndarray:

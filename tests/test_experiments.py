@@ -41,3 +41,25 @@ def test_quick_study_produces_every_table_and_figure(tmp_path):
     out = tmp_path / "eval.json"
     assert evaluate_main(["--policy", str(results / "policies" / "sac_seed0.pt"), "--episodes", "5", "--json", str(out)]) == 0
     assert json.loads(out.read_text())["episodes"] == 5
+
+
+def test_committed_policies_reproduce_the_committed_table5():
+    """Re-evaluating each committed policy on the report's landers gives the report's counts."""
+    from softland.evaluate import report, run_episodes
+    from softland.policy import load_policy
+
+    table = ROOT / "results" / "table5.json"
+    if not table.exists():
+        import pytest
+
+        pytest.skip("no committed study results yet")
+    rows = json.loads(table.read_text())
+    checked = 0
+    for key, row in rows.items():
+        if row["policy"] is None:
+            continue
+        policy = load_policy(ROOT / "results" / row["policy"])
+        rep = report(run_episodes(policy.scenario, lambda env, p=policy: p, row["episodes"], row["eval_seed"]))
+        assert rep["outcomes"] == row["outcomes"], key
+        checked += 1
+    assert checked >= 1
