@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from softland.agents import ALGORITHMS
-from softland.config import ConfigError, apply_overrides, check, from_dict, read_yaml, to_dict
+from softland.config import ConfigError, apply_overrides, check, from_dict, read_yaml
 from softland.scenario import ScenarioConfig
 
 EXPERIMENTS_DIR = Path(__file__).resolve().parent.parent / "experiments"
@@ -106,6 +106,3 @@ def load_run_config(path: str | Path | None = None, overrides: list[str] = (), a
         data["algo"] = algo
     return from_mapping(apply_overrides(data, list(overrides)))
 
-
-def run_config_to_dict(cfg: RunConfig) -> dict:
-    return to_dict(cfg)

@@ -5,7 +5,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from softland.sim.dynamics import STATE_DIM, fuel_limited_thrust, make_params, rk4_step, state_derivative
+from softland.sim.dynamics import STATE_DIM, fuel_limited_thrust, inertia, make_params, rk4_step, state_derivative
 from softland.sim.rotation import (
     dcm_earth_to_body,
     euler_from_quat,
@@ -109,8 +109,7 @@ def test_torque_free_rotation_conserves_momentum_and_energy(paper):
     zero = np.zeros((1, 6))
 
     def invariants(s):
-        inertia = s[0, 13] * p.inertia_per_mass
-        h_body = inertia * s[0, 10:13]
+        h_body = inertia(s[:, 13], p)[0] * s[0, 10:13]
         h_earth = dcm_earth_to_body(s[:, 6:10])[0].T @ h_body
         return h_earth, 0.5 * np.dot(s[0, 10:13], h_body)
 

@@ -14,6 +14,7 @@ import numpy as np
 
 from softland.env.reference import reference_velocity
 from softland.env.vector import VectorLanderEnv
+from softland.sim.dynamics import inertia
 from softland.sim.rotation import dcm_earth_to_body
 from softland.sim.thrusters import action_from_thrust
 
@@ -66,9 +67,8 @@ class BaselineController:
         c_eb = dcm_earth_to_body(q)
         z_body = c_eb[:, 2, :]  # body z axis in the surface frame
         err_b = np.einsum("nij,nj->ni", c_eb, np.cross(z_body, direction))
-        inertia = m[:, None] * env.params.inertia_per_mass
         wn, zeta = g.attitude_bandwidth, g.attitude_damping
-        torque = inertia * (wn * wn * err_b - 2.0 * zeta * wn * w)
+        torque = inertia(m, env.params) * (wn * wn * err_b - 2.0 * zeta * wn * w)
         # bounded allocation: torque first, then the mean thrust within what is left
         axial = np.maximum(np.einsum("ni,ni->n", force, z_body), 0.0)
         delta = torque[:, :2] @ self.alloc.T

@@ -123,12 +123,3 @@ def euler_rates(euler: np.ndarray, omega: np.ndarray) -> np.ndarray:
     qs_rc = q * s + r * c
     return np.stack([p + np.tan(theta) * qs_rc, q * c - r * s, qs_rc / np.cos(theta)], axis=-1)
 
-
-def rotate_body_to_earth(q: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """C_b^e v for quaternions (N, 4) and body vectors (N, 3)."""
-    return np.einsum("nji,nj->ni", dcm_earth_to_body(q), v)
-
-
-def rotate_earth_to_body(q: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """C_e^b v for quaternions (N, 4) and surface-frame vectors (N, 3)."""
-    return np.einsum("nij,nj->ni", dcm_earth_to_body(q), v)
