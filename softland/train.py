@@ -17,7 +17,7 @@ from pathlib import Path
 
 from softland.agents import ALGORITHMS
 from softland.checkpoint import CheckpointError
-from softland.config import ConfigError, read_yaml
+from softland.config import ConfigError, apply_overrides, read_yaml
 from softland.runconfig import from_mapping, load_run_config
 
 
@@ -50,10 +50,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.resume:
             run_dir = args.resume
-            base = read_yaml(run_dir / "config.yaml")
-            from softland.config import apply_overrides
-
-            cfg = from_mapping(apply_overrides(base, overrides))
+            cfg = from_mapping(apply_overrides(read_yaml(run_dir / "config.yaml"), overrides))
         else:
             cfg = load_run_config(args.config, overrides, args.algo)
             run_dir = args.run_dir or Path("runs") / f"{cfg.algo}-seed{cfg.train.seed}"
