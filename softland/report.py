@@ -62,7 +62,7 @@ def _tables_2_4(groups: dict) -> list[str]:
     return lines
 
 
-def _load(result: dict, run_dir: Path) -> dict:
+def _load(run_dir: Path) -> dict:
     return dict(np.load(run_dir / "eval_trajectories.npz"))
 
 
@@ -74,7 +74,7 @@ def write_report(study, base: Path, results: list[dict], missing: list[dict] = (
     groups: dict[str, list[dict]] = {}
     for r in results:
         groups.setdefault(r["name"], []).append(r)
-    data = {name: [_load(r, runs / f"{r['name']}-seed{r['seed']}") for r in rows] for name, rows in groups.items()}
+    data = {name: [_load(runs / f"{r['name']}-seed{r['seed']}") for r in rows] for name, rows in groups.items()}
     for r in results:
         src = runs / f"{r['name']}-seed{r['seed']}" / "policy.pt"
         if src.exists():
