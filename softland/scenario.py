@@ -121,6 +121,20 @@ class RewardConfig:
 
 
 @dataclass(frozen=True)
+class ObservationConfig:
+    """Eq. (38) plus optional extras. Section 3.2 says the observation must "include position,
+    velocity, attitude, and angular rate", but Eq. (38) as printed has no position; the paper
+    configs keep Eq. (38), ``position: true`` adds it (docs/paper-notes.md)."""
+
+    position: bool = False  # append r / position_scale (x, y, h)
+    position_scale: float = 100.0  # m
+    mass: bool = False  # append the fuel fraction left, (m - m_dry) / m_fuel
+
+    def __post_init__(self):
+        check(self.position_scale > 0, "position_scale", f"must be > 0, got {self.position_scale}")
+
+
+@dataclass(frozen=True)
 class LimitsConfig:
     """Soft-landing limits (Eq. 30) and the attitude-crash limit (Eq. 33)."""
 
@@ -175,6 +189,7 @@ class ScenarioConfig:
     wind: WindConfig = field(default_factory=WindConfig)
     reference: ReferenceConfig = field(default_factory=ReferenceConfig)
     reward: RewardConfig = field(default_factory=RewardConfig)
+    observation: ObservationConfig = field(default_factory=ObservationConfig)
     limits: LimitsConfig = field(default_factory=LimitsConfig)
     initial: InitialConfig = field(default_factory=InitialConfig)
 

@@ -24,7 +24,7 @@ from softland.buffers import ReplayBuffer
 from softland.checkpoint import CheckpointError, load_file, save_atomic
 from softland.config import to_dict
 from softland.env.reward import REWARD_TERMS
-from softland.env.vector import OBS_DIM, Outcome, VectorLanderEnv
+from softland.env.vector import Outcome, VectorLanderEnv
 from softland.runconfig import RunConfig, from_mapping
 
 CHECKPOINT_FORMAT = "softland-checkpoint"
@@ -70,9 +70,7 @@ class GymnasiumVectorEnv:
 def make_train_env(cfg: RunConfig):
     if cfg.gym_env is not None:
         return GymnasiumVectorEnv(cfg.gym_env, cfg.train.num_envs)
-    env = VectorLanderEnv(cfg.train.num_envs, cfg.env)
-    env.obs_dim, env.act_dim = OBS_DIM, 6
-    return env
+    return VectorLanderEnv(cfg.train.num_envs, cfg.env)
 
 
 def evaluate_policy(cfg: RunConfig, policy, episodes: int, seed: int) -> dict:

@@ -8,7 +8,7 @@ import pytest
 from softland.env.reference import reference_velocity
 from softland.env.reward import REWARD_TERMS
 from softland.env.vector import OBS_DIM, Outcome, VectorLanderEnv
-from softland.scenario import ReferenceConfig
+from softland.scenario import ObservationConfig, ReferenceConfig
 from softland.sim.rotation import dcm_earth_to_body, quat_from_euler
 from softland.sim.thrusters import action_from_thrust, thrust_from_action
 
@@ -46,6 +46,22 @@ def test_observation_is_eq38(paper):
     np.testing.assert_allclose(obs[:, 3:9], expected, atol=1e-6)
     np.testing.assert_allclose(obs[:, 9:12], s[:, 10:13], atol=1e-7)
     np.testing.assert_allclose(obs[:, 12:16], s[:, 6:10], atol=1e-7)
+
+
+def test_observation_extras_append_position_and_fuel(paper):
+    extras = dataclasses.replace(paper, observation=ObservationConfig(position=True, position_scale=50.0, mass=True))
+    plain, env = VectorLanderEnv(4, paper), VectorLanderEnv(4, extras)
+    assert env.obs_dim == OBS_DIM + 4 and plain.obs_dim == OBS_DIM
+    obs_plain, _ = plain.reset(seed=1)
+    obs, _ = env.reset(seed=1)
+    np.testing.assert_array_equal(obs[:, :OBS_DIM], obs_plain)  # Eq. (38) untouched
+    np.testing.assert_allclose(obs[:, 16:19], env.state[:, 0:3] / 50.0, rtol=1e-6)
+    np.testing.assert_array_equal(obs[:, 19], 1.0)  # full tank
+    for _ in range(20):
+        obs, *_ = env.step(np.ones((4, 6)))
+    dry, fuel = paper.lander.wet_mass - paper.lander.fuel_mass, paper.lander.fuel_mass
+    np.testing.assert_allclose(obs[:, 19], (env.state[:, 13] - dry) / fuel, rtol=1e-6)
+    assert (obs[:, 19] < 1.0).all()
 
 
 def test_initial_states_respect_the_box(paper):

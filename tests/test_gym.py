@@ -49,3 +49,15 @@ def test_scenario_argument_accepts_a_yaml_path():
 
     env = gym.make("softland/Lander6DOF-v0", scenario=str(SCENARIO_DIR / "velocity_tracking.yaml"))
     assert env.unwrapped.core.scenario.reference.mode == "constant"
+
+
+def test_observation_extras_widen_the_space_and_pass_check_env():
+    import dataclasses
+
+    from softland.scenario import ObservationConfig, load_scenario
+
+    scenario = dataclasses.replace(load_scenario(), observation=ObservationConfig(position=True, mass=True))
+    env = gym.make("softland/Lander6DOF-v0", scenario=scenario)
+    assert env.observation_space.shape == (20,)
+    assert env.observation_space.high[19] == 1.0 and env.observation_space.high[16] == np.inf
+    check_env(env.unwrapped, skip_render_check=True)

@@ -25,10 +25,13 @@ def _scenario(scenario: ScenarioConfig | str | Path | None) -> ScenarioConfig:
     return load_scenario(scenario)
 
 
-def _spaces() -> tuple[gym.spaces.Box, gym.spaces.Box]:
-    # Eq. (38): dv_b and (p, q, r) are unbounded; sines, cosines and quaternion lie in [-1, 1]
-    bound = np.ones(OBS_DIM, dtype=np.float32)
-    bound[[0, 1, 2, 9, 10, 11]] = np.inf
+def _spaces(core: VectorLanderEnv) -> tuple[gym.spaces.Box, gym.spaces.Box]:
+    # Eq. (38): dv_b and (p, q, r) are unbounded; sines, cosines and quaternion lie in [-1, 1];
+    # the optional position is unbounded and the fuel fraction lies in [0, 1]
+    bound = np.full(core.obs_dim, np.inf, dtype=np.float32)
+    bound[3:9] = bound[12:OBS_DIM] = 1.0
+    if core.scenario.observation.mass:
+        bound[-1] = 1.0
     obs = gym.spaces.Box(-bound, bound, dtype=np.float32)
     act = gym.spaces.Box(-1.0, 1.0, shape=(ACT_DIM,), dtype=np.float32)
     return obs, act
@@ -42,7 +45,7 @@ class LanderEnv(gym.Env):
 
     def __init__(self, scenario: ScenarioConfig | str | Path | None = None):
         self.core = VectorLanderEnv(1, _scenario(scenario))
-        self.observation_space, self.action_space = _spaces()
+        self.observation_space, self.action_space = _spaces(self.core)
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
@@ -74,7 +77,7 @@ class LanderVectorEnv(gym.vector.VectorEnv):
             raise TypeError(f"unexpected arguments: {sorted(kwargs)}")
         self.core = VectorLanderEnv(num_envs, _scenario(scenario))
         self.num_envs = num_envs
-        self.single_observation_space, self.single_action_space = _spaces()
+        self.single_observation_space, self.single_action_space = _spaces(self.core)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)
 

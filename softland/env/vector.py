@@ -20,8 +20,14 @@ from softland.sim.dynamics import STATE_DIM, fuel_limited_thrust, make_params, r
 from softland.sim.rotation import dcm_earth_to_body, euler_trig_from_dcm, quat_from_euler
 from softland.sim.thrusters import thrust_from_action
 
-OBS_DIM = 16
+OBS_DIM = 16  # Eq. (38); scenario.observation can append position and fuel (obs_dim)
 ACT_DIM = 6
+
+
+def observation_dim(scenario: ScenarioConfig) -> int:
+    """Length of the observation vector for ``scenario``: Eq. (38) plus the configured extras."""
+    o = scenario.observation
+    return OBS_DIM + 3 * o.position + o.mass
 
 
 class Outcome(enum.IntEnum):
@@ -45,7 +51,7 @@ def _base_uniforms() -> int:
 class VectorLanderEnv:
     """N landers stepped together. Arrays in, arrays out; no Gymnasium needed.
 
-    step(action (N, 6) in [-1, 1]) -> obs (N, 16) float32, reward (N,), terminated (N,),
+    step(action (N, 6) in [-1, 1]) -> obs (N, obs_dim) float32 (Eq. 38: 16 values), reward (N,), terminated (N,),
     truncated (N,), info. Actions outside [-1, 1] are clipped; NaN/inf or a wrong
     shape raise ValueError.
     """
@@ -56,6 +62,7 @@ class VectorLanderEnv:
         self.num_envs = int(num_envs)
         self.scenario = scenario if scenario is not None else load_scenario()
         self.params = make_params(self.scenario)
+        self.obs_dim, self.act_dim = observation_dim(self.scenario), ACT_DIM
         self.state = np.zeros((self.num_envs, STATE_DIM), order="F")  # columns contiguous, see sim.dynamics
         self.time = np.zeros(self.num_envs)
         self.wind: WindParams | None = None
@@ -141,12 +148,19 @@ class VectorLanderEnv:
         sin, cos = euler_trig_from_dcm(c_eb)
         v_err = s[:, 3:6] - reference_velocity(s[:, 0:3], self.scenario.reference)
         dv_b = np.einsum("nij,nj->ni", c_eb, v_err)  # Eq. (37)
-        obs = np.empty((s.shape[0], OBS_DIM), dtype=np.float32)
+        obs = np.empty((s.shape[0], self.obs_dim), dtype=np.float32)
         obs[:, 0:3] = dv_b
         obs[:, 3:9:2] = sin
         obs[:, 4:9:2] = cos
         obs[:, 9:12] = s[:, 10:13]
         obs[:, 12:16] = s[:, 6:10]
+        extra, o = OBS_DIM, self.scenario.observation
+        if o.position:
+            obs[:, extra : extra + 3] = s[:, 0:3] / o.position_scale
+            extra += 3
+        if o.mass:
+            lander = self.scenario.lander
+            obs[:, extra] = (s[:, 13] - (lander.wet_mass - lander.fuel_mass)) / lander.fuel_mass
         return obs, cos, v_err
 
     # ------------------------------------------------------------------- step
