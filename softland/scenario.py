@@ -59,7 +59,9 @@ class WorldConfig:
 class SimConfig:
     dt: float = 0.2  # Ts: control period, thrust held constant over it
     substeps: int = 1  # RK4 steps per control period
-    t_final: float = 50.0  # Tf: episode time limit (truncation)
+    t_final: float = 50.0  # Tf: episode time limit
+    # reaching Tf: "truncate" (time limit, values bootstrap) or "fail" (a failed landing, terminated and charged eta)
+    timeout: Literal["truncate", "fail"] = "truncate"
 
     def __post_init__(self):
         check(self.dt > 0, "dt", f"must be > 0, got {self.dt}")
@@ -129,6 +131,7 @@ class ObservationConfig:
     position: bool = False  # append r / position_scale (x, y, h)
     position_scale: float = 100.0  # m
     mass: bool = False  # append the fuel fraction left, (m - m_dry) / m_fuel
+    time: bool = False  # append the time left, (Tf - t) / Tf: with sim.timeout "fail" the MDP needs it
 
     def __post_init__(self):
         check(self.position_scale > 0, "position_scale", f"must be > 0, got {self.position_scale}")

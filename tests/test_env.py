@@ -167,6 +167,27 @@ def test_time_limit_truncates(calm):
     assert truncated.all() and not terminated.any()
     assert (info["outcome"] == Outcome.TIMEOUT).all()
     assert (info["episode_length"] == 5).all()
+    assert (info["reward_terms"]["crash"] == 0).all()
+
+
+def test_time_limit_can_be_a_failure_with_time_observed(calm):
+    short = dataclasses.replace(
+        calm, sim=dataclasses.replace(calm.sim, t_final=1.0, timeout="fail"), observation=ObservationConfig(time=True)
+    )
+    env = VectorLanderEnv(2, short)
+    obs, _ = env.reset(seed=0)
+    assert env.obs_dim == OBS_DIM + 1
+    np.testing.assert_array_equal(obs[:, -1], 1.0)
+    for k in range(1, 5):
+        obs, reward, terminated, truncated, info = env.step(np.zeros((2, 6)))
+        np.testing.assert_allclose(obs[:, -1], 1.0 - 0.2 * k, atol=1e-6)
+        assert not (terminated | truncated).any()
+    obs, reward, terminated, truncated, info = env.step(np.zeros((2, 6)))
+    assert terminated.all() and not truncated.any()
+    assert (info["outcome"] == Outcome.TIMEOUT).all()
+    np.testing.assert_array_equal(info["reward_terms"]["crash"], calm.reward.crash)  # charged eta
+    np.testing.assert_allclose(info["final_obs"][:, -1], 0.0, atol=1e-6)
+    np.testing.assert_array_equal(obs[:, -1], 1.0)  # the reset landers start with the whole time left
 
 
 def test_running_out_of_fuel_ends_the_episode(calm):

@@ -17,6 +17,7 @@ sim:
   dt: 0.2                   # Ts, Table 1
   substeps: 1               # RK4 steps per Ts
   t_final: 50.0             # Tf, Table 1
+  timeout: truncate         # reaching Tf: truncate (values bootstrap) or fail (terminated, charged eta); unstated
 wind:                       # Section 2.1 names wind as a disturbance; the model is ours
   enabled: true
   steady_force: 20.0        # N, each horizontal component uniform in +-20
@@ -37,6 +38,11 @@ reward:                     # Eqs. (30)-(36), signed; unstated in the paper
   crash: -100.0             # eta
   fuel: -0.1                # alpha, per kg/s of mass flow
   constant: 1.5             # kappa: keeps a surviving step worth more than a crash
+observation:                # Eq. (38) as printed; Section 3.2 also names position (docs/paper-notes.md)
+  position: false           # append r / position_scale
+  position_scale: 100.0     # m
+  mass: false               # append the fuel fraction left
+  time: false               # append the time fraction left
 limits:                     # Eqs. (30) and (33); unstated in the paper
   touchdown_speed: 2.0      # v_lim, m/s
   touchdown_attitude_deg: 10.0

@@ -30,8 +30,8 @@ def _spaces(core: VectorLanderEnv) -> tuple[gym.spaces.Box, gym.spaces.Box]:
     # the optional position is unbounded and the fuel fraction lies in [0, 1]
     bound = np.full(core.obs_dim, np.inf, dtype=np.float32)
     bound[3:9] = bound[12:OBS_DIM] = 1.0
-    if core.scenario.observation.mass:
-        bound[-1] = 1.0
+    o = core.scenario.observation
+    bound[OBS_DIM + 3 * o.position : core.obs_dim] = 1.0  # fuel and time fractions
     obs = gym.spaces.Box(-bound, bound, dtype=np.float32)
     act = gym.spaces.Box(-1.0, 1.0, shape=(ACT_DIM,), dtype=np.float32)
     return obs, act

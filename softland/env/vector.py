@@ -27,7 +27,7 @@ ACT_DIM = 6
 def observation_dim(scenario: ScenarioConfig) -> int:
     """Length of the observation vector for ``scenario``: Eq. (38) plus the configured extras."""
     o = scenario.observation
-    return OBS_DIM + 3 * o.position + o.mass
+    return OBS_DIM + 3 * o.position + o.mass + o.time
 
 
 class Outcome(enum.IntEnum):
@@ -142,9 +142,9 @@ class VectorLanderEnv:
     # ------------------------------------------------------------ observation
     def observe(self) -> np.ndarray:
         """Eq. (38) for the current states."""
-        return self._observation(self.state, dcm_earth_to_body(self.state[:, 6:10]))[0]
+        return self._observation(self.state, dcm_earth_to_body(self.state[:, 6:10]), self.time)[0]
 
-    def _observation(self, s: np.ndarray, c_eb: np.ndarray):
+    def _observation(self, s: np.ndarray, c_eb: np.ndarray, t: np.ndarray):
         sin, cos = euler_trig_from_dcm(c_eb)
         v_err = s[:, 3:6] - reference_velocity(s[:, 0:3], self.scenario.reference)
         dv_b = np.einsum("nij,nj->ni", c_eb, v_err)  # Eq. (37)
@@ -161,6 +161,9 @@ class VectorLanderEnv:
         if o.mass:
             lander = self.scenario.lander
             obs[:, extra] = (s[:, 13] - (lander.wet_mass - lander.fuel_mass)) / lander.fuel_mass
+            extra += 1
+        if o.time:
+            obs[:, extra] = 1.0 - t / self.scenario.sim.t_final
         return obs, cos, v_err
 
     # ------------------------------------------------------------------- step
@@ -190,7 +193,7 @@ class VectorLanderEnv:
         self._length += 1
 
         c_eb = dcm_earth_to_body(s[:, 6:10])
-        obs, cos_euler, v_err = self._observation(s, c_eb)
+        obs, cos_euler, v_err = self._observation(s, c_eb, self.time)
         lim = cfg.limits
         touchdown = s[:, 2] < 0.0
         speed = np.sqrt(np.einsum("ni,ni->n", s[:, 3:6], s[:, 3:6]))
@@ -207,7 +210,11 @@ class VectorLanderEnv:
         attitude_crash = ~touchdown & (cos_tilt < np.cos(np.deg2rad(lim.crash_attitude_deg)))
         out_of_fuel = ~touchdown & ~attitude_crash & self._exhausted
         terminated = touchdown | attitude_crash | out_of_fuel
-        truncated = ~terminated & (self.time >= cfg.sim.t_final - 1e-9)
+        timed_out = ~terminated & (self.time >= cfg.sim.t_final - 1e-9)
+        if cfg.sim.timeout == "fail":
+            terminated, truncated = terminated | timed_out, np.zeros_like(timed_out)
+        else:
+            truncated = timed_out
 
         mass_rate = thrust @ np.full(ACT_DIM, 1.0 / self.params.exhaust_velocity)
         terms = reward_terms(np.sqrt(np.einsum("ni,ni->n", v_err, v_err)), mass_rate, soft, terminated & ~soft, cfg.reward)
@@ -219,7 +226,7 @@ class VectorLanderEnv:
         outcome[touchdown & ~soft] = Outcome.HARD_LANDING
         outcome[attitude_crash] = Outcome.ATTITUDE_CRASH
         outcome[out_of_fuel] = Outcome.OUT_OF_FUEL
-        outcome[truncated] = Outcome.TIMEOUT
+        outcome[timed_out] = Outcome.TIMEOUT
         done = terminated | truncated
         info = {"reward_terms": terms, "outcome": outcome, "mass_rate": mass_rate}
         if done.any():
@@ -235,5 +242,5 @@ class VectorLanderEnv:
             )
             self._reset_where(done)
             fresh = self.state[done]
-            obs[done] = self._observation(fresh, dcm_earth_to_body(fresh[:, 6:10]))[0]
+            obs[done] = self._observation(fresh, dcm_earth_to_body(fresh[:, 6:10]), self.time[done])[0]
         return obs, reward, terminated, truncated, info
