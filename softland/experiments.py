@@ -91,7 +91,8 @@ def plan_trials(study: StudyConfig, base: Path) -> list[dict]:
             else:
                 path = base / entry.config
                 data = resolve(read_yaml(path), path.parent)
-                data = apply_overrides(data, [*study.overrides, *entry.overrides, f"train.seed={seed}"])
+                # the study's overrides (and --quick's) come last, so they win over a trial's own
+                data = apply_overrides(data, [*entry.overrides, *study.overrides, f"train.seed={seed}"])
                 cfg = to_dict(from_mapping(data))  # validates now, not in a worker
                 scenario = cfg["env"]
             specs.append(
@@ -142,7 +143,9 @@ def run_trial(spec: dict) -> dict:
         train_info = {"env_steps": summary["step"], "episodes": summary["episodes"], "wall_s": summary["wall_s"]}
     scenario = from_dict(ScenarioConfig, spec["scenario"])
     res = run_episodes(scenario, make_policy, spec["eval_episodes"], spec["eval_seed"], record=True)
-    tracking = run_episodes(load_scenario(spec["tracking_scenario"]), make_policy, 1, spec["eval_seed"], record=True)
+    # Fig. 6 flies the trial's policy, so the tracking scenario takes the trial's observation layout
+    tracking_scenario = replace(load_scenario(spec["tracking_scenario"]), observation=scenario.observation)
+    tracking = run_episodes(tracking_scenario, make_policy, 1, spec["eval_seed"], record=True)
     np.savez_compressed(
         run_dir / "eval_trajectories.npz",
         position=res["trajectory_position"].astype(np.float32),
@@ -230,10 +233,10 @@ def main(argv: list[str] | None = None) -> int:
         study, base = load_study(args.study, args.quick)
         if args.seeds:
             study = replace(study, seeds=tuple(args.seeds))
+        specs = plan_trials(study, base)
     except ConfigError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    specs = plan_trials(study, base)
     unknown = set(args.trials or ()) - {s["name"] for s in specs}
     if unknown:
         print(f"error: no trial named {sorted(unknown)} in {args.study}", file=sys.stderr)

@@ -76,6 +76,10 @@ def test_overrides_are_typed_and_checked():
     data = apply_overrides({}, ["lander.t_min=1000", "wind.enabled=false", "initial.yaw_deg=0"])
     cfg = from_dict(ScenarioConfig, data)
     assert cfg.lander.t_min == 1000.0 and cfg.wind.enabled is False and cfg.initial.yaw_deg == 0.0
+    # YAML 1.1 reads 1e3 (no dot) as a string; a float field still takes it, a word is still refused
+    assert from_dict(ScenarioConfig, apply_overrides({}, ["lander.t_min=1e3"])).lander.t_min == 1000.0
+    with pytest.raises(ConfigError, match="lander.t_min: expected a number, got 'lots'"):
+        from_dict(ScenarioConfig, apply_overrides({}, ["lander.t_min=lots"]))
     with pytest.raises(ConfigError, match="lander.t_mni"):
         from_dict(ScenarioConfig, apply_overrides({}, ["lander.t_mni=3"]))
     with pytest.raises(ConfigError, match="key=value"):
