@@ -111,8 +111,9 @@ def write_report(study, base: Path, results: list[dict], missing: list[dict] = (
         steps = [r["train"]["env_steps"] for r in rows if r["train"]]
         wall = [r["train"]["wall_s"] / 60 for r in rows if r["train"]]
         std = f" ± {np.std(rates):.1%}" if len(rates) > 1 else ""
+        seeds = ", ".join(str(r["seed"]) for r in rows)
         lines.append(
-            f"| {name} | {', '.join(str(r['seed']) for r in rows)} | {paper} | {np.mean(rates):.1%}{std} | {landed}/{outcome.size} | [{lo:.1%}, {hi:.1%}] | {counts} "
+            f"| {name} | {seeds} | {paper} | {np.mean(rates):.1%}{std} | {landed}/{outcome.size} | [{lo:.1%}, {hi:.1%}] | {counts} "
             f"| {_fmt(err['median'])}, {_fmt(err['p95'])} | {_fmt(spd['median'])}, {_fmt(spd['p95'])} | {_fmt(fuel['median'])} "
             f"| {_fmt(flight['median'])} | {int(np.mean(steps)) if steps else '–'} | {_fmt(np.mean(wall) if wall else None)} |"
         )
