@@ -8,13 +8,12 @@ Defaults are Table 2.
 
 from __future__ import annotations
 
-import copy
 from dataclasses import dataclass
 
 import torch
 
 from softland.agents.base import Agent, Batch, OffPolicyConfig, adam, frozen, gaussian_exploration
-from softland.agents.networks import Critics, DeterministicActor, polyak_update
+from softland.agents.networks import deterministic_actor_critic, polyak_update
 from softland.config import check
 
 
@@ -35,11 +34,8 @@ class DDPG(Agent):
     def __init__(self, obs_dim: int, act_dim: int, cfg: DDPGConfig, seed: int = 0):
         super().__init__(seed)
         self.cfg = cfg
-        init = torch.Generator().manual_seed(seed + 1)
-        self.actor = DeterministicActor(obs_dim, act_dim, cfg.hidden, init)
-        self.critic = Critics(obs_dim, act_dim, cfg.hidden, n=1, generator=init)
-        self.actor_targ = copy.deepcopy(self.actor).requires_grad_(False)
-        self.critic_targ = copy.deepcopy(self.critic).requires_grad_(False)
+        nets = deterministic_actor_critic(obs_dim, act_dim, cfg.hidden, n_critics=1, seed=seed)
+        self.actor, self.critic, self.actor_targ, self.critic_targ = nets
         self.actor_opt = adam(self.actor.parameters(), cfg.actor_lr)
         self.critic_opt = adam(self.critic.parameters(), cfg.critic_lr)
 
