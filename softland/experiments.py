@@ -81,13 +81,17 @@ def load_study(path: Path, quick: bool = False) -> tuple[StudyConfig, Path]:
 def plan_trials(study: StudyConfig, base: Path) -> list[dict]:
     """The (trial, seed) specs as plain, picklable data."""
     from softland.runconfig import from_mapping, resolve
-    from softland.scenario import load_scenario
+    from softland.scenario import ScenarioConfig, load_scenario
 
     specs = []
     for entry in study.trials:
         for seed in study.seeds[:1] if entry.controller else study.seeds:
-            if entry.controller:
-                cfg, scenario = None, to_dict(load_scenario())
+            if entry.controller:  # a controller flies the paper scenario, changed only by env.* overrides
+                bad = [o for o in entry.overrides if not o.startswith("env.")]
+                check(not bad, f"trials.{entry.name}.overrides", f"a controller trial takes only env.* overrides, got {bad}")
+                env_overrides = [o for o in (*entry.overrides, *study.overrides) if o.startswith("env.")]
+                cfg, scenario = None, apply_overrides({"env": to_dict(load_scenario())}, env_overrides)["env"]
+                scenario = to_dict(from_dict(ScenarioConfig, scenario, "env"))
             else:
                 path = base / entry.config
                 data = resolve(read_yaml(path), path.parent)
