@@ -14,22 +14,21 @@ trials:                         # longest first, so parallel workers finish toge
   - {name: baseline, controller: baseline}   # classical reference row of Table 5
   # Tuned rows: deviations from Tables 2-4 and from Eq. (38), beside the paper-faithful rows
   # (docs/experiments-log.md, docs/paper-notes.md): the observation also holds the position
-  # (Section 3.2 names it), the fuel and the time left; reaching Tf is a failed landing instead of a
-  # truncation; batch 128 and 60k steps for the 90-minute budget; TD3/DDPG use the TD3 authors'
-  # noise levels and learning rate 3e-4 instead of sigma = 0.02 and 1e-3.
+  # (Section 3.2 names it) and the fuel left; batch 128 and 60k steps for the 90-minute budget;
+  # TD3/DDPG use the TD3 authors' noise levels and learning rate 3e-4 instead of sigma = 0.02 and 1e-3.
   - name: sac-tuned
     config: sac.yaml
     overrides: [train.total_steps=60000, agent.batch_size=128,
-                env.observation.position=true, env.observation.mass=true, env.observation.time=true, env.sim.timeout=fail]
+                env.observation.position=true, env.observation.mass=true]
   - name: td3-tuned
     config: td3.yaml
     overrides: [train.total_steps=60000, agent.batch_size=128,
-                env.observation.position=true, env.observation.mass=true, env.observation.time=true, env.sim.timeout=fail,
+                env.observation.position=true, env.observation.mass=true,
                 agent.exploration_noise=0.1, agent.policy_noise=0.2, agent.noise_clip=0.5, agent.actor_lr=3e-4, agent.critic_lr=3e-4]
   - name: ddpg-tuned
     config: ddpg.yaml
     overrides: [train.total_steps=60000, agent.batch_size=128,
-                env.observation.position=true, env.observation.mass=true, env.observation.time=true, env.sim.timeout=fail,
+                env.observation.position=true, env.observation.mass=true,
                 agent.exploration_noise=0.1, agent.actor_lr=3e-4, agent.critic_lr=3e-4]
 overrides: []                   # key=value applied to every trial, after its own
 quick:                          # --quick: the same pipeline on tiny budgets (a test runs it)
