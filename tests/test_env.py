@@ -7,7 +7,7 @@ import pytest
 
 from softland.env.reference import reference_velocity
 from softland.env.reward import REWARD_TERMS
-from softland.env.vector import OBS_DIM, Outcome, VectorLanderEnv
+from softland.env.vector import OBS_DIM, Outcome, VectorLanderEnv, observation_bound
 from softland.scenario import ObservationConfig, ReferenceConfig
 from softland.sim.rotation import dcm_earth_to_body, quat_from_euler
 from softland.sim.thrusters import action_from_thrust, thrust_from_action
@@ -62,6 +62,21 @@ def test_observation_extras_append_position_and_fuel(paper):
     dry, fuel = paper.lander.wet_mass - paper.lander.fuel_mass, paper.lander.fuel_mass
     np.testing.assert_allclose(obs[:, 19], (env.state[:, 13] - dry) / fuel, rtol=1e-6)
     assert (obs[:, 19] < 1.0).all()
+
+
+def test_observation_bound_follows_the_layout(paper):
+    full = dataclasses.replace(paper, observation=ObservationConfig(position=True, mass=True, time=True))
+    bound = observation_bound(full)
+    finite = np.isfinite(bound)
+    assert bound.shape == (OBS_DIM + 5,)
+    np.testing.assert_array_equal(np.flatnonzero(~finite), [0, 1, 2, 9, 10, 11, 16, 17, 18])  # dv_b, rates, r
+    np.testing.assert_array_equal(bound[finite], 1.0)
+    np.testing.assert_array_equal(observation_bound(paper), bound[:OBS_DIM])
+    env = VectorLanderEnv(8, full)
+    obs, _ = env.reset(seed=2)
+    for _ in range(30):
+        assert (np.abs(obs) <= bound).all()
+        obs, *_ = env.step(np.zeros((8, 6)))
 
 
 def test_initial_states_respect_the_box(paper):

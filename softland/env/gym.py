@@ -15,7 +15,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
-from softland.env.vector import ACT_DIM, OBS_DIM, OUTCOME_NAMES, VectorLanderEnv
+from softland.env.vector import ACT_DIM, OUTCOME_NAMES, VectorLanderEnv, observation_bound
 from softland.scenario import ScenarioConfig, load_scenario
 
 
@@ -26,12 +26,7 @@ def _scenario(scenario: ScenarioConfig | str | Path | None) -> ScenarioConfig:
 
 
 def _spaces(core: VectorLanderEnv) -> tuple[gym.spaces.Box, gym.spaces.Box]:
-    # Eq. (38): dv_b and (p, q, r) are unbounded; sines, cosines and quaternion lie in [-1, 1];
-    # the optional position is unbounded and the fuel fraction lies in [0, 1]
-    bound = np.full(core.obs_dim, np.inf, dtype=np.float32)
-    bound[3:9] = bound[12:OBS_DIM] = 1.0
-    o = core.scenario.observation
-    bound[OBS_DIM + 3 * o.position : core.obs_dim] = 1.0  # fuel and time fractions
+    bound = observation_bound(core.scenario)
     obs = gym.spaces.Box(-bound, bound, dtype=np.float32)
     act = gym.spaces.Box(-1.0, 1.0, shape=(ACT_DIM,), dtype=np.float32)
     return obs, act

@@ -30,6 +30,15 @@ def observation_dim(scenario: ScenarioConfig) -> int:
     return OBS_DIM + 3 * o.position + o.mass + o.time
 
 
+def observation_bound(scenario: ScenarioConfig) -> np.ndarray:
+    """|obs_i| <= bound_i for the layout of :func:`observation_dim`: dv_b, (p, q, r) and the position
+    are unbounded; sines, cosines, the quaternion and the fuel and time fractions lie in [-1, 1]."""
+    bound = np.full(observation_dim(scenario), np.inf, dtype=np.float32)
+    bound[3:9] = bound[12:OBS_DIM] = 1.0
+    bound[OBS_DIM + 3 * scenario.observation.position :] = 1.0
+    return bound
+
+
 class Outcome(enum.IntEnum):
     """How an episode ended (``info["outcome"]``; RUNNING while it goes on)."""
 
