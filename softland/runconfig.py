@@ -33,6 +33,7 @@ class TrainConfig:
     eval_every: int = 10_000  # env steps between deterministic evaluations (0: never)
     eval_episodes: int = 20
     eval_seed: int = 1_000_003  # evaluation landers, disjoint from training seeds
+    keep_best: bool = False  # policy.pt: the best evaluation's policy (success, then return), not the last
     checkpoint_every: int = 10_000  # env steps between checkpoints (0: only at the end)
     log_every: int = 1_000  # env steps between tensorboard scalars
     torch_threads: int = 1  # small networks run fastest on one thread per process
@@ -46,6 +47,7 @@ class TrainConfig:
         check(self.buffer_size >= 1, "buffer_size", "must be >= 1")
         check(self.eval_every >= 0, "eval_every", "must be >= 0")
         check(self.eval_episodes >= 1, "eval_episodes", "must be >= 1")
+        check(not self.keep_best or self.eval_every > 0, "keep_best", "needs evaluations (eval_every > 0)")
         check(self.checkpoint_every >= 0, "checkpoint_every", "must be >= 0")
         check(self.log_every >= 1, "log_every", "must be >= 1")
         check(self.torch_threads >= 1, "torch_threads", "must be >= 1")

@@ -2,13 +2,16 @@
 
 A run directory holds ``config.yaml`` (resolved), ``tb/`` (tensorboard events),
 ``episodes.csv`` and ``evals.csv`` (the curves behind Fig. 5), ``checkpoint.pt``
-(everything for an exact resume) and ``policy.pt`` (the final policy).
+(everything for an exact resume) and ``policy.pt`` (the final policy; with
+``train.keep_best`` the policy of the best in-training evaluation, the last one
+then in ``policy_last.pt``).
 """
 
 from __future__ import annotations
 
 import csv
 import json
+import shutil
 import signal
 import threading
 import time
@@ -114,6 +117,7 @@ class Trainer:
         self.ep_terms = {k: np.zeros(n) for k in REWARD_TERMS}
         self.pending_rows: list[list] = []
         self.wall_s = 0.0  # training wall-clock, summed over resumed attempts
+        self.best: tuple | None = None  # (score, step) of the best evaluation so far
         self.metrics: dict[str, torch.Tensor] = {}
         self.stop_requested = False
         self.run_dir.mkdir(parents=True, exist_ok=True)
@@ -148,6 +152,7 @@ class Trainer:
                     "episodes": self.episodes,
                     "update_credit": self.update_credit,
                     "wall_s": self.wall_s,
+                    "best": self.best,
                     "rng": self.rng.bit_generator.state,
                     "obs": self.obs,
                     "recent": list(self.recent),
@@ -169,6 +174,7 @@ class Trainer:
         t = ck["trainer"]
         self.step, self.episodes, self.update_credit = t["step"], t["episodes"], t["update_credit"]
         self.wall_s = t["wall_s"]
+        self.best = t.get("best")
         self.rng.bit_generator.state = t["rng"]
         self.recent.extend(t["recent"])
         self.ep_return, self.ep_length, self.ep_terms = t["ep_return"], t["ep_length"], t["ep_terms"]
@@ -219,12 +225,14 @@ class Trainer:
             summary = {"step": self.step, "episodes": self.episodes, "finished": finished, "wall_s": self.wall_s,
                        **self._postfix_values()}
             if finished:
-                from softland.policy import save_policy
-
-                save_policy(
-                    self.agent, self.cfg.algo, self.cfg.agent, self.env.obs_dim, self.env.act_dim,
-                    self.cfg.env if self.cfg.gym_env is None else None, self.cfg.gym_env, self.run_dir / "policy.pt",
-                )
+                if tc.keep_best:
+                    self._save_policy("policy_last.pt")
+                    tmp = self.run_dir / "policy.pt.tmp"
+                    shutil.copyfile(self.run_dir / "policy_best.pt", tmp)
+                    tmp.replace(self.run_dir / "policy.pt")
+                    summary["policy_step"] = self.best[1]
+                else:
+                    self._save_policy("policy.pt")
                 (self.run_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
             return summary
         finally:
@@ -232,6 +240,13 @@ class Trainer:
             writer.close()
             if old_handler is not None:
                 signal.signal(signal.SIGINT, old_handler)
+
+    def _save_policy(self, name: str) -> None:
+        from softland.policy import save_policy
+
+        lander = self.cfg.gym_env is None
+        save_policy(self.agent, self.cfg.algo, self.cfg.agent, self.env.obs_dim, self.env.act_dim,
+                    self.cfg.env if lander else None, self.cfg.gym_env, self.run_dir / name)
 
     def _write_progress(self, steps_per_s: float) -> None:
         """``progress.json``: where this run is, for whoever watches it from outside."""
@@ -334,6 +349,10 @@ class Trainer:
             writer.add_scalar("eval/landing_error_median", err, self.step)
         with open(self.run_dir / "evals.csv", "a", newline="") as f:
             csv.writer(f).writerow([self.step, success, ret, err])
+        score = (success if success is not None else 0.0, ret)
+        if tc.keep_best and (self.best is None or score > tuple(self.best[0])):
+            self.best = (score, self.step)
+            self._save_policy("policy_best.pt")
         return rep
 
 

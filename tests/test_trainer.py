@@ -61,6 +61,28 @@ def test_run_dir_contents_and_policy_file(tmp_path):
     assert json.loads((tmp_path / "summary.json").read_text())["finished"] is True
 
 
+def test_keep_best_delivers_the_best_evaluated_policy(tmp_path):
+    from softland.trainer import evaluate_policy
+
+    cfg = _cfg("td3", 1500, eval_every=300, eval_episodes=4, keep_best=True)
+    summary = Trainer(cfg, tmp_path, progress=False).run()
+    rows = [r.split(",") for r in (tmp_path / "evals.csv").read_text().splitlines()[1:]]
+    scores = [((float(r[1]), float(r[2])), int(r[0])) for r in rows]
+    assert len(scores) == 5
+    best_score, best_step = max(scores)
+    assert summary["policy_step"] == best_step
+    tc = cfg.train
+
+    def mean_return(name):
+        policy = load_policy(tmp_path / name)
+        return evaluate_policy(cfg, policy, tc.eval_episodes, tc.eval_seed)["episode_return"]["mean"]
+
+    assert mean_return("policy.pt") == pytest.approx(best_score[1], rel=1e-6)
+    assert mean_return("policy_last.pt") == pytest.approx(scores[-1][0][1], rel=1e-6)
+    with pytest.raises(ConfigError, match="keep_best"):
+        _cfg("td3", 100, keep_best=True)
+
+
 def test_truncated_checkpoint_and_policy_give_clear_errors(tmp_path):
     Trainer(_cfg("sac", 400), tmp_path, progress=False).run()
     for name in ("checkpoint.pt", "policy.pt"):
