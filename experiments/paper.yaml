@@ -12,23 +12,32 @@ trials:                         # longest first, so parallel workers finish toge
   - {name: td3, config: td3.yaml}
   - {name: ddpg, config: ddpg.yaml}
   - {name: baseline, controller: baseline}   # classical reference row of Table 5
-  # Tuned rows: deviations from Tables 2-4 and from Eq. (38), beside the paper-faithful rows
-  # (docs/experiments-log.md, docs/paper-notes.md): the observation also holds the position
-  # (Section 3.2 names it) and the fuel left; batch 128 and 60k steps for the 90-minute budget;
-  # TD3/DDPG use the TD3 authors' noise levels and learning rate 3e-4 instead of sigma = 0.02 and 1e-3.
+  # Tuned rows: deviations from Tables 2-4, from Eq. (38) and from the paper scenario's unstated
+  # reward and time-limit choices, beside the paper-faithful rows (docs/experiments-log.md,
+  # docs/paper-notes.md). The observation also holds the position (Section 3.2 names it) and the
+  # fuel left; reaching T_f is a failed landing (charged eta); the tracking weight beta is -1 per
+  # m/s instead of -0.2; the delivered policy is the best of the in-training evaluations (50
+  # landers every 5k steps, seeds disjoint from Table 5); batch 128 and 60k steps for the
+  # 90-minute budget. TD3/DDPG use the TD3 authors' noise levels and learning rate 3e-4.
   - name: sac-tuned
     config: sac.yaml
     overrides: [train.total_steps=60000, agent.batch_size=128,
-                env.observation.position=true, env.observation.mass=true]
+                train.keep_best=true, train.eval_every=5000, train.eval_episodes=50,
+                env.observation.position=true, env.observation.mass=true,
+                env.sim.timeout=fail, env.reward.velocity=-1.0]
   - name: td3-tuned
     config: td3.yaml
     overrides: [train.total_steps=60000, agent.batch_size=128,
+                train.keep_best=true, train.eval_every=5000, train.eval_episodes=50,
                 env.observation.position=true, env.observation.mass=true,
+                env.sim.timeout=fail, env.reward.velocity=-1.0,
                 agent.exploration_noise=0.1, agent.policy_noise=0.2, agent.noise_clip=0.5, agent.actor_lr=3e-4, agent.critic_lr=3e-4]
   - name: ddpg-tuned
     config: ddpg.yaml
     overrides: [train.total_steps=60000, agent.batch_size=128,
+                train.keep_best=true, train.eval_every=5000, train.eval_episodes=50,
                 env.observation.position=true, env.observation.mass=true,
+                env.sim.timeout=fail, env.reward.velocity=-1.0,
                 agent.exploration_noise=0.1, agent.actor_lr=3e-4, agent.critic_lr=3e-4]
 overrides: []                   # key=value applied to every trial, after its own
 quick:                          # --quick: the same pipeline on tiny budgets (a test runs it)
@@ -40,6 +49,7 @@ quick:                          # --quick: the same pipeline on tiny budgets (a 
     - train.total_steps=400
     - train.warmup_steps=200
     - train.eval_every=0
+    - train.keep_best=false
     - train.checkpoint_every=0
     - agent.hidden=[32, 32]
     - agent.batch_size=32
