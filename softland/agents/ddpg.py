@@ -12,8 +12,9 @@ from dataclasses import dataclass
 
 import torch
 
-from softland.agents.base import Agent, Batch, OffPolicyConfig, adam, frozen, gaussian_exploration
-from softland.agents.networks import deterministic_actor_critic, polyak_update
+from softland.agents.base import Batch, OffPolicyConfig
+from softland.agents.deterministic import DeterministicAgent
+from softland.agents.networks import polyak_update
 from softland.config import check
 
 
@@ -28,19 +29,10 @@ class DDPGConfig(OffPolicyConfig):
         check(self.exploration_noise >= 0, "exploration_noise", "must be >= 0")
 
 
-class DDPG(Agent):
+class DDPG(DeterministicAgent):
     name = "ddpg"
-
-    def __init__(self, obs_dim: int, act_dim: int, cfg: DDPGConfig, seed: int = 0):
-        super().__init__(seed)
-        self.cfg = cfg
-        nets = deterministic_actor_critic(obs_dim, act_dim, cfg.hidden, n_critics=1, seed=seed)
-        self.actor, self.critic, self.actor_targ, self.critic_targ = nets
-        self.actor_opt = adam(self.actor.parameters(), cfg.actor_lr)
-        self.critic_opt = adam(self.critic.parameters(), cfg.critic_lr)
-
-    def explore(self, obs: torch.Tensor) -> torch.Tensor:
-        return gaussian_exploration(self.actor(obs), self.cfg.exploration_noise, self.generator)
+    n_critics = 1
+    cfg: DDPGConfig
 
     @torch.no_grad()
     def target(self, batch: Batch) -> torch.Tensor:
@@ -56,13 +48,8 @@ class DDPG(Agent):
         loss_q.backward()
         self.critic_opt.step()
 
-        with frozen(self.critic):
-            loss_pi = -self.critic(batch.obs, self.actor(batch.obs))[0].mean()
-        self.actor_opt.zero_grad(set_to_none=True)
-        loss_pi.backward()
-        self.actor_opt.step()
-
+        loss_pi = self.actor_step(batch.obs)
         polyak_update(self.actor_targ, self.actor, self.cfg.polyak)
         polyak_update(self.critic_targ, self.critic, self.cfg.polyak)
         self.updates += 1
-        return {"loss_q1": loss_q.detach(), "q1": q.detach().mean(), "loss_pi": loss_pi.detach()}
+        return {"loss_q1": loss_q.detach(), "q1": q.detach().mean(), "loss_pi": loss_pi}

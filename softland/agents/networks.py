@@ -8,7 +8,6 @@ initialised like ``torch.nn.Linear`` (uniform in +-1/sqrt(fan_in)).
 
 from __future__ import annotations
 
-import copy
 import math
 
 import torch
@@ -114,17 +113,6 @@ class GaussianActor(nn.Module):
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         """Deterministic action tanh(mu(s)), used for evaluation."""
         return torch.tanh(self.distribution(obs)[0])
-
-
-def deterministic_actor_critic(obs_dim: int, act_dim: int, hidden: tuple[int, ...], n_critics: int, seed: int):
-    """DDPG's and TD3's networks: mu(s), ``n_critics`` Q(s, a) and a frozen target copy of each.
-
-    Returns (actor, critic, actor_targ, critic_targ); initialised from ``seed + 1``, actor first.
-    """
-    init = torch.Generator().manual_seed(seed + 1)
-    actor = DeterministicActor(obs_dim, act_dim, hidden, init)
-    critic = Critics(obs_dim, act_dim, hidden, n=n_critics, generator=init)
-    return actor, critic, copy.deepcopy(actor).requires_grad_(False), copy.deepcopy(critic).requires_grad_(False)
 
 
 @torch.no_grad()

@@ -12,8 +12,9 @@ from dataclasses import dataclass
 
 import torch
 
-from softland.agents.base import Agent, Batch, OffPolicyConfig, adam, frozen, gaussian_exploration
-from softland.agents.networks import deterministic_actor_critic, polyak_update
+from softland.agents.base import Batch, OffPolicyConfig
+from softland.agents.deterministic import DeterministicAgent
+from softland.agents.networks import polyak_update
 from softland.config import check
 
 
@@ -33,19 +34,10 @@ class TD3Config(OffPolicyConfig):
         check(self.policy_delay >= 1, "policy_delay", "must be >= 1")
 
 
-class TD3(Agent):
+class TD3(DeterministicAgent):
     name = "td3"
-
-    def __init__(self, obs_dim: int, act_dim: int, cfg: TD3Config, seed: int = 0):
-        super().__init__(seed)
-        self.cfg = cfg
-        nets = deterministic_actor_critic(obs_dim, act_dim, cfg.hidden, n_critics=2, seed=seed)  # Q1, Q2
-        self.actor, self.critic, self.actor_targ, self.critic_targ = nets
-        self.actor_opt = adam(self.actor.parameters(), cfg.actor_lr)
-        self.critic_opt = adam(self.critic.parameters(), cfg.critic_lr)
-
-    def explore(self, obs: torch.Tensor) -> torch.Tensor:
-        return gaussian_exploration(self.actor(obs), self.cfg.exploration_noise, self.generator)
+    n_critics = 2  # Q1, Q2
+    cfg: TD3Config
 
     @torch.no_grad()
     def target_action(self, next_obs: torch.Tensor) -> torch.Tensor:
@@ -77,12 +69,7 @@ class TD3(Agent):
         }
 
         if self.updates % self.cfg.policy_delay == 0:
-            with frozen(self.critic):
-                loss_pi = -self.critic(batch.obs, self.actor(batch.obs))[0].mean()
-            self.actor_opt.zero_grad(set_to_none=True)
-            loss_pi.backward()
-            self.actor_opt.step()
+            metrics["loss_pi"] = self.actor_step(batch.obs)
             polyak_update(self.actor_targ, self.actor, self.cfg.polyak)
             polyak_update(self.critic_targ, self.critic, self.cfg.polyak)
-            metrics["loss_pi"] = loss_pi.detach()
         return metrics
