@@ -17,24 +17,24 @@ trials:                         # longest first, so parallel workers finish toge
   # docs/paper-notes.md). The observation also holds the position (Section 3.2 names it) and the
   # fuel left; reaching T_f is a failed landing (charged eta); the tracking weight beta is -1 per
   # m/s instead of -0.2; the delivered policy is the best of the in-training evaluations (50
-  # landers every 5k steps, seeds disjoint from Table 5); batch 128 and 60k steps for the
-  # 90-minute budget. TD3/DDPG use the TD3 authors' noise levels and learning rate 3e-4.
+  # landers every 5k steps, seeds disjoint from Table 5); batch 128; 100k steps (the goal's budget).
+  # TD3/DDPG use the TD3 authors' noise levels and learning rate 3e-4.
   - name: sac-tuned
     config: sac.yaml
-    overrides: [train.total_steps=60000, agent.batch_size=128,
+    overrides: [train.total_steps=100000, agent.batch_size=128,
                 train.keep_best=true, train.eval_every=5000, train.eval_episodes=50,
                 env.observation.position=true, env.observation.mass=true,
                 env.sim.timeout=fail, env.reward.velocity=-1.0]
   - name: td3-tuned
     config: td3.yaml
-    overrides: [train.total_steps=60000, agent.batch_size=128,
+    overrides: [train.total_steps=100000, agent.batch_size=128,
                 train.keep_best=true, train.eval_every=5000, train.eval_episodes=50,
                 env.observation.position=true, env.observation.mass=true,
                 env.sim.timeout=fail, env.reward.velocity=-1.0,
                 agent.exploration_noise=0.1, agent.policy_noise=0.2, agent.noise_clip=0.5, agent.actor_lr=3e-4, agent.critic_lr=3e-4]
   - name: ddpg-tuned
     config: ddpg.yaml
-    overrides: [train.total_steps=60000, agent.batch_size=128,
+    overrides: [train.total_steps=100000, agent.batch_size=128,
                 train.keep_best=true, train.eval_every=5000, train.eval_episodes=50,
                 env.observation.position=true, env.observation.mass=true,
                 env.sim.timeout=fail, env.reward.velocity=-1.0,
