@@ -10,13 +10,14 @@ Each figure is the median of several repeats in one process, single thread.
 from __future__ import annotations
 
 import argparse
-import json
 import statistics
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
+
+from softland.checkpoint import write_json
 
 
 def _median_rate(fn, count: int, repeats: int) -> float:
@@ -78,8 +79,7 @@ def main(argv: list[str] | None = None) -> int:
 
         result = bench_train(args.env, args.steps)
     if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(result, indent=2) + "\n")
+        write_json(args.json, result)
     return 0
 
 

@@ -1,13 +1,12 @@
-"""Atomic checkpoint files with clear errors for missing, truncated or foreign files."""
+"""Atomic run files (checkpoints, policies, JSON) with clear errors for missing, truncated or foreign files."""
 
 from __future__ import annotations
 
+import json
 import os
 import pickle
 import zipfile
 from pathlib import Path
-
-import torch
 
 
 class CheckpointError(ValueError):
@@ -16,6 +15,8 @@ class CheckpointError(ValueError):
 
 def save_atomic(obj, path: str | Path) -> None:
     """Write to a temporary file next to ``path``, fsync, then rename over it."""
+    import torch  # here, so that writing JSON does not import torch
+
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
@@ -26,8 +27,19 @@ def save_atomic(obj, path: str | Path) -> None:
     os.replace(tmp, path)
 
 
+def write_json(path: str | Path, obj) -> None:
+    """Write ``obj`` as indented JSON through a temporary file, so a reader never sees half a file."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(obj, indent=2) + "\n")
+    os.replace(tmp, path)
+
+
 def load_file(path: str | Path, kind: str) -> dict:
     """Load a file written by :func:`save_atomic` whose ``format`` entry is ``kind``."""
+    import torch
+
     path = Path(path)
     if not path.is_file():
         raise CheckpointError(f"{kind} file {path} does not exist")

@@ -10,13 +10,13 @@ each lander flies exactly one episode.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
+from softland.checkpoint import write_json
 from softland.env.vector import OUTCOME_NAMES, Outcome, VectorLanderEnv
 from softland.scenario import ScenarioConfig, load_scenario
 from softland.stats import summarize, wilson_interval
@@ -148,8 +148,7 @@ def main(argv: list[str] | None = None) -> int:
     rep = report(run_episodes(scenario, make_policy, args.episodes, args.seed))
     print(format_report(rep, f"{title}, {args.episodes} episodes, seed {args.seed}"))
     if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(rep, indent=2) + "\n")
+        write_json(args.json, rep)
     return 0
 
 

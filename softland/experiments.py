@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from softland.checkpoint import write_json
 from softland.config import ConfigError, apply_overrides, check, from_dict, read_yaml, to_dict
 
 
@@ -166,7 +167,7 @@ def run_trial(spec: dict) -> dict:
         "eval_wall_s": time.perf_counter() - t0 - (train_info["wall_s"] if train_info else 0.0),
         "config": spec["config"],
     }
-    result_path.write_text(json.dumps(out, indent=2) + "\n")
+    write_json(result_path, out)
     return out
 
 

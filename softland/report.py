@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import csv
-import json
 import shutil
 from pathlib import Path
 
 import numpy as np
 
+from softland.checkpoint import write_json
 from softland.env.vector import OUTCOME_NAMES, Outcome
 from softland.stats import summarize, wilson_interval
 
@@ -149,7 +149,7 @@ def _write_table5_json(study, results: list[dict], out: Path) -> None:
             "outcomes": r["table5"]["outcomes"],
             "success_rate": r["table5"]["success_rate"],
         }
-    (out / "table5.json").write_text(json.dumps(rows, indent=2) + "\n")
+    write_json(out / "table5.json", rows)
 
 
 def _episode_curve(run_dir: Path) -> np.ndarray:

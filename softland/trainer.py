@@ -10,7 +10,6 @@ then in ``policy_last.pt``).
 from __future__ import annotations
 
 import csv
-import json
 import shutil
 import signal
 import threading
@@ -24,7 +23,7 @@ import yaml
 
 from softland.agents import make_agent
 from softland.buffers import ReplayBuffer
-from softland.checkpoint import CheckpointError, load_file, save_atomic
+from softland.checkpoint import CheckpointError, load_file, save_atomic, write_json
 from softland.config import to_dict
 from softland.env.reward import REWARD_TERMS
 from softland.env.vector import Outcome, VectorLanderEnv
@@ -233,7 +232,7 @@ class Trainer:
                     summary["policy_step"] = self.best[1]
                 else:
                     self._save_policy("policy.pt")
-                (self.run_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+                write_json(self.run_dir / "summary.json", summary)
             return summary
         finally:
             bar.close()
@@ -252,9 +251,7 @@ class Trainer:
         """``progress.json``: where this run is, for whoever watches it from outside."""
         info = {"step": self.step, "total_steps": self.cfg.train.total_steps, "episodes": self.episodes,
                 "steps_per_s": steps_per_s, **self._postfix_values()}
-        tmp = self.run_dir / "progress.json.tmp"
-        tmp.write_text(json.dumps(info))
-        tmp.replace(self.run_dir / "progress.json")
+        write_json(self.run_dir / "progress.json", info)
 
     def _request_stop(self, signum, frame) -> None:
         self.stop_requested = True

@@ -8,7 +8,7 @@ import pytest
 import torch
 
 from softland import train
-from softland.checkpoint import CheckpointError
+from softland.checkpoint import CheckpointError, write_json
 from softland.config import ConfigError
 from softland.policy import load_policy
 from softland.runconfig import from_mapping, load_run_config
@@ -98,6 +98,15 @@ def test_truncated_checkpoint_and_policy_give_clear_errors(tmp_path):
     (tmp_path / "foreign.pt").write_bytes(b"hello")
     with pytest.raises(CheckpointError):
         load_policy(tmp_path / "foreign.pt")
+
+
+def test_write_json_never_leaves_half_a_file(tmp_path):
+    path = tmp_path / "new" / "summary.json"
+    write_json(path, {"step": 1})
+    with pytest.raises(TypeError):
+        write_json(path, {"step": 2, "bad": object()})
+    assert json.loads(path.read_text()) == {"step": 1}
+    assert [p.name for p in path.parent.iterdir()] == ["summary.json"]
 
 
 def test_resume_refuses_a_different_agent(tmp_path):
