@@ -229,15 +229,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("study", type=Path, help="study YAML, e.g. experiments/paper.yaml")
     ap.add_argument("--quick", action="store_true", help="the same pipeline on the study's tiny budgets")
     ap.add_argument("--workers", type=int, help="parallel trials (default: the study's)")
-    ap.add_argument("--seeds", type=int, nargs="+", help="run only these seeds (default: the study's)")
+    ap.add_argument("--seeds", type=int, nargs="+", help="run only these seeds; the report still shows every finished one")
     ap.add_argument("--trials", nargs="+", metavar="NAME", help="run only these trials; the report still shows every finished one")
     ap.add_argument("--report-only", action="store_true", help="train nothing; rewrite the report from finished trials")
     ap.add_argument("--no-progress", action="store_true")
     args = ap.parse_args(argv)
     try:
         study, base = load_study(args.study, args.quick)
-        if args.seeds:
-            study = replace(study, seeds=tuple(args.seeds))
+        if args.seeds:  # seeds outside the study's list join it; the report keeps every finished trial
+            study = replace(study, seeds=tuple(sorted(set(study.seeds) | set(args.seeds))))
         specs = plan_trials(study, base)
     except ConfigError as e:
         print(f"error: {e}", file=sys.stderr)
@@ -247,7 +247,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: no trial named {sorted(unknown)} in {args.study}", file=sys.stderr)
         return 2
     if not args.report_only:
-        run_study(study, [s for s in specs if not args.trials or s["name"] in args.trials], args.workers, not args.no_progress)
+        chosen = [s for s in specs if (not args.trials or s["name"] in args.trials) and (not args.seeds or s["seed"] in args.seeds)]
+        run_study(study, chosen, args.workers, not args.no_progress)
     from softland.report import write_report
 
     results, missing = finished_results(specs)

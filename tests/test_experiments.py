@@ -37,6 +37,12 @@ def test_quick_study_produces_every_table_and_figure(tmp_path):
     assert len(stamp) == 7  # 6 learning trials and the baseline, one seed each
     assert experiments.main([str(exp / "paper.yaml"), "--quick", "--no-progress"]) == 0
     assert stamp == {p: p.stat().st_mtime for p in (tmp_path / "runs").glob("*/result.json")}
+    # a run restricted to other seeds trains only those, and its report keeps the finished seed-0 rows
+    assert experiments.main([str(exp / "paper.yaml"), "--quick", "--seeds", "7", "--trials", "sac", "--no-progress"]) == 0
+    assert sorted(p.parent.name for p in (tmp_path / "runs").glob("*seed7/result.json")) == ["sac-seed7"]
+    table5 = json.loads((results / "table5.json").read_text())
+    assert {"sac_seed0", "sac_seed7", "td3_seed0", "ddpg_seed0", "baseline_seed0"} <= set(table5)
+    assert "| sac | 0, 7 |" in (results / "report.md").read_text()
     # the committed-policy path: evaluate straight from a policy file
     out = tmp_path / "eval.json"
     assert evaluate_main(["--policy", str(results / "policies" / "sac_seed0.pt"), "--episodes", "5", "--json", str(out)]) == 0
