@@ -237,7 +237,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         study, base = load_study(args.study, args.quick)
         if args.seeds:  # seeds outside the study's list join it; the report keeps every finished trial
-            study = replace(study, seeds=tuple(sorted(set(study.seeds) | set(args.seeds))))
+            study = replace(study, seeds=tuple(study.seeds) + tuple(s for s in dict.fromkeys(args.seeds) if s not in study.seeds))
         specs = plan_trials(study, base)
     except ConfigError as e:
         print(f"error: {e}", file=sys.stderr)
