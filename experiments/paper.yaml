@@ -18,9 +18,9 @@ trials:                         # longest first, so parallel workers finish toge
   # fuel left; reaching T_f is a failed landing (charged eta); the tracking weight beta is -1 per
   # m/s instead of -0.2; the delivered policy is the best of the in-training evaluations (50
   # landers every 5k steps, seeds disjoint from Table 5); batch 128; 100k steps (the goal's budget).
-  # All three learn at 3e-4 (Tables 2-4: 1e-3). TD3/DDPG explore with sigma = 0.1 (the TD3
-  # authors' level); TD3 smooths its targets (Eq. 17) with Table 3's sigma2 = c = 0.02: the
-  # policy flies near the action bounds.
+  # SAC and DDPG learn at 3e-4, TD3 at 1e-4 (Tables 2-4: 1e-3). TD3/DDPG explore with
+  # sigma = 0.1 (the TD3 authors' level); TD3 smooths its targets (Eq. 17) with Table 3's
+  # sigma2 = c = 0.02: the policy flies near the action bounds.
   - name: sac-tuned
     config: sac.yaml
     overrides: [train.total_steps=100000, agent.batch_size=128,
@@ -34,7 +34,7 @@ trials:                         # longest first, so parallel workers finish toge
                 train.keep_best=true, train.eval_every=5000, train.eval_episodes=50,
                 env.observation.position=true, env.observation.mass=true,
                 env.sim.timeout=fail, env.reward.velocity=-1.0,
-                agent.exploration_noise=0.1, agent.policy_noise=0.02, agent.noise_clip=0.02, agent.actor_lr=3e-4, agent.critic_lr=3e-4]
+                agent.exploration_noise=0.1, agent.policy_noise=0.02, agent.noise_clip=0.02, agent.actor_lr=1e-4, agent.critic_lr=1e-4]
   - name: ddpg-tuned
     config: ddpg.yaml
     overrides: [train.total_steps=100000, agent.batch_size=128,
