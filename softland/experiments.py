@@ -128,7 +128,6 @@ def run_trial(spec: dict) -> dict:
     if result_path.exists():
         return json.loads(result_path.read_text())
     run_dir.mkdir(parents=True, exist_ok=True)
-    t0 = time.perf_counter()
     train_info = None
     if spec["config"] is None:
         make_policy = baseline_policy
@@ -147,6 +146,7 @@ def run_trial(spec: dict) -> dict:
         make_policy = lambda env: policy  # noqa: E731
         train_info = {"env_steps": summary["step"], "episodes": summary["episodes"], "wall_s": summary["wall_s"]}
     scenario = from_dict(ScenarioConfig, spec["scenario"])
+    t_eval = time.perf_counter()  # train wall_s spans every resumed session, so time the evaluation alone
     res = run_episodes(scenario, make_policy, spec["eval_episodes"], spec["eval_seed"], record=True)
     # Fig. 6 flies the trial's policy, so the tracking scenario takes the trial's observation layout
     tracking_scenario = replace(load_scenario(spec["tracking_scenario"]), observation=scenario.observation)
@@ -164,7 +164,7 @@ def run_trial(spec: dict) -> dict:
         "seed": spec["seed"],
         "table5": report(res),
         "train": train_info,
-        "eval_wall_s": time.perf_counter() - t0 - (train_info["wall_s"] if train_info else 0.0),
+        "eval_wall_s": time.perf_counter() - t_eval,
         "config": spec["config"],
     }
     write_json(result_path, out)

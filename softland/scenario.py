@@ -128,6 +128,7 @@ class ObservationConfig:
     velocity, attitude, and angular rate", but Eq. (38) as printed has no position; the paper
     configs keep Eq. (38), ``position: true`` adds it (docs/paper-notes.md)."""
 
+    quaternion: bool = True  # Eq. (38)'s q; false drops it: q and -q are one attitude (see paper-notes)
     position: bool = False  # append r / position_scale (x, y, h)
     position_scale: float = 100.0  # m
     mass: bool = False  # append the fuel fraction left, (m - m_dry) / m_fuel

@@ -64,6 +64,22 @@ def test_observation_extras_append_position_and_fuel(paper):
     assert (obs[:, 19] < 1.0).all()
 
 
+def test_observation_without_quaternion_drops_only_q(paper):
+    """quaternion: false removes Eq. (38)'s q (indices 12:16); the rest and the extras shift up."""
+    full = dataclasses.replace(paper, observation=ObservationConfig(position=True, mass=True))
+    no_q = dataclasses.replace(paper, observation=ObservationConfig(quaternion=False, position=True, mass=True))
+    env_full, env = VectorLanderEnv(6, full), VectorLanderEnv(6, no_q)
+    assert env.obs_dim == env_full.obs_dim - 4 == OBS_DIM
+    obs_full, _ = env_full.reset(seed=3)
+    obs, _ = env.reset(seed=3)
+    for _ in range(3):
+        np.testing.assert_array_equal(obs, np.delete(obs_full, np.s_[12:16], axis=1))
+        obs_full, *_ = env_full.step(np.full((6, 6), 0.3))
+        obs, *_ = env.step(np.full((6, 6), 0.3))
+    bound = observation_bound(no_q)
+    np.testing.assert_array_equal(np.flatnonzero(~np.isfinite(bound)), [0, 1, 2, 9, 10, 11, 12, 13, 14])
+
+
 def test_observation_bound_follows_the_layout(paper):
     full = dataclasses.replace(paper, observation=ObservationConfig(position=True, mass=True, time=True))
     bound = observation_bound(full)

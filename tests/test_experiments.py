@@ -35,6 +35,8 @@ def test_quick_study_produces_every_table_and_figure(tmp_path):
     # a rerun skips every finished trial
     stamp = {p: p.stat().st_mtime for p in (tmp_path / "runs").glob("*/result.json")}
     assert len(stamp) == 7  # 6 learning trials and the baseline, one seed each
+    for p in stamp:
+        assert 0 < json.loads(p.read_text())["eval_wall_s"] < 600
     assert experiments.main([str(exp / "paper.yaml"), "--quick", "--no-progress"]) == 0
     assert stamp == {p: p.stat().st_mtime for p in (tmp_path / "runs").glob("*/result.json")}
     # a run restricted to other seeds trains only those, and its report keeps the finished seed-0 rows

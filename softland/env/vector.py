@@ -15,7 +15,7 @@ import numpy as np
 from softland.env.reference import reference_velocity
 from softland.env.reward import REWARD_TERMS, reward_terms
 from softland.env.wind import WindParams, wind_force, wind_from_uniforms, wind_uniforms
-from softland.scenario import ScenarioConfig, load_scenario
+from softland.scenario import ObservationConfig, ScenarioConfig, load_scenario
 from softland.sim.dynamics import STATE_DIM, fuel_limited_thrust, make_params, rk4_step
 from softland.sim.rotation import dcm_earth_to_body, euler_trig_from_dcm, quat_from_euler
 from softland.sim.thrusters import thrust_from_action
@@ -24,18 +24,24 @@ OBS_DIM = 16  # Eq. (38); scenario.observation can append position and fuel (obs
 ACT_DIM = 6
 
 
+def _eq38_dim(o: ObservationConfig) -> int:
+    return OBS_DIM - 4 * (not o.quaternion)
+
+
 def observation_dim(scenario: ScenarioConfig) -> int:
-    """Length of the observation vector for ``scenario``: Eq. (38) plus the configured extras."""
+    """Length of the observation vector for ``scenario``: Eq. (38) (less q if so configured) plus
+    the configured extras."""
     o = scenario.observation
-    return OBS_DIM + 3 * o.position + o.mass + o.time
+    return _eq38_dim(o) + 3 * o.position + o.mass + o.time
 
 
 def observation_bound(scenario: ScenarioConfig) -> np.ndarray:
     """|obs_i| <= bound_i for the layout of :func:`observation_dim`: dv_b, (p, q, r) and the position
     are unbounded; sines, cosines, the quaternion and the fuel and time fractions lie in [-1, 1]."""
+    o = scenario.observation
     bound = np.full(observation_dim(scenario), np.inf, dtype=np.float32)
-    bound[3:9] = bound[12:OBS_DIM] = 1.0
-    bound[OBS_DIM + 3 * scenario.observation.position :] = 1.0
+    bound[3:9] = bound[12 : _eq38_dim(o)] = 1.0
+    bound[_eq38_dim(o) + 3 * o.position :] = 1.0
     return bound
 
 
@@ -162,8 +168,10 @@ class VectorLanderEnv:
         obs[:, 3:9:2] = sin
         obs[:, 4:9:2] = cos
         obs[:, 9:12] = s[:, 10:13]
-        obs[:, 12:16] = s[:, 6:10]
-        extra, o = OBS_DIM, self.scenario.observation
+        o = self.scenario.observation
+        if o.quaternion:
+            obs[:, 12:16] = s[:, 6:10]
+        extra = _eq38_dim(o)
         if o.position:
             obs[:, extra : extra + 3] = s[:, 0:3] / o.position_scale
             extra += 3
