@@ -301,9 +301,18 @@ class Trainer:
             return
         self.update_credit += tc.num_envs * tc.updates_per_step
         batch_size = self.cfg.agent.batch_size
+        if tc.lr_schedule == "linear":
+            self._anneal_learning_rates(1.0 - self.step / tc.total_steps)
         while self.update_credit >= 1.0:
             self.metrics = self.agent.update(self.buffer.sample(batch_size))
             self.update_credit -= 1.0
+
+    def _anneal_learning_rates(self, fraction: float) -> None:
+        """Every optimiser's rate at ``fraction`` of its configured value; "initial_lr" (the name
+        torch's schedulers use) keeps that value in the optimiser's state, so a resume goes on."""
+        for opt in self.agent.optimizers().values():
+            for group in opt.param_groups:
+                group["lr"] = group.setdefault("initial_lr", group["lr"]) * fraction
 
     def _postfix_values(self) -> dict:
         if not self.recent:

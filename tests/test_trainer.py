@@ -47,6 +47,34 @@ def test_resume_is_bitwise_exact(tmp_path, algo):
     assert lines == (tmp_path / "straight" / "episodes.csv").read_text().splitlines()
 
 
+def test_linear_lr_schedule_anneals_and_resumes_exactly(tmp_path):
+    cfg = _cfg("td3", 1200, lr_schedule="linear")
+    straight = Trainer(cfg, tmp_path / "straight", progress=False)
+    straight.run()
+    for opt in straight.agent.optimizers().values():
+        for group in opt.param_groups:
+            assert group["initial_lr"] == 1e-3  # Table 3's rates
+            assert group["lr"] == 0.0  # 1 - step / total_steps at the last step
+    first = Trainer(cfg, tmp_path / "split", progress=False)
+    learn = first._learn
+
+    def learn_then_stop_at_700():
+        learn()
+        first.stop_requested = first.step >= 700
+        if first.step == 700:
+            assert first.agent.actor_opt.param_groups[0]["lr"] == pytest.approx(1e-3 * (1 - 700 / 1200))
+
+    first._learn = learn_then_stop_at_700
+    assert first.run()["finished"] is False
+    second = Trainer(cfg, tmp_path / "split", resume=True, progress=False)
+    assert second.step == 700
+    second.run()
+    for a, b in zip(_params(straight), _params(second)):
+        assert torch.equal(a, b)
+    with pytest.raises(ConfigError, match="lr_schedule"):
+        _cfg("td3", 10, lr_schedule="cosine")
+
+
 def test_run_dir_contents_and_policy_file(tmp_path):
     cfg = dataclasses.replace(_cfg("ddpg", 600), train=dataclasses.replace(_cfg().train, total_steps=600, eval_every=300, eval_episodes=3))
     Trainer(cfg, tmp_path, progress=False).run()
