@@ -21,17 +21,15 @@ trials:                         # longest first, so parallel workers finish toge
   # SAC and DDPG learn at 3e-4, TD3 at 1e-4 (Tables 2-4: 1e-3). TD3/DDPG explore with
   # sigma = 0.1 (the TD3 authors' level); TD3 smooths its targets (Eq. 17) with Table 3's
   # sigma2 = c = 0.02: the policy flies near the action bounds.
-  # SAC also drops Eq. (38)'s quaternion (q and -q are one attitude: near yaw +-180 deg the same
-  # attitude was seen as q3 = +1 or -1), anneals its learning rates linearly to 0, and picks its
-  # policy on 200 in-training landers.
+  # SAC without Eq. (38)'s quaternion (G) or with a linear learning-rate schedule (H) did worse
+  # on the validation landers (docs/experiments-log.md, 2026-12-15 third session).
   - name: sac-tuned
     config: sac.yaml
     overrides: [train.total_steps=100000, agent.batch_size=128,
-                train.keep_best=true, train.eval_every=5000, train.eval_episodes=200,
+                train.keep_best=true, train.eval_every=5000, train.eval_episodes=50,
                 env.observation.position=true, env.observation.mass=true,
                 env.sim.timeout=fail, env.reward.velocity=-1.0,
-                agent.actor_lr=3e-4, agent.critic_lr=3e-4, env.observation.quaternion=false,
-                train.lr_schedule=linear]
+                agent.actor_lr=3e-4, agent.critic_lr=3e-4]
   - name: td3-tuned
     config: td3.yaml
     overrides: [train.total_steps=100000, agent.batch_size=128,
