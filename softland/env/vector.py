@@ -38,10 +38,10 @@ def observation_dim(scenario: ScenarioConfig) -> int:
 def observation_bound(scenario: ScenarioConfig) -> np.ndarray:
     """|obs_i| <= bound_i for the layout of :func:`observation_dim`: dv_b, (p, q, r) and the position
     are unbounded; sines, cosines, the quaternion and the fuel and time fractions lie in [-1, 1]."""
-    o = scenario.observation
+    o, eq38 = scenario.observation, _eq38_dim(scenario.observation)
     bound = np.full(observation_dim(scenario), np.inf, dtype=np.float32)
-    bound[3:9] = bound[12 : _eq38_dim(o)] = 1.0
-    bound[_eq38_dim(o) + 3 * o.position :] = 1.0
+    bound[3:9] = bound[12:eq38] = 1.0
+    bound[eq38 + 3 * o.position :] = 1.0
     return bound
 
 
