@@ -5,6 +5,13 @@
 Each trial is a pure function of plain data, :func:`run_trial`, so the executor here
 (worker processes, one torch thread each) can be swapped for a cluster engine. Reruns
 skip finished trials and resume interrupted ones from their checkpoints.
+
+A trial trains in its run directory (scratch: checkpoints, tensorboard) and leaves a
+*record* under ``results_dir/trials/NAME-seedK/`` (``result.json``, ``episodes.csv``,
+``eval_trajectories.npz``) plus its policy under ``results_dir/policies/``. Records are
+small and committed, so a fresh clone rebuilds the report and skips finished trials
+without the run directories. A record made with another config than the study's now is
+an error, never silently reused.
 """
 
 from __future__ import annotations
@@ -13,6 +20,7 @@ import argparse
 import concurrent.futures as cf
 import json
 import multiprocessing
+import shutil
 import sys
 import time
 from dataclasses import dataclass, field, replace
@@ -22,6 +30,7 @@ import numpy as np
 
 from softland.checkpoint import write_json
 from softland.config import ConfigError, apply_overrides, check, from_dict, read_yaml, to_dict
+from softland.report import FIG7_LANDERS
 
 
 @dataclass(frozen=True)
@@ -100,11 +109,14 @@ def plan_trials(study: StudyConfig, base: Path) -> list[dict]:
                 data = apply_overrides(data, [*entry.overrides, *study.overrides, f"train.seed={seed}"])
                 cfg = to_dict(from_mapping(data))  # validates now, not in a worker
                 scenario = cfg["env"]
+            results = (base / study.results_dir).resolve()
             specs.append(
                 {
                     "name": entry.name,
                     "seed": seed,
                     "run_dir": str((base / study.runs_dir / f"{entry.name}-seed{seed}").resolve()),
+                    "record_dir": str(results / "trials" / f"{entry.name}-seed{seed}"),
+                    "policy_path": str(results / "policies" / f"{entry.name}_seed{seed}.pt"),
                     "config": cfg,
                     "scenario": scenario,
                     "tracking_scenario": str((base / study.tracking_scenario).resolve()),
@@ -116,17 +128,23 @@ def plan_trials(study: StudyConfig, base: Path) -> list[dict]:
 
 
 def run_trial(spec: dict) -> dict:
-    """Train (or resume) one trial, evaluate it for Table 5 and Figs. 6-8, write ``result.json``."""
+    """Train (or resume) one trial, evaluate it for Table 5 and Figs. 6-8, write its record.
+
+    Returns the record's ``result.json`` content. A trial whose record exists is not rerun.
+    """
     import torch
 
-    from softland.evaluate import baseline_policy, report, run_episodes
-    from softland.scenario import ScenarioConfig, load_scenario
+    from softland.evaluate import baseline_policy
 
+    record = Path(spec["record_dir"])
+    if (record / "result.json").exists():
+        return load_record(spec)
     torch.set_num_threads(1)
     run_dir = Path(spec["run_dir"])
     result_path = run_dir / "result.json"
-    if result_path.exists():
-        return json.loads(result_path.read_text())
+    if result_path.exists():  # evaluated, not yet recorded
+        write_record(spec, run_dir)
+        return load_record(spec)
     run_dir.mkdir(parents=True, exist_ok=True)
     train_info = None
     if spec["config"] is None:
@@ -145,30 +163,101 @@ def run_trial(spec: dict) -> dict:
         policy = load_policy(run_dir)
         make_policy = lambda env: policy  # noqa: E731
         train_info = {"env_steps": summary["step"], "episodes": summary["episodes"], "wall_s": summary["wall_s"]}
+    out, arrays = evaluate_trial(spec, make_policy)
+    out["train"] = train_info
+    np.savez_compressed(run_dir / "eval_trajectories.npz", **arrays)
+    write_json(result_path, out)
+    write_record(spec, run_dir)
+    return load_record(spec)
+
+
+def evaluate_trial(spec: dict, make_policy) -> tuple[dict, dict]:
+    """Table 5 and Fig. 6 landings of one policy: (result without ``train``, arrays for Figs. 6-8)."""
+    from softland.evaluate import report, run_episodes
+    from softland.scenario import ScenarioConfig, load_scenario
+
     scenario = from_dict(ScenarioConfig, spec["scenario"])
-    t_eval = time.perf_counter()  # train wall_s spans every resumed session, so time the evaluation alone
+    t_eval = time.perf_counter()
     res = run_episodes(scenario, make_policy, spec["eval_episodes"], spec["eval_seed"], record=True)
     # Fig. 6 flies the trial's policy, so the tracking scenario takes the trial's observation layout
     tracking_scenario = replace(load_scenario(spec["tracking_scenario"]), observation=scenario.observation)
     tracking = run_episodes(tracking_scenario, make_policy, 1, spec["eval_seed"], record=True)
-    np.savez_compressed(
-        run_dir / "eval_trajectories.npz",
-        position=res["trajectory_position"].astype(np.float32),
-        final_position=res["final_position"],
-        outcome=res["outcome"],
-        tracking_dv=tracking["trajectory_dv_body"][0].astype(np.float32),
+    arrays = {
+        "position": res["trajectory_position"][:FIG7_LANDERS].astype(np.float32),
+        "final_position": res["final_position"],
+        "outcome": res["outcome"],
+        "tracking_dv": tracking["trajectory_dv_body"][0].astype(np.float32),
         **{k: res[k] for k in ("landing_error", "touchdown_speed", "fuel_used", "flight_time", "episode_return")},
-    )
+    }
     out = {
         "name": spec["name"],
         "seed": spec["seed"],
         "table5": report(res),
-        "train": train_info,
         "eval_wall_s": time.perf_counter() - t_eval,
         "config": spec["config"],
+        "scenario": spec["scenario"],
     }
-    write_json(result_path, out)
+    return out, arrays
+
+
+def write_record(spec: dict, run_dir: Path) -> None:
+    """Copy a finished trial's result, training curve, landings and policy out of its run directory."""
+    record = Path(spec["record_dir"])
+    tmp = record.with_name(record.name + ".tmp")
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    result = json.loads((run_dir / "result.json").read_text())
+    result.setdefault("scenario", spec["scenario"])
+    arrays = dict(np.load(run_dir / "eval_trajectories.npz"))
+    arrays["position"] = arrays["position"][:FIG7_LANDERS]
+    np.savez_compressed(tmp / "eval_trajectories.npz", **arrays)
+    if spec["config"] is not None:
+        shutil.copyfile(run_dir / "episodes.csv", tmp / "episodes.csv")
+        policy = Path(spec["policy_path"])
+        policy.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(run_dir / "policy.pt", policy.with_suffix(".tmp"))
+        policy.with_suffix(".tmp").replace(policy)
+    write_json(tmp / "result.json", result)  # last: a record with result.json is complete
+    shutil.rmtree(record, ignore_errors=True)
+    tmp.replace(record)
+
+
+class StaleRecordError(ValueError):
+    """A committed record was made with another config than the study asks for now."""
+
+
+def _flat(d, prefix: str = "") -> dict:
+    if not isinstance(d, dict):
+        return {prefix: d}
+    out = {}
+    for k, v in d.items():
+        out.update(_flat(v, f"{prefix}.{k}" if prefix else str(k)))
     return out
+
+
+def config_changes(recorded, wanted) -> list[str]:
+    """``key: recorded -> wanted`` for every key both configs hold with different values.
+
+    A key only one side holds is an option added after the record, whose default keeps
+    the behaviour the record was made with, so it is not a change.
+    """
+    a, b = _flat(recorded), _flat(wanted)
+    norm = lambda v: list(v) if isinstance(v, tuple) else v  # noqa: E731  (YAML/JSON lists vs tuples)
+    return [f"{k}: {a[k]!r} -> {b[k]!r}" for k in sorted(a.keys() & b.keys()) if norm(a[k]) != norm(b[k])]
+
+
+def load_record(spec: dict) -> dict:
+    """A trial's recorded result, checked against the spec it should answer."""
+    record = Path(spec["record_dir"])
+    result = json.loads((record / "result.json").read_text())
+    changes = config_changes(result["config"], spec["config"]) + config_changes(result.get("scenario", {}), spec["scenario"])
+    if changes:
+        raise StaleRecordError(
+            f"record {record} of trial {spec['name']} seed {spec['seed']} was made with another config "
+            f"({'; '.join(changes[:5])}{'; ...' if len(changes) > 5 else ''}); delete it (and its run directory "
+            f"{spec['run_dir']}) to rerun the trial"
+        )
+    return result
 
 
 def _progress(specs: list[dict]) -> tuple[int, int]:
@@ -177,7 +266,7 @@ def _progress(specs: list[dict]) -> tuple[int, int]:
         steps = s["config"]["train"]["total_steps"] if s["config"] else 0
         total += steps
         p = Path(s["run_dir"])
-        if (p / "result.json").exists():
+        if (Path(s["record_dir"]) / "result.json").exists() or (p / "result.json").exists():
             done += steps
         elif (p / "progress.json").exists():
             try:
@@ -216,9 +305,8 @@ def finished_results(specs: list[dict]) -> tuple[list[dict], list[dict]]:
     """(results of finished trials, specs not finished), in plan order."""
     done, missing = [], []
     for s in specs:
-        path = Path(s["run_dir"]) / "result.json"
-        if path.exists():
-            done.append(json.loads(path.read_text()))
+        if (Path(s["record_dir"]) / "result.json").exists():
+            done.append(load_record(s))
         else:
             missing.append(s)
     return done, missing
@@ -246,12 +334,17 @@ def main(argv: list[str] | None = None) -> int:
     if unknown:
         print(f"error: no trial named {sorted(unknown)} in {args.study}", file=sys.stderr)
         return 2
-    if not args.report_only:
-        chosen = [s for s in specs if (not args.trials or s["name"] in args.trials) and (not args.seeds or s["seed"] in args.seeds)]
-        run_study(study, chosen, args.workers, not args.no_progress)
+    try:
+        _, missing = finished_results(specs)  # checks every record against the study before training
+        if not args.report_only:
+            chosen = [s for s in missing if (not args.trials or s["name"] in args.trials) and (not args.seeds or s["seed"] in args.seeds)]
+            run_study(study, chosen, args.workers, not args.no_progress)
+        results, missing = finished_results(specs)
+    except StaleRecordError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
     from softland.report import write_report
 
-    results, missing = finished_results(specs)
     out = write_report(study, base, results, missing)
     print(f"report: {out}")
     return 0

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import csv
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +12,7 @@ from softland.env.vector import OUTCOME_NAMES, Outcome
 from softland.stats import summarize, wilson_interval
 
 PAPER_SUCCESS = {"ddpg": 0.74, "td3": 0.92, "sac": 0.96}  # Table 5
+FIG7_LANDERS = 30  # trajectories drawn in Fig. 7, and kept in a trial record
 PAPER_TABLES = {  # Tables 2-4: (config path, paper value)
     "ddpg": {"sigma": ("agent.exploration_noise", 0.02), "D": ("train.buffer_size", 1e6), "rho": ("agent.polyak", 0.998),
              "policy learning rate": ("agent.actor_lr", 1e-3), "value learning rate": ("agent.critic_lr", 5e-4)},
@@ -67,18 +67,13 @@ def _load(run_dir: Path) -> dict:
 
 
 def write_report(study, base: Path, results: list[dict], missing: list[dict] = ()) -> Path:
-    """Write report.md, the PNG figures and the policies under the study's results_dir."""
+    """Write report.md, table5.json and the PNG figures under the study's results_dir, from its trial records."""
     out = (base / study.results_dir).resolve()
-    (out / "policies").mkdir(parents=True, exist_ok=True)
-    runs = (base / study.runs_dir).resolve()
+    records = out / "trials"
     groups: dict[str, list[dict]] = {}
     for r in results:
         groups.setdefault(r["name"], []).append(r)
-    data = {name: [_load(runs / f"{r['name']}-seed{r['seed']}") for r in rows] for name, rows in groups.items()}
-    for r in results:
-        src = runs / f"{r['name']}-seed{r['seed']}" / "policy.pt"
-        if src.exists():
-            shutil.copyfile(src, out / "policies" / f"{r['name']}_seed{r['seed']}.pt")
+    data = {name: [_load(records / f"{r['name']}-seed{r['seed']}") for r in rows] for name, rows in groups.items()}
 
     lines = [
         f"# softland study `{study.name}`: reproduction of Tables 2–5 and Figures 5–8",
@@ -125,9 +120,9 @@ def write_report(study, base: Path, results: list[dict], missing: list[dict] = (
     lines.append("")
     lines += ["## Tables 2–4: hyper-parameters used", ""] + _tables_2_4(groups)
 
-    figs = _figures(groups, data, runs, out)
-    for title, fname in figs:
-        lines += [f"## {title}", "", f"![{title}]({fname})", ""]
+    figs = _figures(groups, data, records, out)
+    for title, fname, note in figs:
+        lines += [f"## {title}", "", f"![{title}]({fname})", "", *([note, ""] if note else [])]
     lines += ["## Re-measure", "", "```", "python -m softland.experiments experiments/paper.yaml   # skips finished trials",
               "python -m softland.evaluate --policy results/policies/sac_seed0.pt --episodes 100 --seed "
               f"{study.eval_seed}", "```", ""]
@@ -152,8 +147,11 @@ def _write_table5_json(study, results: list[dict], out: Path) -> None:
     write_json(out / "table5.json", rows)
 
 
-def _episode_curve(run_dir: Path) -> np.ndarray:
-    with open(run_dir / "episodes.csv", newline="") as f:
+def _episode_curve(record: Path) -> np.ndarray | None:
+    """Episode returns in training order; None for a record made without its training log."""
+    if not (record / "episodes.csv").exists():
+        return None
+    with open(record / "episodes.csv", newline="") as f:
         rows = list(csv.DictReader(f))
     return np.array([float(r["return"]) for r in rows])
 
@@ -165,7 +163,7 @@ def _smooth(x: np.ndarray, window: int) -> np.ndarray:
     return (c[window:] - c[:-window]) / window
 
 
-def _figures(groups: dict, data: dict, runs: Path, out: Path) -> list[tuple[str, str]]:
+def _figures(groups: dict, data: dict, records: Path, out: Path) -> list[tuple[str, str, str | None]]:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -173,22 +171,31 @@ def _figures(groups: dict, data: dict, runs: Path, out: Path) -> list[tuple[str,
 
     learners = [n for n, rows in groups.items() if rows[0]["config"]]
     figs = []
+    unlogged = []
     if learners:  # Fig. 5
         fig, axes = plt.subplots(1, len(learners), figsize=(5 * len(learners), 3.5), squeeze=False)
         for ax, name in zip(axes[0], learners):
-            curves = [_smooth(_episode_curve(runs / f"{name}-seed{r['seed']}"), 50) for r in groups[name]]
-            n = min(c.size for c in curves)
+            logs = {r["seed"]: _episode_curve(records / f"{name}-seed{r['seed']}") for r in groups[name]}
+            curves = [_smooth(c, 50) for c in logs.values() if c is not None]
+            lost = [seed for seed, c in logs.items() if c is None]
+            unlogged += [f"{name} seed {seed}" for seed in lost]
+            if lost:
+                ax.text(0.02, 0.02, f"no training log recorded for seeds {lost}", transform=ax.transAxes, fontsize=7)
+            n = min((c.size for c in curves), default=0)
             if n:
                 stack = np.stack([c[:n] for c in curves])
                 x = np.arange(n) + 1
                 ax.plot(x, stack.mean(0), color="darkred", label="mean over seeds")
                 ax.fill_between(x, stack.min(0), stack.max(0), alpha=0.3, color="salmon", label="min-max over seeds")
             ax.set(title=name, xlabel="training episode", ylabel="episode reward (50-episode mean)")
-            ax.legend(fontsize=7)
+            if n:
+                ax.legend(fontsize=7)
         fig.tight_layout()
         fig.savefig(out / "fig5_rewards.png", dpi=110)
         plt.close(fig)
-        figs.append(("Fig. 5: episode reward during training", "fig5_rewards.png"))
+        note = (f"No training log is recorded for {', '.join(unlogged)}: these trials ran before records were "
+                "committed and their run directories are gone (docs/experiments-log.md).") if unlogged else None
+        figs.append(("Fig. 5: episode reward during training", "fig5_rewards.png", note))
     names = list(groups)
     fig, axes = plt.subplots(1, len(names), figsize=(4.5 * len(names), 3.2), squeeze=False)  # Fig. 6
     for ax, name in zip(axes[0], names):
@@ -201,18 +208,18 @@ def _figures(groups: dict, data: dict, runs: Path, out: Path) -> list[tuple[str,
     fig.tight_layout()
     fig.savefig(out / "fig6_velocity_tracking.png", dpi=110)
     plt.close(fig)
-    figs.append(("Fig. 6: velocity tracking, v_d = 0, v_b0 = (−2, 2, 10) m/s", "fig6_velocity_tracking.png"))
+    figs.append(("Fig. 6: velocity tracking, v_d = 0, v_b0 = (−2, 2, 10) m/s", "fig6_velocity_tracking.png", None))
     fig = plt.figure(figsize=(4.5 * len(names), 4))  # Fig. 7
     for i, name in enumerate(names):
         ax = fig.add_subplot(1, len(names), i + 1, projection="3d")
         pos = data[name][0]["position"]
-        for j in range(min(30, pos.shape[0])):
+        for j in range(min(FIG7_LANDERS, pos.shape[0])):
             ax.plot(pos[j, :, 0], pos[j, :, 1], pos[j, :, 2], lw=0.7)
         ax.set(title=name, xlabel="x (m)", ylabel="y (m)", zlabel="h (m)")
     fig.tight_layout()
     fig.savefig(out / "fig7_trajectories.png", dpi=110)
     plt.close(fig)
-    figs.append(("Fig. 7: landing trajectories (30 landers, first seed)", "fig7_trajectories.png"))
+    figs.append(("Fig. 7: landing trajectories (30 landers, first seed)", "fig7_trajectories.png", None))
     fig, axes = plt.subplots(1, len(names), figsize=(4 * len(names), 4), squeeze=False)  # Fig. 8
     for ax, name in zip(axes[0], names):
         final = np.concatenate([d["final_position"] for d in data[name]])
@@ -225,5 +232,5 @@ def _figures(groups: dict, data: dict, runs: Path, out: Path) -> list[tuple[str,
     fig.tight_layout()
     fig.savefig(out / "fig8_landing_points.png", dpi=110)
     plt.close(fig)
-    figs.append(("Fig. 8: landing points, all seeds", "fig8_landing_points.png"))
+    figs.append(("Fig. 8: landing points, all seeds", "fig8_landing_points.png", None))
     return figs

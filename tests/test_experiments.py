@@ -12,7 +12,7 @@ from softland.evaluate import main as evaluate_main
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def test_quick_study_produces_every_table_and_figure(tmp_path):
+def test_quick_study_produces_every_table_and_figure(tmp_path, capsys):
     study = yaml.safe_load((ROOT / "experiments" / "paper.yaml").read_text())
     study["quick"]["runs_dir"] = str(tmp_path / "runs")
     study["quick"]["results_dir"] = str(tmp_path / "results")
@@ -32,19 +32,35 @@ def test_quick_study_produces_every_table_and_figure(tmp_path):
         policy = results / "policies" / f"{algo}_seed0.pt"
         assert policy.exists()
     assert "| baseline |" in report
-    # a rerun skips every finished trial
-    stamp = {p: p.stat().st_mtime for p in (tmp_path / "runs").glob("*/result.json")}
+    # every trial leaves a record under results/trials; a rerun skips every recorded trial
+    records = results / "trials"
+    stamp = {p: p.stat().st_mtime for p in records.glob("*/result.json")}
     assert len(stamp) == 7  # 6 learning trials and the baseline, one seed each
     for p in stamp:
         assert 0 < json.loads(p.read_text())["eval_wall_s"] < 600
+        assert (p.parent / "eval_trajectories.npz").exists()
     assert experiments.main([str(exp / "paper.yaml"), "--quick", "--no-progress"]) == 0
-    assert stamp == {p: p.stat().st_mtime for p in (tmp_path / "runs").glob("*/result.json")}
+    assert stamp == {p: p.stat().st_mtime for p in records.glob("*/result.json")}
+    # the records alone rebuild the same report: the run directories are scratch
+    shutil.rmtree(tmp_path / "runs")
+    assert experiments.main([str(exp / "paper.yaml"), "--quick", "--no-progress"]) == 0
+    assert not (tmp_path / "runs").exists()
+    assert (results / "report.md").read_text() == report
     # a run restricted to other seeds trains only those, and its report keeps the finished seed-0 rows
     assert experiments.main([str(exp / "paper.yaml"), "--quick", "--seeds", "7", "--trials", "sac", "--no-progress"]) == 0
-    assert sorted(p.parent.name for p in (tmp_path / "runs").glob("*seed7/result.json")) == ["sac-seed7"]
+    assert sorted(p.parent.name for p in records.glob("*seed7/result.json")) == ["sac-seed7"]
     table5 = json.loads((results / "table5.json").read_text())
     assert {"sac_seed0", "sac_seed7", "td3_seed0", "ddpg_seed0", "baseline_seed0"} <= set(table5)
     assert "| sac | 0, 7 |" in (results / "report.md").read_text()
+    # a record made with another config is an error that names the key, and nothing is overwritten
+    sac = next(t for t in study["trials"] if t["name"] == "sac")
+    sac["overrides"] = ["agent.gamma=0.98"]
+    (exp / "paper.yaml").write_text(yaml.safe_dump(study))
+    before = (results / "report.md").read_text()
+    assert experiments.main([str(exp / "paper.yaml"), "--quick", "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert "sac-seed0" in err and "agent.gamma: 0.99 -> 0.98" in err
+    assert (results / "report.md").read_text() == before
     # the committed-policy path: evaluate straight from a policy file
     out = tmp_path / "eval.json"
     assert evaluate_main(["--policy", str(results / "policies" / "sac_seed0.pt"), "--episodes", "5", "--json", str(out)]) == 0
@@ -52,7 +68,13 @@ def test_quick_study_produces_every_table_and_figure(tmp_path):
 
 
 def test_committed_policies_reproduce_the_committed_table5():
-    """Re-evaluating each committed policy on the report's landers gives the report's counts."""
+    """Re-evaluating each committed policy on the report's landers gives the report's counts.
+
+    Same machine, same counts; across CPUs (AVX2 or AVX-512 kernels in torch and numpy) the
+    last bits of the network outputs differ, and a chaotic policy may flip a few borderline
+    landers between failure modes (seen: attitude crash <-> timeout, up to 3 of 100 for the
+    paper-faithful DDPG). So the landings must agree within 2 and each failure count within 5.
+    """
     from softland.evaluate import report, run_episodes
     from softland.policy import load_policy
 
@@ -68,7 +90,10 @@ def test_committed_policies_reproduce_the_committed_table5():
             continue
         policy = load_policy(ROOT / "results" / row["policy"])
         rep = report(run_episodes(policy.scenario, lambda env, p=policy: p, row["episodes"], row["eval_seed"]))
-        assert rep["outcomes"] == row["outcomes"], key
+        now, then = rep["outcomes"], row["outcomes"]
+        assert now.keys() == then.keys(), key
+        assert abs(now["landed"] - then["landed"]) <= 2, (key, now, then)
+        assert all(abs(now[k] - then[k]) <= 5 for k in now), (key, now, then)
         checked += 1
     assert checked >= 1
 
