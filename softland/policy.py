@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from softland.agents import ALGORITHMS, Agent, make_agent
+from softland.agents import ALGORITHMS, make_agent
 from softland.checkpoint import CheckpointError, load_file, save_atomic
 from softland.config import ConfigError, from_dict, to_dict
 from softland.scenario import ScenarioConfig
@@ -19,7 +19,8 @@ from softland.scenario import ScenarioConfig
 POLICY_FORMAT = "softland-policy"
 
 
-def save_policy(agent: Agent, algo: str, agent_cfg, obs_dim: int, act_dim: int, scenario, gym_env, path) -> None:
+def save_policy(actor: torch.nn.Module, algo: str, agent_cfg, obs_dim: int, act_dim: int, scenario, gym_env, path) -> None:
+    """Write ``actor`` (an agent's, or an average of its weights) with what rebuilds it."""
     save_atomic(
         {
             "format": POLICY_FORMAT,
@@ -30,7 +31,7 @@ def save_policy(agent: Agent, algo: str, agent_cfg, obs_dim: int, act_dim: int, 
             "act_dim": act_dim,
             "scenario": to_dict(scenario) if scenario is not None else None,
             "gym_env": gym_env,
-            "actor": agent.actor.state_dict(),
+            "actor": actor.state_dict(),
         },
         path,
     )

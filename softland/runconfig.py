@@ -30,6 +30,7 @@ class TrainConfig:
     warmup_steps: int = 5_000  # uniform random actions, no updates, before learning
     updates_per_step: float = 1.0  # gradient updates per env step
     lr_schedule: str = "constant"  # "linear": every learning rate falls as 1 - step / total_steps
+    policy_average: float = 0.0  # > 0: evaluate and deliver a Polyak average of the actor's weights
     buffer_size: int = 1_000_000  # D, Tables 2-4
     eval_every: int = 10_000  # env steps between deterministic evaluations (0: never)
     eval_episodes: int = 20
@@ -46,6 +47,7 @@ class TrainConfig:
         check(self.warmup_steps >= 0, "warmup_steps", "must be >= 0")
         check(self.updates_per_step > 0, "updates_per_step", "must be > 0")
         check(self.lr_schedule in ("constant", "linear"), "lr_schedule", f"constant or linear, got {self.lr_schedule!r}")
+        check(0.0 <= self.policy_average < 1.0, "policy_average", f"must be in [0, 1), got {self.policy_average}")
         check(self.buffer_size >= 1, "buffer_size", "must be >= 1")
         check(self.eval_every >= 0, "eval_every", "must be >= 0")
         check(self.eval_episodes >= 1, "eval_episodes", "must be >= 1")

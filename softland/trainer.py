@@ -9,6 +9,7 @@ then in ``policy_last.pt``).
 
 from __future__ import annotations
 
+import copy
 import csv
 import shutil
 import signal
@@ -22,6 +23,7 @@ import torch
 import yaml
 
 from softland.agents import make_agent
+from softland.agents.networks import polyak_update
 from softland.buffers import ReplayBuffer
 from softland.checkpoint import CheckpointError, load_file, save_atomic, write_json
 from softland.config import to_dict
@@ -105,6 +107,9 @@ class Trainer:
         torch.set_num_threads(tc.torch_threads)
         self.env = env if env is not None else make_train_env(cfg)
         self.agent = make_agent(cfg.algo, self.env.obs_dim, self.env.act_dim, cfg.agent, seed=tc.seed)
+        # The policy that is evaluated and delivered: the actor, or a Polyak average of its
+        # weights along training, which smooths the swings of the last updates (SWA-style).
+        self.policy_avg = copy.deepcopy(self.agent.actor).requires_grad_(False) if tc.policy_average else None
         self.buffer = ReplayBuffer(self.env.obs_dim, self.env.act_dim, tc.buffer_size, seed=tc.seed + 2)
         self.rng = np.random.default_rng(tc.seed + 3)  # warm-up actions
         self.step = 0
@@ -144,6 +149,7 @@ class Trainer:
                 "format": CHECKPOINT_FORMAT,
                 "config": to_dict(self.cfg),
                 "agent": self.agent.state_dict(),
+                "policy_avg": self.policy_avg.state_dict() if self.policy_avg is not None else None,
                 "buffer": self.buffer.state_dict(),
                 "env": env_state,
                 "trainer": {
@@ -169,6 +175,8 @@ class Trainer:
         if saved.algo != self.cfg.algo or saved.agent != self.cfg.agent or saved.env != self.cfg.env:
             raise CheckpointError(f"{self.checkpoint_path} was written for a different algorithm, agent or scenario config")
         self.agent.load_state_dict(ck["agent"])
+        if self.policy_avg is not None:
+            self.policy_avg.load_state_dict(ck["policy_avg"] or self.agent.actor.state_dict())
         self.buffer.load_state_dict(ck["buffer"])
         t = ck["trainer"]
         self.step, self.episodes, self.update_credit = t["step"], t["episodes"], t["update_credit"]
@@ -240,11 +248,16 @@ class Trainer:
             if old_handler is not None:
                 signal.signal(signal.SIGINT, old_handler)
 
+    @property
+    def policy(self) -> torch.nn.Module:
+        """The deterministic policy that evaluations fly and ``policy.pt`` holds."""
+        return self.policy_avg if self.policy_avg is not None else self.agent.actor
+
     def _save_policy(self, name: str) -> None:
         from softland.policy import save_policy
 
         lander = self.cfg.gym_env is None
-        save_policy(self.agent, self.cfg.algo, self.cfg.agent, self.env.obs_dim, self.env.act_dim,
+        save_policy(self.policy, self.cfg.algo, self.cfg.agent, self.env.obs_dim, self.env.act_dim,
                     self.cfg.env if lander else None, self.cfg.gym_env, self.run_dir / name)
 
     def _write_progress(self, steps_per_s: float) -> None:
@@ -305,6 +318,8 @@ class Trainer:
             self._anneal_learning_rates(1.0 - self.step / tc.total_steps)
         while self.update_credit >= 1.0:
             self.metrics = self.agent.update(self.buffer.sample(batch_size))
+            if self.policy_avg is not None:
+                polyak_update(self.policy_avg, self.agent.actor, tc.policy_average)
             self.update_credit -= 1.0
 
     def _anneal_learning_rates(self, fraction: float) -> None:
@@ -344,7 +359,7 @@ class Trainer:
 
     def _evaluate(self, writer) -> dict:
         tc = self.cfg.train
-        rep = evaluate_policy(self.cfg, lambda o: self.agent.act(o, deterministic=True), tc.eval_episodes, tc.eval_seed)
+        rep = evaluate_policy(self.cfg, self._deterministic_action, tc.eval_episodes, tc.eval_seed)
         ret = rep["episode_return"]["mean"]
         writer.add_scalar("eval/return", ret, self.step)
         success = rep.get("success_rate")
@@ -360,6 +375,11 @@ class Trainer:
             self.best = (score, self.step)
             self._save_policy("policy_best.pt")
         return rep
+
+
+    @torch.no_grad()
+    def _deterministic_action(self, obs: np.ndarray) -> np.ndarray:
+        return self.policy(torch.as_tensor(obs, dtype=torch.float32)).numpy()
 
 
 def _crossed(prev: int, now: int, every: int) -> bool:

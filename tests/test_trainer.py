@@ -75,6 +75,39 @@ def test_linear_lr_schedule_anneals_and_resumes_exactly(tmp_path):
         _cfg("td3", 10, lr_schedule="cosine")
 
 
+def test_policy_average_follows_the_polyak_recursion_and_is_delivered(tmp_path):
+    rho = 0.9
+    cfg = _cfg("sac", 800, policy_average=rho)
+    trainer = Trainer(cfg, tmp_path / "avg", progress=False)
+    learn, checked = trainer._learn, []
+
+    def learn_and_check():
+        before = [p.clone() for p in trainer.policy_avg.parameters()]
+        updates = trainer.agent.updates
+        learn()
+        if trainer.agent.updates == updates + 1:  # one update: avg <- rho avg + (1 - rho) actor
+            for b, a, w in zip(before, trainer.policy_avg.parameters(), trainer.agent.actor.parameters()):
+                assert torch.allclose(a, rho * b + (1 - rho) * w, atol=1e-7)
+            checked.append(trainer.step)
+        else:
+            assert trainer.agent.updates == updates  # warm-up
+    trainer._learn = learn_and_check
+    trainer.run()
+    assert len(checked) == trainer.agent.updates > 400
+    delivered = load_policy(tmp_path / "avg").actor.state_dict()
+    averaged, actor = trainer.policy_avg.state_dict(), trainer.agent.actor.state_dict()
+    assert all(torch.equal(delivered[k], averaged[k]) for k in delivered)
+    assert not all(torch.equal(delivered[k], actor[k]) for k in delivered)
+    # a run stopped at step 500 and resumed ends with the same average as one straight run
+    first = Trainer(dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, total_steps=500)), tmp_path / "split", progress=False)
+    first.run()
+    second = Trainer(cfg, tmp_path / "split", resume=True, progress=False)
+    second.run()
+    assert all(torch.equal(a, b) for a, b in zip(second.policy_avg.parameters(), trainer.policy_avg.parameters()))
+    with pytest.raises(ConfigError, match="policy_average"):
+        _cfg("sac", 10, policy_average=1.0)
+
+
 def test_run_dir_contents_and_policy_file(tmp_path):
     cfg = dataclasses.replace(_cfg("ddpg", 600), train=dataclasses.replace(_cfg().train, total_steps=600, eval_every=300, eval_episodes=3))
     Trainer(cfg, tmp_path, progress=False).run()
