@@ -22,7 +22,9 @@ trials:                         # longest first, so parallel workers finish toge
   # sigma = 0.1 (the TD3 authors' level); TD3 smooths its targets (Eq. 17) with Table 3's
   # sigma2 = c = 0.02: the policy flies near the action bounds.
   # SAC without Eq. (38)'s quaternion (G) or with a linear learning-rate schedule (H) did worse
-  # on the validation landers (docs/experiments-log.md, 2026-12-15 third session).
+  # on the validation landers (docs/experiments-log.md, 2026-12-15 third session), and so did
+  # 200 selection landers every 2.5k steps (I), 150k steps (K) and a weight-averaged actor (L)
+  # (fourth session).
   - name: sac-tuned
     config: sac.yaml
     overrides: [train.total_steps=100000, agent.batch_size=128,
