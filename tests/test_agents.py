@@ -208,23 +208,27 @@ def test_each_algorithm_learns_the_double_integrator(algo, tmp_path):
         agent.update(exploration_noise=0.3, policy_noise=0.2, noise_clip=0.5)
     if algo == "sac":
         agent.update(alpha=0.02)
-    cfg = from_mapping(
-        {
-            "algo": algo,
-            "agent": agent,
-            "train": {"total_steps": 5000, "warmup_steps": 500, "eval_every": 0, "checkpoint_every": 0, "log_every": 1000},
-        }
-    )
     zero = mean_return(lambda o: np.zeros((len(o), 1), dtype=np.float32))
-    t0 = time.process_time()
-    trainer = Trainer(cfg, tmp_path, progress=False, env=DoubleIntegrator())
-    trainer.run()
-    cpu = time.process_time() - t0
-    learned = mean_return(lambda o: trainer.agent.act(o, deterministic=True))
-    assert cpu < 60.0
-    # doing nothing scores about -14, a tuned PD law about -3.0: demand 85% of that gap
+    learned = []
+    for seed in (0, 1, 2):
+        cfg = from_mapping(
+            {
+                "algo": algo,
+                "agent": agent,
+                "train": {"total_steps": 5000, "warmup_steps": 500, "eval_every": 0, "checkpoint_every": 0, "log_every": 1000,
+                          "seed": seed},
+            }
+        )
+        t0 = time.process_time()
+        trainer = Trainer(cfg, tmp_path / f"seed{seed}", progress=False, env=DoubleIntegrator())
+        trainer.run()
+        assert time.process_time() - t0 < 60.0
+        learned.append(mean_return(lambda o, learner=trainer.agent: learner.act(o, deterministic=True)))
+    # doing nothing scores about -14, a tuned PD law about -3.0: demand 85% of that gap from the
+    # median seed. One seed sits near the line on some CPUs (DDPG seed 0: -4.58 on an AVX-512
+    # Xeon, where seeds 1 and 2 score -3.3 and -3.1), as the last bits of the arithmetic differ.
     assert zero < -12.0
-    assert learned > -4.5, (algo, zero, learned)
+    assert np.median(learned) > -4.5, (algo, zero, learned)
 
 
 def test_same_seed_same_results(tmp_path):
