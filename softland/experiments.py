@@ -141,10 +141,6 @@ def run_trial(spec: dict) -> dict:
         return load_record(spec)
     torch.set_num_threads(1)
     run_dir = Path(spec["run_dir"])
-    result_path = run_dir / "result.json"
-    if result_path.exists():  # evaluated, not yet recorded
-        write_record(spec, run_dir)
-        return load_record(spec)
     run_dir.mkdir(parents=True, exist_ok=True)
     train_info = None
     if spec["config"] is None:
@@ -165,10 +161,8 @@ def run_trial(spec: dict) -> dict:
         train_info = {"env_steps": summary["step"], "episodes": summary["episodes"], "wall_s": summary["wall_s"]}
     out, arrays = evaluate_trial(spec, make_policy)
     out["train"] = train_info
-    np.savez_compressed(run_dir / "eval_trajectories.npz", **arrays)
-    write_json(result_path, out)
-    write_record(spec, run_dir)
-    return load_record(spec)
+    write_record(spec, out, arrays, run_dir)
+    return out
 
 
 def evaluate_trial(spec: dict, make_policy) -> tuple[dict, dict]:
@@ -200,16 +194,13 @@ def evaluate_trial(spec: dict, make_policy) -> tuple[dict, dict]:
     return out, arrays
 
 
-def write_record(spec: dict, run_dir: Path) -> None:
-    """Copy a finished trial's result, training curve, landings and policy out of its run directory."""
+def write_record(spec: dict, result: dict, arrays: dict, run_dir: Path) -> None:
+    """Write a finished trial's record: its result and landings, with the training curve and
+    policy copied out of its run directory."""
     record = Path(spec["record_dir"])
     tmp = record.with_name(record.name + ".tmp")
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir(parents=True)
-    result = json.loads((run_dir / "result.json").read_text())
-    result.setdefault("scenario", spec["scenario"])
-    arrays = dict(np.load(run_dir / "eval_trajectories.npz"))
-    arrays["position"] = arrays["position"][:FIG7_LANDERS]
     np.savez_compressed(tmp / "eval_trajectories.npz", **arrays)
     if spec["config"] is not None:
         shutil.copyfile(run_dir / "episodes.csv", tmp / "episodes.csv")
@@ -266,7 +257,7 @@ def _progress(specs: list[dict]) -> tuple[int, int]:
         steps = s["config"]["train"]["total_steps"] if s["config"] else 0
         total += steps
         p = Path(s["run_dir"])
-        if (Path(s["record_dir"]) / "result.json").exists() or (p / "result.json").exists():
+        if (Path(s["record_dir"]) / "result.json").exists():
             done += steps
         elif (p / "progress.json").exists():
             try:

@@ -62,8 +62,8 @@ def _tables_2_4(groups: dict) -> list[str]:
     return lines
 
 
-def _load(run_dir: Path) -> dict:
-    return dict(np.load(run_dir / "eval_trajectories.npz"))
+def _load(record: Path) -> dict:
+    return dict(np.load(record / "eval_trajectories.npz"))
 
 
 def write_report(study, base: Path, results: list[dict], missing: list[dict] = ()) -> Path:
