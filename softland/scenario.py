@@ -116,14 +116,12 @@ class RewardConfig:
     crash: float = -100.0  # eta, Eq. (33); also charged for a hard landing or running out of fuel
     fuel: float = -0.1  # alpha, per kg/s of mass flow, Eq. (34)
     constant: float = 1.5  # kappa, Eq. (35)
-    touchdown: float = 0.0  # ours, per m/s of v_lim - |v| at touchdown: grades Eq. (30)'s speed test
 
     def __post_init__(self):
         check(self.goal >= 0, "goal", "lambda is a bonus: must be >= 0")
         check(self.velocity <= 0, "velocity", "beta is a penalty: must be <= 0")
         check(self.crash <= 0, "crash", "eta is a penalty: must be <= 0")
         check(self.fuel <= 0, "fuel", "alpha is a penalty: must be <= 0")
-        check(self.touchdown >= 0, "touchdown", "pays for speed below v_lim: must be >= 0")
 
 
 @dataclass(frozen=True)

@@ -8,8 +8,7 @@ import pytest
 from softland.env.reference import reference_velocity
 from softland.env.reward import REWARD_TERMS
 from softland.env.vector import OBS_DIM, Outcome, VectorLanderEnv, observation_bound
-from softland.config import ConfigError
-from softland.scenario import ObservationConfig, ReferenceConfig, RewardConfig
+from softland.scenario import ObservationConfig, ReferenceConfig
 from softland.sim.rotation import dcm_earth_to_body, quat_from_euler
 from softland.sim.thrusters import action_from_thrust, thrust_from_action
 
@@ -257,30 +256,3 @@ def test_running_out_of_fuel_ends_the_episode(calm):
     assert outcomes[-1] == Outcome.OUT_OF_FUEL
     assert info["fuel_used"][0] == pytest.approx(2.0)
     assert info["reward_terms"]["crash"][0] == -100.0
-
-
-def test_touchdown_term_grades_the_speed_test_of_eq30(calm):
-    graded = dataclasses.replace(calm, reward=dataclasses.replace(calm.reward, touchdown=50.0))
-    env = VectorLanderEnv(4, graded)
-    env.reset(seed=0)
-    hover = action_from_thrust(np.full((4, 6), 1700 * 3.7114 / (6 * np.cos(np.deg2rad(27)))), calm.lander)
-    _place(env, 0, (0.0, 0.0, 0.05), (0.0, 0.0, -1.0))  # soft, 1 m/s under v_lim
-    _place(env, 1, (0.0, 0.0, 0.05), (0.0, 0.0, -2.5))  # hard, 0.5 m/s over
-    _place(env, 2, (0.0, 0.0, 200.0), (0.0, 0.0, -5.0), euler=(0, np.deg2rad(31), 0))  # crash in the air
-    _place(env, 3, (0.0, 0.0, 200.0), (0.0, 0.0, -5.0))  # flying on
-    _, reward, _, _, info = env.step(hover)
-    assert info["outcome"].tolist() == [Outcome.LANDED, Outcome.HARD_LANDING, Outcome.ATTITUDE_CRASH, 0]
-    margin = calm.limits.touchdown_speed - info["touchdown_speed"]
-    np.testing.assert_allclose(info["reward_terms"]["touchdown"], [50.0 * margin[0], 50.0 * margin[1], 0.0, 0.0])
-    assert info["reward_terms"]["touchdown"][0] > 40.0 and info["reward_terms"]["touchdown"][1] < -20.0
-    np.testing.assert_allclose(reward, sum(info["reward_terms"][k] for k in REWARD_TERMS))
-    # off by default (the paper's reward): the term is exactly zero
-    env = VectorLanderEnv(1, calm)
-    env.reset(seed=0)
-    _place(env, 0, (0.0, 0.0, 0.05), (0.0, 0.0, -1.0))
-    assert env.step(hover[:1])[4]["reward_terms"]["touchdown"][0] == 0.0
-
-
-def test_touchdown_coefficient_must_not_be_negative():
-    with pytest.raises(ConfigError, match="touchdown"):
-        RewardConfig(touchdown=-1.0)

@@ -6,7 +6,7 @@ import numpy as np
 
 from softland.scenario import RewardConfig
 
-REWARD_TERMS = ("goal", "velocity", "crash", "fuel", "constant", "touchdown")
+REWARD_TERMS = ("goal", "velocity", "crash", "fuel", "constant")
 
 
 def reward_terms(
@@ -14,15 +14,12 @@ def reward_terms(
     mass_rate: np.ndarray,
     landed: np.ndarray,
     crashed: np.ndarray,
-    speed_margin: np.ndarray,
     cfg: RewardConfig,
 ) -> dict[str, np.ndarray]:
-    """Each term of Eq. (36) per lander, plus our optional touchdown term (0 in the paper).
+    """Each term of Eq. (36) per lander.
 
     velocity_error: |v - v_ref| (Eq. 32); mass_rate: sum(T_i)/(I_sp g0), kg/s (Eq. 34 with g0);
-    landed: soft landing (Eq. 30); crashed: attitude crash (Eq. 33), hard landing or no fuel;
-    speed_margin: v_lim - |v| at touchdown (Eq. 30's speed test as a number), 0 for landers
-    still flying or ended in the air.
+    landed: soft landing (Eq. 30); crashed: attitude crash (Eq. 33), hard landing or no fuel.
     """
     return {
         "goal": cfg.goal * landed,
@@ -30,5 +27,4 @@ def reward_terms(
         "crash": cfg.crash * crashed,
         "fuel": cfg.fuel * mass_rate,
         "constant": np.full(velocity_error.shape, cfg.constant),
-        "touchdown": cfg.touchdown * speed_margin,
     }

@@ -234,10 +234,7 @@ class VectorLanderEnv:
             truncated = timed_out
 
         mass_rate = thrust @ np.full(ACT_DIM, 1.0 / self.params.exhaust_velocity)
-        speed_margin = np.where(touchdown, lim.touchdown_speed - speed, 0.0)
-        terms = reward_terms(
-            np.sqrt(np.einsum("ni,ni->n", v_err, v_err)), mass_rate, soft, terminated & ~soft, speed_margin, cfg.reward
-        )
+        terms = reward_terms(np.sqrt(np.einsum("ni,ni->n", v_err, v_err)), mass_rate, soft, terminated & ~soft, cfg.reward)
         reward = sum(terms[k] for k in REWARD_TERMS)
         self._return += reward
 
