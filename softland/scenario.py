@@ -30,7 +30,6 @@ class LanderConfig:
     arm: float = 2.0  # L, m
     cant_deg: float = 27.0  # phi
     azimuths_deg: tuple[float, ...] = (180.0, 240.0, 300.0, 0.0, 60.0, 120.0)
-    throttle_exponent: float = 1.0  # 1: Eq. (39)'s linear map from action to thrust; see thrust_from_action
 
     def __post_init__(self):
         for key in ("wet_mass", "isp", "g0", "arm", "t_max"):
@@ -42,7 +41,6 @@ class LanderConfig:
         check(self.t_min <= self.t_max, "t_min", f"must be <= t_max ({self.t_max}), got {self.t_min}")
         check(0 <= self.cant_deg < 90, "cant_deg", f"must be in [0, 90), got {self.cant_deg}")
         check(len(self.azimuths_deg) == 6, "azimuths_deg", "six thrusters: need 6 azimuths")
-        check(self.throttle_exponent > 0, "throttle_exponent", f"must be > 0, got {self.throttle_exponent}")
 
     @property
     def dry_mass(self) -> float:

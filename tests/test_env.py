@@ -20,28 +20,6 @@ def test_action_maps_to_thrust_eq39(paper):
     np.testing.assert_allclose(action_from_thrust(thrust_from_action(a, lander), lander), a)
 
 
-def test_throttle_exponent_keeps_the_range_and_spreads_the_low_thrusts(paper):
-    curved = dataclasses.replace(paper.lander, throttle_exponent=2.0)
-    np.testing.assert_allclose(thrust_from_action(np.array([-1.0, 0.0, 1.0]), curved), [1080.0, 1530.0, 2880.0])
-    a = np.linspace(-1, 1, 7)
-    np.testing.assert_allclose(action_from_thrust(thrust_from_action(a, curved), curved), a, atol=1e-12)
-    hover = 1600 * 3.7114 / (6 * np.cos(np.deg2rad(27)))  # late in the flight: just above T_min
-    assert action_from_thrust(np.array(hover), paper.lander) < -0.96
-    assert action_from_thrust(np.array(hover), curved) > -0.75
-    with pytest.raises(ConfigError, match="throttle_exponent"):
-        dataclasses.replace(paper.lander, throttle_exponent=0.0)
-
-
-def test_baseline_flies_the_same_landings_whatever_the_throttle_curve(paper):
-    from softland.evaluate import baseline_policy, run_episodes
-
-    curved = dataclasses.replace(paper, lander=dataclasses.replace(paper.lander, throttle_exponent=2.0))
-    linear, squared = (run_episodes(s, baseline_policy, 8, seed=3) for s in (paper, curved))
-    np.testing.assert_array_equal(linear["outcome"], squared["outcome"])
-    assert (linear["outcome"] == Outcome.LANDED).all()
-    np.testing.assert_allclose(linear["final_position"], squared["final_position"], atol=1e-6)
-
-
 def test_reference_velocity_eq31():
     cfg = ReferenceConfig()
     r = np.array([[100.0, -40.0, 250.0], [10.0, 0.0, 20.0], [0.0, 0.0, 0.0]])

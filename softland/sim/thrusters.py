@@ -38,19 +38,10 @@ def torque_matrix(cfg: LanderConfig) -> np.ndarray:
 
 
 def thrust_from_action(action: np.ndarray, cfg: LanderConfig) -> np.ndarray:
-    """Eq. (39): T_i = (T_max - T_min)/2 a_i + (T_max + T_min)/2 for a in [-1, 1].
-
-    With ``cfg.throttle_exponent`` p != 1 (ours): T_i = T_min + (T_max - T_min) ((a_i + 1)/2)^p,
-    the same range, with the low thrusts spread over more of [-1, 1] when p > 1.
-    """
-    if cfg.throttle_exponent == 1.0:
-        return 0.5 * (cfg.t_max - cfg.t_min) * action + 0.5 * (cfg.t_max + cfg.t_min)
-    return cfg.t_min + (cfg.t_max - cfg.t_min) * (0.5 * (action + 1.0)) ** cfg.throttle_exponent
+    """Eq. (39): T_i = (T_max - T_min)/2 a_i + (T_max + T_min)/2 for a in [-1, 1]."""
+    return 0.5 * (cfg.t_max - cfg.t_min) * action + 0.5 * (cfg.t_max + cfg.t_min)
 
 
 def action_from_thrust(thrust: np.ndarray, cfg: LanderConfig) -> np.ndarray:
-    """Inverse of :func:`thrust_from_action` on [T_min, T_max] (a curved map holds -1 below T_min)."""
-    if cfg.throttle_exponent == 1.0:
-        return (2.0 * thrust - (cfg.t_max + cfg.t_min)) / (cfg.t_max - cfg.t_min)
-    u = np.maximum((thrust - cfg.t_min) / (cfg.t_max - cfg.t_min), 0.0)
-    return 2.0 * u ** (1.0 / cfg.throttle_exponent) - 1.0
+    """Inverse of Eq. (39)."""
+    return (2.0 * thrust - (cfg.t_max + cfg.t_min)) / (cfg.t_max - cfg.t_min)
