@@ -24,7 +24,8 @@ trials:                         # longest first, so parallel workers finish toge
   # SAC without Eq. (38)'s quaternion (G) or with a linear learning-rate schedule (H) did worse
   # on the validation landers (docs/experiments-log.md, 2026-12-15 third session), and so did
   # 200 selection landers every 2.5k steps (I), 150k steps (K) and a weight-averaged actor (L)
-  # (fourth session).
+  # (fourth session), and so did a graded touchdown reward (M), a squared throttle curve (N),
+  # N without q, averaged and selected on 200 landers (O) and batch 256 (P) (fifth session).
   - name: sac-tuned
     config: sac.yaml
     overrides: [train.total_steps=100000, agent.batch_size=128,
