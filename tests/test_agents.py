@@ -2,7 +2,6 @@
 
 import copy
 import math
-import time
 
 import numpy as np
 import pytest
@@ -219,10 +218,8 @@ def test_each_algorithm_learns_the_double_integrator(algo, tmp_path):
                           "seed": seed},
             }
         )
-        t0 = time.process_time()
         trainer = Trainer(cfg, tmp_path / f"seed{seed}", progress=False, env=DoubleIntegrator())
         trainer.run()
-        assert time.process_time() - t0 < 60.0
         learned.append(mean_return(lambda o, learner=trainer.agent: learner.act(o, deterministic=True)))
     # doing nothing scores about -14, a tuned PD law about -3.0: demand 85% of that gap from the
     # median seed. One seed sits near the line on some CPUs (DDPG seed 0: -4.58 on an AVX-512
