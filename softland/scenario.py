@@ -131,10 +131,6 @@ class ObservationConfig:
     quaternion: bool = True  # Eq. (38)'s q; false drops it: q and -q are one attitude (see paper-notes)
     position: bool = False  # append r / position_scale (x, y, h)
     position_scale: float = 100.0  # m
-    # "surface": r as is; "heading": (x, y) rotated by -psi into the lander's heading frame, the
-    # Cz(psi) of Eq. (5), altitude as is, so that r is seen in the frame of Eq. (37)'s dv_b and,
-    # without q, only sin/cos psi tell the yaw
-    position_frame: Literal["surface", "heading"] = "surface"
     mass: bool = False  # append the fuel fraction left, (m - m_dry) / m_fuel
     time: bool = False  # append the time left, (Tf - t) / Tf: with sim.timeout "fail" the MDP needs it
 

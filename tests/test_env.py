@@ -9,7 +9,7 @@ from softland.env.reference import reference_velocity
 from softland.env.reward import REWARD_TERMS
 from softland.env.vector import OBS_DIM, Outcome, VectorLanderEnv, observation_bound
 from softland.scenario import ObservationConfig, ReferenceConfig
-from softland.sim.rotation import dcm_earth_to_body, quat_from_euler, quat_multiply
+from softland.sim.rotation import dcm_earth_to_body, quat_from_euler
 from softland.sim.thrusters import action_from_thrust, thrust_from_action
 
 
@@ -78,49 +78,6 @@ def test_observation_without_quaternion_drops_only_q(paper):
         obs, *_ = env.step(np.full((6, 6), 0.3))
     bound = observation_bound(no_q)
     np.testing.assert_array_equal(np.flatnonzero(~np.isfinite(bound)), [0, 1, 2, 9, 10, 11, 12, 13, 14])
-
-
-def _turned(state: np.ndarray, chi: float) -> np.ndarray:
-    """The same landers with the whole scene turned by chi about the surface z axis."""
-    c, s = np.cos(chi), np.sin(chi)
-    rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    out = state.copy()
-    out[:, 0:3], out[:, 3:6] = state[:, 0:3] @ rot.T, state[:, 3:6] @ rot.T
-    out[:, 6:10] = quat_multiply(np.array([np.cos(chi / 2), 0.0, 0.0, np.sin(chi / 2)]), state[:, 6:10])
-    return out
-
-
-def test_heading_frame_position_turns_with_the_lander(paper):
-    """position_frame: heading sees r in the frame of Eq. (37)'s dv_b: turning the whole scene about
-    z changes only sin/cos psi (indices 7, 8) of a quaternion-free observation; the surface frame
-    changes the horizontal position as well."""
-    obs_cfg = {"quaternion": False, "position": True, "mass": True}
-    heading = VectorLanderEnv(6, dataclasses.replace(paper, observation=ObservationConfig(position_frame="heading", **obs_cfg)))
-    surface = VectorLanderEnv(6, dataclasses.replace(paper, observation=ObservationConfig(**obs_cfg)))
-    heading.reset(seed=4)
-    surface.reset(seed=4)
-    for _ in range(5):
-        heading.step(np.full((6, 6), -0.5))
-        surface.step(np.full((6, 6), -0.5))
-    yaw = [7, 8]
-    r = slice(12, 15)
-    obs_h, obs_s = heading.observe(), surface.observe()
-    np.testing.assert_allclose(obs_h[:, 14], obs_s[:, 14])  # altitude as is
-    np.testing.assert_allclose(np.hypot(obs_h[:, 12], obs_h[:, 13]), np.hypot(obs_s[:, 12], obs_s[:, 13]), rtol=1e-5)
-    for chi in (0.7, np.pi, -2.0):
-        heading.state, surface.state = _turned(heading.state, chi), _turned(surface.state, chi)
-        turned_h, turned_s = heading.observe(), surface.observe()
-        np.testing.assert_allclose(np.delete(turned_h, yaw, axis=1), np.delete(obs_h, yaw, axis=1), atol=1e-5)
-        assert np.abs(turned_s[:, r] - obs_s[:, r]).max() > 0.05
-        assert np.abs(turned_h[:, yaw] - obs_h[:, yaw]).max() > 0.05
-        obs_h, obs_s = turned_h, turned_s
-    # level lander: the heading frame is the body frame
-    level = heading.state.copy()
-    psi = np.linspace(-3.0, 3.0, 6)
-    level[:, 6:10] = quat_from_euler(np.zeros(6), np.zeros(6), psi)
-    heading.state = level
-    r_b = np.einsum("nij,nj->ni", dcm_earth_to_body(level[:, 6:10]), level[:, 0:3])
-    np.testing.assert_allclose(heading.observe()[:, r], r_b / 100.0, rtol=1e-5, atol=1e-6)
 
 
 def test_observation_bound_follows_the_layout(paper):

@@ -173,11 +173,7 @@ class VectorLanderEnv:
             obs[:, 12:16] = s[:, 6:10]
         extra = _eq38_dim(o)
         if o.position:
-            r = s[:, 0:3]
-            if o.position_frame == "heading":  # Cz(psi) r of Eq. (5)
-                sin_psi, cos_psi = sin[:, 2:3], cos[:, 2:3]
-                r = np.c_[cos_psi * r[:, 0:1] + sin_psi * r[:, 1:2], cos_psi * r[:, 1:2] - sin_psi * r[:, 0:1], r[:, 2]]
-            obs[:, extra : extra + 3] = r / o.position_scale
+            obs[:, extra : extra + 3] = s[:, 0:3] / o.position_scale
             extra += 3
         if o.mass:
             lander = self.scenario.lander
