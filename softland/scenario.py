@@ -129,18 +129,13 @@ class ObservationConfig:
     configs keep Eq. (38), ``position: true`` adds it (docs/paper-notes.md)."""
 
     quaternion: bool = True  # Eq. (38)'s q; false drops it: q and -q are one attitude (see paper-notes)
-    # Eq. (38) divides nothing: roll and pitch sines and the rates (p, q, r) are ~0.05 in flight
-    # against ~1 for dv_b; these put them on dv_b's scale (docs/paper-notes.md)
-    tilt_scale: float = 1.0  # sin(phi), sin(theta) / tilt_scale
-    rate_scale: float = 1.0  # rad/s: (p, q, r) / rate_scale
     position: bool = False  # append r / position_scale (x, y, h)
     position_scale: float = 100.0  # m
     mass: bool = False  # append the fuel fraction left, (m - m_dry) / m_fuel
     time: bool = False  # append the time left, (Tf - t) / Tf: with sim.timeout "fail" the MDP needs it
 
     def __post_init__(self):
-        for key in ("tilt_scale", "rate_scale", "position_scale"):
-            check(getattr(self, key) > 0, key, f"must be > 0, got {getattr(self, key)}")
+        check(self.position_scale > 0, "position_scale", f"must be > 0, got {self.position_scale}")
 
 
 @dataclass(frozen=True)

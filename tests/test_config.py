@@ -41,8 +41,6 @@ def test_velocity_tracking_scenario_loads():
         ({"sim": {"timeout": "never"}}, "sim.timeout"),
         ({"observation": {"position_scale": 0.0}}, "observation.position_scale"),
         ({"observation": {"altitude": True}}, "observation.altitude"),
-        ({"observation": {"rate_scale": 0.0}}, "observation.rate_scale"),
-        ({"observation": {"tilt_scale": -1.0}}, "observation.tilt_scale"),
         ({"initial": {"position_low": [0, 0, 400], "position_high": [1, 1, 300]}}, "initial.position_low"),
         ({"initial": {"dv_body_low": [5, 0, 0], "dv_body_high": [-5, 0, 0]}}, "initial.dv_body_low"),
         ({"wind": {"gust_period": [10.0, 2.0]}}, "wind.gust_period"),

@@ -64,24 +64,6 @@ def test_observation_extras_append_position_and_fuel(paper):
     assert (obs[:, 19] < 1.0).all()
 
 
-def test_tilt_and_rate_scales_divide_only_their_entries(paper):
-    """tilt_scale divides sin(phi), sin(theta) (indices 3, 5); rate_scale divides (p, q, r) (9:12)."""
-    scaled = dataclasses.replace(paper, observation=ObservationConfig(tilt_scale=0.05, rate_scale=0.02))
-    plain, env = VectorLanderEnv(5, paper), VectorLanderEnv(5, scaled)
-    obs_plain, _ = plain.reset(seed=6)
-    obs, _ = env.reset(seed=6)
-    for _ in range(10):
-        obs_plain, *_ = plain.step(np.full((5, 6), 0.1) + np.arange(6) * 0.05)
-        obs, *_ = env.step(np.full((5, 6), 0.1) + np.arange(6) * 0.05)
-    divisor = np.ones(OBS_DIM)
-    divisor[[3, 5]] = 0.05
-    divisor[9:12] = 0.02
-    np.testing.assert_allclose(obs, obs_plain / divisor, rtol=1e-5, atol=1e-6)
-    assert np.abs(obs[:, 9:11]).max() > 10 * np.abs(obs_plain[:, 9:11]).max()  # the rates did move
-    np.testing.assert_allclose(observation_bound(scaled)[[3, 5]], 20.0)
-    np.testing.assert_array_equal(np.delete(observation_bound(scaled), [3, 5]), np.delete(observation_bound(paper), [3, 5]))
-
-
 def test_observation_without_quaternion_drops_only_q(paper):
     """quaternion: false removes Eq. (38)'s q (indices 12:16); the rest and the extras shift up."""
     full = dataclasses.replace(paper, observation=ObservationConfig(position=True, mass=True))

@@ -37,12 +37,10 @@ def observation_dim(scenario: ScenarioConfig) -> int:
 
 def observation_bound(scenario: ScenarioConfig) -> np.ndarray:
     """|obs_i| <= bound_i for the layout of :func:`observation_dim`: dv_b, (p, q, r) and the position
-    are unbounded; sines, cosines, the quaternion and the fuel and time fractions lie in [-1, 1],
-    the roll and pitch sines in [-1, 1] / tilt_scale."""
+    are unbounded; sines, cosines, the quaternion and the fuel and time fractions lie in [-1, 1]."""
     o, eq38 = scenario.observation, _eq38_dim(scenario.observation)
     bound = np.full(observation_dim(scenario), np.inf, dtype=np.float32)
     bound[3:9] = bound[12:eq38] = 1.0
-    bound[3:7:2] = 1.0 / o.tilt_scale
     bound[eq38 + 3 * o.position :] = 1.0
     return bound
 
@@ -167,11 +165,10 @@ class VectorLanderEnv:
         dv_b = np.einsum("nij,nj->ni", c_eb, v_err)  # Eq. (37)
         obs = np.empty((s.shape[0], self.obs_dim), dtype=np.float32)
         obs[:, 0:3] = dv_b
-        o = self.scenario.observation
         obs[:, 3:9:2] = sin
         obs[:, 4:9:2] = cos
-        obs[:, 3:7:2] /= o.tilt_scale
-        obs[:, 9:12] = s[:, 10:13] / o.rate_scale
+        obs[:, 9:12] = s[:, 10:13]
+        o = self.scenario.observation
         if o.quaternion:
             obs[:, 12:16] = s[:, 6:10]
         extra = _eq38_dim(o)
