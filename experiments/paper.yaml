@@ -25,7 +25,9 @@ trials:                         # longest first, so parallel workers finish toge
   # on the validation landers (docs/experiments-log.md, 2026-12-15 third session), and so did
   # 200 selection landers every 2.5k steps (I), 150k steps (K) and a weight-averaged actor (L)
   # (fourth session), and so did a graded touchdown reward (M), a squared throttle curve (N),
-  # N without q, averaged and selected on 200 landers (O) and batch 256 (P) (fifth session).
+  # N without q, averaged and selected on 200 landers (O) and batch 256 (P) (fifth session), and
+  # so did the position in the heading frame without q (Q), no q with the reference aimed at a
+  # 1.35 m/s touchdown (R) and the attitude and rates scaled to dv_b's size (S) (sixth session).
   - name: sac-tuned
     config: sac.yaml
     overrides: [train.total_steps=100000, agent.batch_size=128,
