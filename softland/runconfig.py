@@ -36,6 +36,7 @@ class TrainConfig:
     eval_episodes: int = 20
     eval_seed: int = 1_000_003  # evaluation landers, disjoint from training seeds
     keep_best: bool = False  # policy.pt: the best evaluation's policy (success, then return), not the last
+    select_episodes: int = 0  # > 0 (with keep_best): choose among the evaluations' policies on this many fresh landers
     checkpoint_every: int = 10_000  # env steps between checkpoints (0: only at the end)
     log_every: int = 1_000  # env steps between tensorboard scalars
     torch_threads: int = 1  # small networks run fastest on one thread per process
@@ -52,6 +53,8 @@ class TrainConfig:
         check(self.eval_every >= 0, "eval_every", "must be >= 0")
         check(self.eval_episodes >= 1, "eval_episodes", "must be >= 1")
         check(not self.keep_best or self.eval_every > 0, "keep_best", "needs evaluations (eval_every > 0)")
+        check(self.select_episodes >= 0, "select_episodes", "must be >= 0")
+        check(not self.select_episodes or self.keep_best, "select_episodes", "needs keep_best=true")
         check(self.checkpoint_every >= 0, "checkpoint_every", "must be >= 0")
         check(self.log_every >= 1, "log_every", "must be >= 1")
         check(self.torch_threads >= 1, "torch_threads", "must be >= 1")

@@ -4,7 +4,8 @@ A run directory holds ``config.yaml`` (resolved), ``tb/`` (tensorboard events),
 ``episodes.csv`` and ``evals.csv`` (the curves behind Fig. 5), ``checkpoint.pt``
 (everything for an exact resume) and ``policy.pt`` (the final policy; with
 ``train.keep_best`` the policy of the best in-training evaluation, the last one
-then in ``policy_last.pt``).
+then in ``policy_last.pt``; with ``train.select_episodes`` also ``candidates/`` (every
+evaluation's policy) and ``selection.csv`` (how each flew the selection landers)).
 """
 
 from __future__ import annotations
@@ -234,10 +235,14 @@ class Trainer:
             if finished:
                 if tc.keep_best:
                     self._save_policy("policy_last.pt")
+                    if tc.select_episodes:
+                        summary["policy_step"] = self._select()
+                        chosen = self.run_dir / "candidates" / f"step{summary['policy_step']:08d}.pt"
+                    else:
+                        summary["policy_step"], chosen = self.best[1], self.run_dir / "policy_best.pt"
                     tmp = self.run_dir / "policy.pt.tmp"
-                    shutil.copyfile(self.run_dir / "policy_best.pt", tmp)
+                    shutil.copyfile(chosen, tmp)
                     tmp.replace(self.run_dir / "policy.pt")
-                    summary["policy_step"] = self.best[1]
                 else:
                     self._save_policy("policy.pt")
                 write_json(self.run_dir / "summary.json", summary)
@@ -374,7 +379,34 @@ class Trainer:
         if tc.keep_best and (self.best is None or score > tuple(self.best[0])):
             self.best = (score, self.step)
             self._save_policy("policy_best.pt")
+        if tc.select_episodes:
+            (self.run_dir / "candidates").mkdir(exist_ok=True)
+            self._save_policy(f"candidates/step{self.step:08d}.pt")
         return rep
+
+    def _select(self) -> int:
+        """Fly every evaluation's policy on ``select_episodes`` landers of their own
+        (SeedSequence(eval_seed + 1)) and return the step of the best (success, then return).
+
+        The in-training evaluations fly the same ``eval_episodes`` landers every time, so the
+        best of many of them is partly the policy that suits those landers; one larger set of
+        landers that no evaluation has seen ranks the candidates without that bias.
+        """
+        from softland.policy import load_policy
+
+        tc = self.cfg.train
+        rows, best = [], None
+        for path in sorted((self.run_dir / "candidates").glob("step*.pt")):
+            step = int(path.stem[4:])
+            rep = evaluate_policy(self.cfg, load_policy(path), tc.select_episodes, tc.eval_seed + 1)
+            success, ret = rep.get("success_rate"), rep["episode_return"]["mean"]
+            rows.append([step, success, ret, rep.get("landing_error_m", {}).get("median")])
+            score = (success if success is not None else 0.0, ret)
+            if best is None or score > best[0]:
+                best = (score, step)
+        with open(self.run_dir / "selection.csv", "w", newline="") as f:
+            csv.writer(f).writerows([["step", "success_rate", "return_mean", "landing_error_median"], *rows])
+        return best[1]
 
 
     @torch.no_grad()

@@ -144,6 +144,31 @@ def test_keep_best_delivers_the_best_evaluated_policy(tmp_path):
         _cfg("td3", 100, keep_best=True)
 
 
+def test_select_episodes_delivers_the_candidate_best_on_fresh_landers(tmp_path):
+    from softland.trainer import evaluate_policy
+
+    cfg = _cfg("td3", 1500, eval_every=300, eval_episodes=4, keep_best=True, select_episodes=6)
+    summary = Trainer(cfg, tmp_path, progress=False).run()
+    candidates = sorted((tmp_path / "candidates").glob("step*.pt"))
+    assert [p.name for p in candidates] == [f"step{s:08d}.pt" for s in (300, 600, 900, 1200, 1500)]
+    rows = [r.split(",") for r in (tmp_path / "selection.csv").read_text().splitlines()[1:]]
+    scores = [((float(r[1]), float(r[2])), int(r[0])) for r in rows]
+    best_score, best_step = max(scores)
+    assert summary["policy_step"] == best_step
+    tc = cfg.train
+    # the selection landers are not the in-training evaluation's, and policy.pt is the chosen candidate
+    chosen = load_policy(tmp_path / "policy.pt")
+    fresh = evaluate_policy(cfg, chosen, tc.select_episodes, tc.eval_seed + 1)["episode_return"]["mean"]
+    assert fresh == pytest.approx(best_score[1], rel=1e-6)
+    same_as_eval = evaluate_policy(cfg, chosen, tc.select_episodes, tc.eval_seed)["episode_return"]["mean"]
+    assert same_as_eval != pytest.approx(fresh, rel=1e-6)
+    # a resume after the end selects again, from the same files, the same policy
+    again = Trainer(cfg, tmp_path, resume=True, progress=False).run()
+    assert again["policy_step"] == best_step
+    with pytest.raises(ConfigError, match="select_episodes"):
+        _cfg("td3", 100, select_episodes=10)
+
+
 def test_truncated_checkpoint_and_policy_give_clear_errors(tmp_path):
     Trainer(_cfg("sac", 400), tmp_path, progress=False).run()
     for name in ("checkpoint.pt", "policy.pt"):
