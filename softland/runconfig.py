@@ -29,6 +29,7 @@ class TrainConfig:
     num_envs: int = 1  # landers collected in one batch
     warmup_steps: int = 5_000  # uniform random actions, no updates, before learning
     updates_per_step: float = 1.0  # gradient updates per env step
+    n_step: int = 1  # n-step returns in the critics' targets (1: Eqs. 15, 16, 25 as printed)
     lr_schedule: str = "constant"  # "linear": every learning rate falls as 1 - step / total_steps
     policy_average: float = 0.0  # > 0: evaluate and deliver a Polyak average of the actor's weights
     buffer_size: int = 1_000_000  # D, Tables 2-4
@@ -47,6 +48,7 @@ class TrainConfig:
         check(self.num_envs >= 1, "num_envs", "must be >= 1")
         check(self.warmup_steps >= 0, "warmup_steps", "must be >= 0")
         check(self.updates_per_step > 0, "updates_per_step", "must be > 0")
+        check(self.n_step >= 1, "n_step", f"must be >= 1, got {self.n_step}")
         check(self.lr_schedule in ("constant", "linear"), "lr_schedule", f"constant or linear, got {self.lr_schedule!r}")
         check(0.0 <= self.policy_average < 1.0, "policy_average", f"must be in [0, 1), got {self.policy_average}")
         check(self.buffer_size >= 1, "buffer_size", "must be >= 1")

@@ -111,7 +111,8 @@ class Trainer:
         # The policy that is evaluated and delivered: the actor, or a Polyak average of its
         # weights along training, which smooths the swings of the last updates (SWA-style).
         self.policy_avg = copy.deepcopy(self.agent.actor).requires_grad_(False) if tc.policy_average else None
-        self.buffer = ReplayBuffer(self.env.obs_dim, self.env.act_dim, tc.buffer_size, seed=tc.seed + 2)
+        self.buffer = ReplayBuffer(self.env.obs_dim, self.env.act_dim, tc.buffer_size, seed=tc.seed + 2,
+                                   n_step=tc.n_step, gamma=cfg.agent.gamma, num_envs=tc.num_envs)
         self.rng = np.random.default_rng(tc.seed + 3)  # warm-up actions
         self.step = 0
         self.episodes = 0
@@ -286,7 +287,7 @@ class Trainer:
         if done.any():
             real_next = next_obs.copy()
             real_next[done] = info["final_obs"][done]
-        self.buffer.add(self.obs, action, reward, real_next, terminated)
+        self.buffer.add(self.obs, action, reward, real_next, terminated, truncated)
         self.ep_return += reward
         self.ep_length += 1
         terms = info.get("reward_terms")

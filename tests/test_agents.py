@@ -172,7 +172,7 @@ def test_buffer_wraps_and_samples_only_filled_slots():
 
 def test_buffer_memory_is_raw_float32_size():
     buf = ReplayBuffer(16, 6, capacity=1_000_000)
-    assert buf.nbytes == 1_000_000 * (16 + 16 + 6 + 1 + 1) * 4  # 160 MB
+    assert buf.nbytes == 1_000_000 * ((16 + 16 + 6 + 1 + 1) * 4 + 1)  # 161 MB: float32 rows and the episode-end flag
 
 
 def test_buffer_state_round_trip():
@@ -181,6 +181,61 @@ def test_buffer_state_round_trip():
     b = ReplayBuffer(2, 1, capacity=10, seed=99)
     b.load_state_dict(a.state_dict())
     assert torch.equal(a.sample(8).rew, b.sample(8).rew)
+    c = ReplayBuffer(2, 1, capacity=10, seed=3, n_step=3)
+    c.add(np.ones((4, 2)), np.ones((4, 1)), np.arange(4.0), np.ones((4, 2)), np.zeros(4), np.array([0, 1, 0, 0]))
+    d = ReplayBuffer(2, 1, capacity=10, seed=3, n_step=3)
+    d.load_state_dict(c.state_dict())
+    assert d.end.tolist() == c.end.tolist() and torch.equal(c.sample(8).rew, d.sample(8).rew)
+
+
+def test_n_step_returns_follow_each_env_and_stop_at_episode_ends():
+    g, n = 0.9, 3
+    buf = ReplayBuffer(1, 1, capacity=100, seed=0, n_step=n, gamma=g, num_envs=2)
+    # two envs, rows interleaved (env 0, env 1) per step; obs = 10 * step + env, r = step + 1
+    # env 0 terminates at step 1, env 1 is truncated at step 2; both go on to step 4
+    term = {(1, 0)}
+    trunc = {(2, 1)}
+    for t in range(5):
+        o = np.array([[10.0 * t], [10.0 * t + 1]])
+        buf.add(o, np.zeros((2, 1)), np.array([t + 1.0, t + 1.0]), o + 5, np.array([(t, e) in term for e in (0, 1)]),
+                np.array([(t, e) in trunc for e in (0, 1)]))
+    b = buf.sample(4000)
+    got = {float(o): (float(r), float(nx), float(d), float(k)) for o, r, nx, d, k in
+           zip(b.obs[:, 0], b.rew, b.next_obs[:, 0], b.done, b.discount)}
+    assert len(got) == 10
+    expect = {
+        0.0: (1 + g * 2, 15.0, 1.0, g**2),           # env 0: step 0, 1, then its episode terminated
+        10.0: (2.0, 15.0, 1.0, g),
+        20.0: (3 + g * 4 + g * g * 5, 45.0, 0.0, g**3),
+        30.0: (4 + g * 5, 45.0, 0.0, g**2),            # the newest stored step cuts the window short
+        40.0: (5.0, 45.0, 0.0, g),
+        1.0: (1 + g * 2 + g * g * 3, 26.0, 0.0, g**3),  # env 1: truncated at step 2, bootstraps from there
+        11.0: (2 + g * 3, 26.0, 0.0, g**2),
+        21.0: (3.0, 26.0, 0.0, g),
+        31.0: (4 + g * 5, 46.0, 0.0, g**2),
+        41.0: (5.0, 46.0, 0.0, g),
+    }
+    for o, want in expect.items():
+        np.testing.assert_allclose(got[o], want, rtol=1e-6, err_msg=f"obs {o}")
+    one = ReplayBuffer(1, 1, capacity=100, seed=0)
+    one.add(np.zeros((2, 1)), np.zeros((2, 1)), np.ones(2), np.zeros((2, 1)), np.zeros(2))
+    assert one.sample(4).discount is None  # one step: the agents' own gamma, as before
+    with pytest.raises(ValueError, match="n_step"):
+        ReplayBuffer(1, 1, 10, n_step=0)
+
+
+def test_every_target_bootstraps_with_the_batchs_n_step_discount():
+    rng = np.random.default_rng(0)
+    t = lambda *shape: torch.as_tensor(rng.normal(size=shape), dtype=torch.float32)  # noqa: E731
+    base = Batch(t(5, OBS), t(5, ACT), t(5), t(5, OBS), torch.tensor([0.0, 1.0, 0.0, 0.0, 1.0]))
+    discount = torch.tensor([0.9, 0.9, 0.81, 0.729, 0.5])
+    nstep = base._replace(discount=discount)
+    next_act, next_logp = t(5, ACT).clamp(-1, 1), t(5)
+    for agent in (DDPG(OBS, ACT, DDPGConfig(hidden=HID)), TD3(OBS, ACT, TD3Config(hidden=HID)), SAC(OBS, ACT, SACConfig(hidden=HID))):
+        extra = {SAC: (next_act, next_logp), TD3: (next_act,)}.get(type(agent), ())
+        one, n = agent.target(base, *extra) - base.rew, agent.target(nstep, *extra) - base.rew
+        torch.testing.assert_close(n, one * discount / agent.cfg.gamma)
+        assert torch.all(n[base.done == 1] == 0)
 
 
 def test_exploration_uses_the_agents_own_generator():

@@ -30,13 +30,13 @@ def _params(trainer):
     return [p.detach().clone() for m in trainer.agent.modules().values() for p in m.parameters()]
 
 
-@pytest.mark.parametrize("algo", ["sac", "td3"])
-def test_resume_is_bitwise_exact(tmp_path, algo):
-    straight = Trainer(_cfg(algo, 2000), tmp_path / "straight", progress=False)
+@pytest.mark.parametrize("algo, kw", [("sac", {}), ("td3", {}), ("sac", {"n_step": 3, "num_envs": 2})])
+def test_resume_is_bitwise_exact(tmp_path, algo, kw):
+    straight = Trainer(_cfg(algo, 2000, **kw), tmp_path / "straight", progress=False)
     straight.run()
-    first = Trainer(_cfg(algo, 1000), tmp_path / "split", progress=False)
+    first = Trainer(_cfg(algo, 1000, **kw), tmp_path / "split", progress=False)
     first.run()
-    second = Trainer(_cfg(algo, 2000), tmp_path / "split", resume=True, progress=False)
+    second = Trainer(_cfg(algo, 2000, **kw), tmp_path / "split", resume=True, progress=False)
     assert second.step == 1000
     second.run()
     for a, b in zip(_params(straight), _params(second)):

@@ -14,13 +14,17 @@ from softland.config import check
 
 
 class Batch(NamedTuple):
-    """A minibatch of transitions (s, a, r, s', d); d = 1 where the episode terminated."""
+    """A minibatch of transitions (s, a, r, s', d); d = 1 where the episode terminated.
+
+    ``discount``: per-transition gamma^k of n-step returns (None: one step, the config's gamma).
+    """
 
     obs: torch.Tensor
     act: torch.Tensor
     rew: torch.Tensor
     next_obs: torch.Tensor
     done: torch.Tensor
+    discount: torch.Tensor | None = None
 
 
 @dataclass(frozen=True)
@@ -56,6 +60,11 @@ def adam(params, lr: float) -> torch.optim.Adam:
         return torch.optim.Adam(params, lr=lr, fused=True)
     except (RuntimeError, TypeError):
         return torch.optim.Adam(params, lr=lr, foreach=True)
+
+
+def bootstrap_discount(batch: Batch, gamma: float):
+    """What multiplies (1 - d) Q_targ(s', .) in every target: gamma, or gamma^k for n-step returns."""
+    return gamma if batch.discount is None else batch.discount
 
 
 class Agent(ABC):

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import torch
 
-from softland.agents.base import Batch, OffPolicyConfig
+from softland.agents.base import Batch, OffPolicyConfig, bootstrap_discount
 from softland.agents.deterministic import DeterministicAgent
 from softland.agents.networks import polyak_update
 from softland.config import check
@@ -38,7 +38,7 @@ class DDPG(DeterministicAgent):
     def target(self, batch: Batch) -> torch.Tensor:
         """y of Eqs. (14)-(15)."""
         q_targ = self.critic_targ(batch.next_obs, self.actor_targ(batch.next_obs))[0]
-        return batch.rew + self.cfg.gamma * (1.0 - batch.done) * q_targ
+        return batch.rew + bootstrap_discount(batch, self.cfg.gamma) * (1.0 - batch.done) * q_targ
 
     def update(self, batch: Batch) -> dict[str, torch.Tensor]:
         y = self.target(batch)

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import torch
 
-from softland.agents.base import Agent, Batch, OffPolicyConfig, adam, frozen
+from softland.agents.base import Agent, Batch, OffPolicyConfig, adam, bootstrap_discount, frozen
 from softland.agents.networks import Critics, GaussianActor, polyak_update
 from softland.config import check
 
@@ -66,7 +66,7 @@ class SAC(Agent):
         """y of Eq. (25) for a given a' ~ pi(.|s') and log pi(a'|s')."""
         q1_targ, q2_targ = self.critic_targ(batch.next_obs, next_act)
         alpha = self.log_alpha.detach().exp()
-        return batch.rew + self.cfg.gamma * (1.0 - batch.done) * (torch.min(q1_targ, q2_targ) - alpha * next_logp)
+        return batch.rew + bootstrap_discount(batch, self.cfg.gamma) * (1.0 - batch.done) * (torch.min(q1_targ, q2_targ) - alpha * next_logp)
 
     def update(self, batch: Batch) -> dict[str, torch.Tensor]:
         with torch.no_grad():

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import torch
 
-from softland.agents.base import Batch, OffPolicyConfig
+from softland.agents.base import Batch, OffPolicyConfig, bootstrap_discount
 from softland.agents.deterministic import DeterministicAgent
 from softland.agents.networks import polyak_update
 from softland.config import check
@@ -51,7 +51,7 @@ class TD3(DeterministicAgent):
     def target(self, batch: Batch, next_act: torch.Tensor) -> torch.Tensor:
         """y of Eq. (16)."""
         q1_targ, q2_targ = self.critic_targ(batch.next_obs, next_act)
-        return batch.rew + self.cfg.gamma * (1.0 - batch.done) * torch.min(q1_targ, q2_targ)
+        return batch.rew + bootstrap_discount(batch, self.cfg.gamma) * (1.0 - batch.done) * torch.min(q1_targ, q2_targ)
 
     def update(self, batch: Batch) -> dict[str, torch.Tensor]:
         y = self.target(batch, self.target_action(batch.next_obs))

@@ -1,4 +1,5 @@
-"""One replay buffer for DDPG, TD3 and SAC: preallocated, circular, uniform sampling."""
+"""One replay buffer for DDPG, TD3 and SAC: preallocated, circular, uniform sampling,
+with optional n-step returns (Sutton & Barto, Section 7.1)."""
 
 from __future__ import annotations
 
@@ -13,17 +14,27 @@ class ReplayBuffer:
 
     Sampling uses the buffer's own generator (seeded), so it is reproducible
     and independent of every other random stream.
+
+    With ``n_step`` > 1 a sampled transition of step t becomes
+    (s_t, a_t, sum_{j<k} gamma^j r_{t+j}, s_{t+k}, terminated_{t+k-1}) with discount gamma^k,
+    k <= n cut short where the episode ends or the newest stored step is reached. The rows
+    of one env are ``num_envs`` apart, as the trainer adds one row per env and step.
     """
 
-    def __init__(self, obs_dim: int, act_dim: int, capacity: int = 1_000_000, seed: int = 0):
+    def __init__(self, obs_dim: int, act_dim: int, capacity: int = 1_000_000, seed: int = 0,
+                 n_step: int = 1, gamma: float = 0.99, num_envs: int = 1):
         if capacity < 1:
             raise ValueError(f"capacity must be >= 1, got {capacity}")
+        if n_step < 1:
+            raise ValueError(f"n_step must be >= 1, got {n_step}")
+        self.n_step, self.gamma, self.num_envs = int(n_step), float(gamma), int(num_envs)
         self.capacity = int(capacity)
         self.obs = np.zeros((capacity, obs_dim), dtype=np.float32)
         self.next_obs = np.zeros((capacity, obs_dim), dtype=np.float32)
         self.act = np.zeros((capacity, act_dim), dtype=np.float32)
         self.rew = np.zeros(capacity, dtype=np.float32)
         self.done = np.zeros(capacity, dtype=np.float32)
+        self.end = np.zeros(capacity, dtype=bool)  # terminated or truncated: an n-step window stops here
         self.ptr = 0
         self.size = 0
         self.rng = np.random.default_rng(seed)
@@ -33,9 +44,9 @@ class ReplayBuffer:
 
     @property
     def nbytes(self) -> int:
-        return sum(a.nbytes for a in (self.obs, self.next_obs, self.act, self.rew, self.done))
+        return sum(a.nbytes for a in (self.obs, self.next_obs, self.act, self.rew, self.done, self.end))
 
-    def add(self, obs, act, rew, next_obs, terminated) -> None:
+    def add(self, obs, act, rew, next_obs, terminated, truncated=None) -> None:
         """Store a batch of N transitions (leading axis N), wrapping around at capacity."""
         n = len(rew)
         if n > self.capacity:
@@ -46,6 +57,7 @@ class ReplayBuffer:
         self.rew[idx] = rew
         self.next_obs[idx] = next_obs
         self.done[idx] = terminated
+        self.end[idx] = np.asarray(terminated, dtype=bool) | (False if truncated is None else np.asarray(truncated, dtype=bool))
         self.ptr = int((self.ptr + n) % self.capacity)
         self.size = min(self.size + n, self.capacity)
 
@@ -54,12 +66,33 @@ class ReplayBuffer:
         if self.size == 0:
             raise ValueError("cannot sample from an empty replay buffer")
         idx = self.rng.integers(0, self.size, size=batch_size)
+        if self.n_step > 1:
+            return self._sample_n_step(idx)
         return Batch(
             torch.from_numpy(self.obs[idx]),
             torch.from_numpy(self.act[idx]),
             torch.from_numpy(self.rew[idx]),
             torch.from_numpy(self.next_obs[idx]),
             torch.from_numpy(self.done[idx]),
+        )
+
+    def _sample_n_step(self, idx: np.ndarray) -> Batch:
+        n = self.n_step
+        offsets = np.arange(n) * self.num_envs
+        rows = (idx[:, None] + offsets) % self.capacity  # (B, n): this env's next n steps
+        newest = (self.ptr - 1 - idx) % self.capacity  # rows stored after idx, oldest first
+        alive = offsets[None, :] <= newest[:, None]
+        alive[:, 1:] &= np.cumprod(~self.end[rows[:, :-1]], axis=1).astype(bool)
+        k = alive.sum(axis=1)  # >= 1: row idx itself
+        ret = (self.rew[rows].astype(np.float64) * alive * self.gamma ** np.arange(n)).sum(axis=1)
+        last = rows[np.arange(len(idx)), k - 1]
+        return Batch(
+            torch.from_numpy(self.obs[idx]),
+            torch.from_numpy(self.act[idx]),
+            torch.from_numpy(ret.astype(np.float32)),
+            torch.from_numpy(self.next_obs[last]),
+            torch.from_numpy(self.done[last]),
+            torch.from_numpy((self.gamma ** k).astype(np.float32)),
         )
 
     def state_dict(self) -> dict:
@@ -74,6 +107,7 @@ class ReplayBuffer:
             "rew": self.rew[:n].copy(),
             "next_obs": self.next_obs[:n].copy(),
             "done": self.done[:n].copy(),
+            "end": self.end[:n].copy(),
             "rng": self.rng.bit_generator.state,
         }
 
@@ -83,5 +117,6 @@ class ReplayBuffer:
         n = state["size"]
         for k in ("obs", "act", "rew", "next_obs", "done"):
             getattr(self, k)[:n] = state[k]
+        self.end[:n] = state.get("end", state["done"][:n] > 0)  # checkpoints from before n-step: no truncations kept
         self.ptr, self.size = state["ptr"], n
         self.rng.bit_generator.state = state["rng"]
