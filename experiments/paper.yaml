@@ -18,6 +18,8 @@ trials:                         # longest first, so parallel workers finish toge
   # fuel left; reaching T_f is a failed landing (charged eta); the tracking weight beta is -1 per
   # m/s instead of -0.2; the delivered policy is the best of the in-training evaluations (50
   # landers every 5k steps, seeds disjoint from Table 5); batch 128; 100k steps (the goal's budget).
+  # SAC trains its critics on 3-step returns (train.n_step=3) and chooses its policy among the
+  # evaluations every 2k steps on 2000 fresh landers (train.select_episodes; seventh session).
   # SAC and DDPG learn at 3e-4, TD3 at 1e-4 (Tables 2-4: 1e-3). TD3/DDPG explore with
   # sigma = 0.1 (the TD3 authors' level); TD3 smooths its targets (Eq. 17) with Table 3's
   # sigma2 = c = 0.02: the policy flies near the action bounds.
@@ -27,11 +29,12 @@ trials:                         # longest first, so parallel workers finish toge
   # (fourth session), and so did a graded touchdown reward (M), a squared throttle curve (N),
   # N without q, averaged and selected on 200 landers (O) and batch 256 (P) (fifth session), and
   # so did the position in the heading frame without q (Q), no q with the reference aimed at a
-  # 1.35 m/s touchdown (R) and the attitude and rates scaled to dv_b's size (S) (sixth session).
+  # 1.35 m/s touchdown (R) and the attitude and rates scaled to dv_b's size (S) (sixth session),
+  # and so did the fresh-lander choice alone (V); with 3-step returns (W) it validated best.
   - name: sac-tuned
     config: sac.yaml
     overrides: [train.total_steps=100000, agent.batch_size=128,
-                train.keep_best=true, train.eval_every=5000, train.eval_episodes=50,
+                train.keep_best=true, train.eval_every=2000, train.eval_episodes=50, train.select_episodes=2000, train.n_step=3,
                 env.observation.position=true, env.observation.mass=true,
                 env.sim.timeout=fail, env.reward.velocity=-1.0,
                 agent.actor_lr=3e-4, agent.critic_lr=3e-4]
