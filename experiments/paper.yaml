@@ -18,8 +18,9 @@ trials:                         # longest first, so parallel workers finish toge
   # fuel left; reaching T_f is a failed landing (charged eta); the tracking weight beta is -1 per
   # m/s instead of -0.2; the delivered policy is the best of the in-training evaluations (50
   # landers every 5k steps, seeds disjoint from Table 5); batch 128; 100k steps (the goal's budget).
-  # SAC trains its critics on 3-step returns (train.n_step=3) and chooses its policy among the
-  # evaluations every 2k steps on 2000 fresh landers (train.select_episodes; seventh session).
+  # SAC and DDPG train their critics on 3-step returns (train.n_step=3) and choose their policy
+  # among evaluations every 2k steps on 2000 fresh landers (train.select_episodes; seventh
+  # session); TD3 with both did worse at 1e-4 (configuration X).
   # SAC and DDPG learn at 3e-4, TD3 at 1e-4 (Tables 2-4: 1e-3). TD3/DDPG explore with
   # sigma = 0.1 (the TD3 authors' level); TD3 smooths its targets (Eq. 17) with Table 3's
   # sigma2 = c = 0.02: the policy flies near the action bounds.
@@ -48,7 +49,7 @@ trials:                         # longest first, so parallel workers finish toge
   - name: ddpg-tuned
     config: ddpg.yaml
     overrides: [train.total_steps=100000, agent.batch_size=128,
-                train.keep_best=true, train.eval_every=5000, train.eval_episodes=50,
+                train.keep_best=true, train.eval_every=2000, train.eval_episodes=50, train.select_episodes=2000, train.n_step=3,
                 env.observation.position=true, env.observation.mass=true,
                 env.sim.timeout=fail, env.reward.velocity=-1.0,
                 agent.exploration_noise=0.1, agent.actor_lr=3e-4, agent.critic_lr=3e-4]
