@@ -64,6 +64,7 @@ quick:                          # --quick: the same pipeline on tiny budgets (a 
     - train.warmup_steps=200
     - train.eval_every=0
     - train.keep_best=false
+    - train.select_episodes=0
     - train.checkpoint_every=0
     - agent.hidden=[32, 32]
     - agent.batch_size=32
