@@ -20,7 +20,7 @@ trials:                         # longest first, so parallel workers finish toge
   # landers every 5k steps, seeds disjoint from Table 5); batch 128; 100k steps (the goal's budget).
   # SAC and DDPG train their critics on 3-step returns (train.n_step=3) and choose their policy
   # among evaluations every 2k steps on 2000 fresh landers (train.select_episodes; seventh
-  # session); TD3 with both did worse at 1e-4 (configuration X).
+  # session); TD3 with both did worse at 1e-4 (configuration X) and at 3e-4 (Y).
   # SAC and DDPG learn at 3e-4, TD3 at 1e-4 (Tables 2-4: 1e-3). TD3/DDPG explore with
   # sigma = 0.1 (the TD3 authors' level); TD3 smooths its targets (Eq. 17) with Table 3's
   # sigma2 = c = 0.02: the policy flies near the action bounds.
