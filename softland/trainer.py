@@ -237,8 +237,7 @@ class Trainer:
                 if tc.keep_best:
                     self._save_policy("policy_last.pt")
                     if tc.select_episodes:
-                        summary["policy_step"] = self._select()
-                        chosen = self.run_dir / "candidates" / f"step{summary['policy_step']:08d}.pt"
+                        summary["policy_step"], chosen = self._select()
                     else:
                         summary["policy_step"], chosen = self.best[1], self.run_dir / "policy_best.pt"
                     tmp = self.run_dir / "policy.pt.tmp"
@@ -385,9 +384,9 @@ class Trainer:
             self._save_policy(f"candidates/step{self.step:08d}.pt")
         return rep
 
-    def _select(self) -> int:
+    def _select(self) -> tuple[int, Path]:
         """Fly every evaluation's policy on ``select_episodes`` landers of their own
-        (SeedSequence(eval_seed + 1)) and return the step of the best (success, then return).
+        (SeedSequence(eval_seed + 1)); return the step and file of the best (success, then return).
 
         The in-training evaluations fly the same ``eval_episodes`` landers every time, so the
         best of many of them is partly the policy that suits those landers; one larger set of
@@ -404,10 +403,10 @@ class Trainer:
             rows.append([step, success, ret, rep.get("landing_error_m", {}).get("median")])
             score = (success if success is not None else 0.0, ret)
             if best is None or score > best[0]:
-                best = (score, step)
+                best = (score, step, path)
         with open(self.run_dir / "selection.csv", "w", newline="") as f:
             csv.writer(f).writerows([["step", "success_rate", "return_mean", "landing_error_median"], *rows])
-        return best[1]
+        return best[1], best[2]
 
 
     @torch.no_grad()

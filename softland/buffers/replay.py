@@ -67,16 +67,20 @@ class ReplayBuffer:
             raise ValueError("cannot sample from an empty replay buffer")
         idx = self.rng.integers(0, self.size, size=batch_size)
         if self.n_step > 1:
-            return self._sample_n_step(idx)
+            rew, next_obs, done, discount = self._n_step(idx)
+        else:
+            rew, next_obs, done, discount = self.rew[idx], self.next_obs[idx], self.done[idx], None
         return Batch(
             torch.from_numpy(self.obs[idx]),
             torch.from_numpy(self.act[idx]),
-            torch.from_numpy(self.rew[idx]),
-            torch.from_numpy(self.next_obs[idx]),
-            torch.from_numpy(self.done[idx]),
+            torch.from_numpy(rew),
+            torch.from_numpy(next_obs),
+            torch.from_numpy(done),
+            None if discount is None else torch.from_numpy(discount),
         )
 
-    def _sample_n_step(self, idx: np.ndarray) -> Batch:
+    def _n_step(self, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(return, s_{t+k}, terminated_{t+k-1}, gamma^k) of the n-step windows starting at ``idx``."""
         n = self.n_step
         offsets = np.arange(n) * self.num_envs
         rows = (idx[:, None] + offsets) % self.capacity  # (B, n): this env's next n steps
@@ -86,14 +90,7 @@ class ReplayBuffer:
         k = alive.sum(axis=1)  # >= 1: row idx itself
         ret = (self.rew[rows].astype(np.float64) * alive * self.gamma ** np.arange(n)).sum(axis=1)
         last = rows[np.arange(len(idx)), k - 1]
-        return Batch(
-            torch.from_numpy(self.obs[idx]),
-            torch.from_numpy(self.act[idx]),
-            torch.from_numpy(ret.astype(np.float32)),
-            torch.from_numpy(self.next_obs[last]),
-            torch.from_numpy(self.done[last]),
-            torch.from_numpy((self.gamma ** k).astype(np.float32)),
-        )
+        return ret.astype(np.float32), self.next_obs[last], self.done[last], (self.gamma ** k).astype(np.float32)
 
     def state_dict(self) -> dict:
         """The filled part of the buffer, its position and its generator's state."""
