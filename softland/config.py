@@ -11,6 +11,7 @@ line to fix.
 from __future__ import annotations
 
 import dataclasses
+import math
 import types
 import typing
 from pathlib import Path
@@ -38,6 +39,20 @@ def check(condition: bool, key: str, message: str) -> None:
     """Raise :class:`ConfigError` for ``key`` unless ``condition`` holds."""
     if not condition:
         raise ConfigError(key, message)
+
+
+def check_bounds(obj, **bounds: tuple[float, float]) -> None:
+    """Each named field of ``obj`` (a number, or every number of a list) within [low, high].
+
+    Every quantity has bounds so wide that no real configuration meets them, yet narrow
+    enough that the float arithmetic of the simulator and the agents stays finite.
+    """
+    for key, (low, high) in bounds.items():
+        value = getattr(obj, key)
+        values = value if isinstance(value, (tuple, list)) else (value,)
+        for v in values:
+            if v is not None and not low <= v <= high:
+                raise ConfigError(key, f"must be in [{low:g}, {high:g}], got {v!r}")
 
 
 def _join(path: str, key: str) -> str:
@@ -98,8 +113,8 @@ def _coerce(tp: Any, value: Any, path: str) -> Any:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ConfigError(path, f"expected a number, got {value!r}")
         value = float(value)
-        if value != value:
-            raise ConfigError(path, "must not be NaN")
+        if not math.isfinite(value):
+            raise ConfigError(path, f"must be a finite number, got {value}")
         return value
     if tp is str:
         if not isinstance(value, str):
@@ -143,13 +158,15 @@ def read_yaml(path: str | Path) -> dict:
     """Read a YAML mapping; a missing file or malformed YAML raises ConfigError naming the file."""
     path = Path(path)
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
     except OSError as e:
         raise ConfigError("", f"cannot read config file {path}: {e.strerror}") from None
+    except UnicodeDecodeError as e:
+        raise ConfigError("", f"config file {path} is not UTF-8 text (byte {e.start}: {e.reason}); is it a YAML file?") from None
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as e:
-        raise ConfigError("", f"malformed YAML in {path}: {e}") from None
+        raise ConfigError("", f"malformed YAML in {path}: {' '.join(str(e).split())}") from None
     if data is None:
         return {}
     if not isinstance(data, dict):
@@ -171,7 +188,7 @@ def apply_overrides(data: dict, overrides: list[str]) -> dict:
         try:
             value = yaml.safe_load(raw)
         except yaml.YAMLError as e:
-            raise ConfigError(key, f"cannot parse value {raw!r}: {e}") from None
+            raise ConfigError(key, f"cannot parse value {raw!r}: {' '.join(str(e).split())}") from None
         node = data
         parts = key.split(".")
         for i, part in enumerate(parts[:-1]):

@@ -18,6 +18,7 @@ import numpy as np
 
 from softland.checkpoint import write_json
 from softland.env.vector import OUTCOME_NAMES, Outcome, VectorLanderEnv
+from softland.runconfig import MAX_SEED
 from softland.scenario import ScenarioConfig, load_scenario
 from softland.stats import summarize, wilson_interval
 
@@ -128,8 +129,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--scenario", type=Path, help="scenario YAML (default: the policy's own, else the paper's)")
     ap.add_argument("--json", type=Path, help="write the report as JSON here")
     args = ap.parse_args(argv)
-    if args.episodes < 1:
-        ap.error("--episodes must be >= 1")
+    if not 1 <= args.episodes <= 10**6:
+        ap.error(f"--episodes must be in [1, 1000000], got {args.episodes}")
+    if not 0 <= args.seed <= MAX_SEED:
+        ap.error(f"--seed must be in [0, {MAX_SEED}], got {args.seed}")
     try:
         if args.controller:
             scenario = load_scenario(args.scenario)
@@ -138,9 +141,8 @@ def main(argv: list[str] | None = None) -> int:
             from softland.policy import load_policy
 
             loaded = load_policy(args.policy)
-            if loaded.scenario is None and not args.scenario:
-                raise ValueError(f"{args.policy} was trained on the Gymnasium env {loaded.gym_env}, not the lander")
-            scenario = load_scenario(args.scenario) if args.scenario else loaded.scenario
+            scenario = load_scenario(args.scenario) if args.scenario else (loaded.scenario or load_scenario())
+            loaded.check_scenario(scenario)
             make_policy, title = (lambda env: loaded), f"policy: {args.policy}"
     except (ValueError, OSError) as e:
         print(f"error: {e}", file=sys.stderr)
@@ -148,7 +150,11 @@ def main(argv: list[str] | None = None) -> int:
     rep = report(run_episodes(scenario, make_policy, args.episodes, args.seed))
     print(format_report(rep, f"{title}, {args.episodes} episodes, seed {args.seed}"))
     if args.json:
-        write_json(args.json, rep)
+        try:
+            write_json(args.json, rep)
+        except OSError as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 1
     return 0
 
 

@@ -28,9 +28,11 @@ from pathlib import Path
 
 import numpy as np
 
-from softland.checkpoint import write_json
-from softland.config import ConfigError, apply_overrides, check, from_dict, read_yaml, to_dict
+from softland.checkpoint import CheckpointError, write_json
+from softland.config import ConfigError, apply_overrides, check, check_bounds, from_dict, read_yaml, to_dict
 from softland.report import FIG7_LANDERS
+from softland.runconfig import MAX_SEED
+from softland.rundir import DirectoryBusy, DirectoryLock
 
 
 @dataclass(frozen=True)
@@ -75,6 +77,7 @@ class StudyConfig:
         check(len(self.seeds) > 0, "seeds", "need at least one seed")
         check(self.workers >= 1, "workers", "must be >= 1")
         check(self.eval_episodes >= 1, "eval_episodes", "must be >= 1")
+        check_bounds(self, seeds=(0, MAX_SEED - 16), eval_seed=(0, MAX_SEED), eval_episodes=(1, 10**6), workers=(1, 1024))
         names = [t.name for t in self.trials]
         check(len(set(names)) == len(names), "trials", f"trial names must be unique, got {names}")
 
@@ -130,18 +133,35 @@ def plan_trials(study: StudyConfig, base: Path) -> list[dict]:
 def run_trial(spec: dict) -> dict:
     """Train (or resume) one trial, evaluate it for Table 5 and Figs. 6-8, write its record.
 
-    Returns the record's ``result.json`` content. A trial whose record exists is not rerun.
+    Returns the record's ``result.json`` content. A trial whose record exists is not rerun;
+    a trial that another live process runs is skipped: ``{"name", "seed", "skipped": why}``.
     """
+    record = Path(spec["record_dir"])
+    if (record / "result.json").exists():
+        return load_record(spec)
+    run_dir = Path(spec["run_dir"])
+    try:
+        lock = DirectoryLock(run_dir, "trial").acquire()
+    except DirectoryBusy as e:
+        return {"name": spec["name"], "seed": spec["seed"], "skipped": str(e)}
+    try:
+        if (record / "result.json").exists():  # the other process finished it before we took the lock
+            return load_record(spec)
+        return _train_and_record(spec, run_dir)
+    finally:
+        lock.release()
+
+
+def _train_and_record(spec: dict, run_dir: Path) -> dict:
     import torch
 
     from softland.evaluate import baseline_policy
 
-    record = Path(spec["record_dir"])
-    if (record / "result.json").exists():
-        return load_record(spec)
     torch.set_num_threads(1)
-    run_dir = Path(spec["run_dir"])
-    run_dir.mkdir(parents=True, exist_ok=True)
+    if not (run_dir / "checkpoint.pt").exists():  # scratch of a trial killed before its first checkpoint
+        for p in run_dir.iterdir():
+            if p.name != ".lock":  # the lock file stays: it is what other processes lock
+                shutil.rmtree(p) if p.is_dir() else p.unlink()
     train_info = None
     if spec["config"] is None:
         make_policy = baseline_policy
@@ -282,7 +302,11 @@ def run_study(study: StudyConfig, specs: list[dict], workers: int | None = None,
         while pending:
             finished, pending = cf.wait(pending, timeout=2.0)
             for f in finished:
-                results.append(f.result())  # a failed trial raises here, with its own message
+                result = f.result()  # a failed trial raises here, with its own message
+                if "skipped" in result:
+                    bar.write(f"skipped {result['name']} seed {result['seed']}: {result['skipped']}")
+                else:
+                    results.append(result)
             running = sum(1 for f in pending if f.running())
             done, _ = _progress(specs)
             bar.n = min(done, total)
@@ -290,6 +314,17 @@ def run_study(study: StudyConfig, specs: list[dict], workers: int | None = None,
             bar.refresh()
     bar.close()
     return results
+
+
+def check_resumable(specs: list[dict]) -> None:
+    """Refuse, before any training, a trial whose run directory was trained with other train.* values."""
+    from softland.runconfig import from_mapping
+    from softland.trainer import resume_changes
+
+    for s in specs:
+        run_dir = Path(s["run_dir"])
+        if s["config"] is not None and (run_dir / "checkpoint.pt").exists() and (run_dir / "config.yaml").exists():
+            resume_changes(from_mapping(read_yaml(run_dir / "config.yaml")), from_mapping(s["config"]), run_dir)
 
 
 def finished_results(specs: list[dict]) -> tuple[list[dict], list[dict]]:
@@ -313,6 +348,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--report-only", action="store_true", help="train nothing; rewrite the report from finished trials")
     ap.add_argument("--no-progress", action="store_true")
     args = ap.parse_args(argv)
+    if args.workers is not None and not 1 <= args.workers <= 1024:
+        ap.error(f"--workers must be in [1, 1024], got {args.workers}")
+    if args.seeds and not all(0 <= s <= MAX_SEED - 16 for s in args.seeds):
+        ap.error(f"--seeds must be in [0, {MAX_SEED - 16}], got {args.seeds}")
     try:
         study, base = load_study(args.study, args.quick)
         if args.seeds:  # seeds outside the study's list join it; the report keeps every finished trial
@@ -329,9 +368,10 @@ def main(argv: list[str] | None = None) -> int:
         _, missing = finished_results(specs)  # checks every record against the study before training
         if not args.report_only:
             chosen = [s for s in missing if (not args.trials or s["name"] in args.trials) and (not args.seeds or s["seed"] in args.seeds)]
+            check_resumable(chosen)
             run_study(study, chosen, args.workers, not args.no_progress)
         results, missing = finished_results(specs)
-    except StaleRecordError as e:
+    except (StaleRecordError, ConfigError, CheckpointError, OSError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     from softland.report import write_report

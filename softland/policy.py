@@ -12,7 +12,7 @@ import numpy as np
 import torch
 
 from softland.agents import ALGORITHMS, make_agent
-from softland.checkpoint import CheckpointError, load_file, save_atomic
+from softland.checkpoint import CheckpointError, load_file, save_file
 from softland.config import ConfigError, from_dict, to_dict
 from softland.scenario import ScenarioConfig
 
@@ -21,10 +21,10 @@ POLICY_FORMAT = "softland-policy"
 
 def save_policy(actor: torch.nn.Module, algo: str, agent_cfg, obs_dim: int, act_dim: int, scenario, gym_env, path) -> None:
     """Write ``actor`` (an agent's, or an average of its weights) with what rebuilds it."""
-    save_atomic(
+    save_file(
+        path,
+        POLICY_FORMAT,
         {
-            "format": POLICY_FORMAT,
-            "version": 1,
             "algo": algo,
             "agent": to_dict(agent_cfg),
             "obs_dim": obs_dim,
@@ -33,15 +33,28 @@ def save_policy(actor: torch.nn.Module, algo: str, agent_cfg, obs_dim: int, act_
             "gym_env": gym_env,
             "actor": actor.state_dict(),
         },
-        path,
     )
 
 
 class LoadedPolicy:
     """Deterministic policy: obs (N, obs_dim) -> action (N, act_dim) in [-1, 1]."""
 
-    def __init__(self, actor: torch.nn.Module, algo: str, scenario: ScenarioConfig | None, gym_env: str | None):
+    def __init__(self, actor: torch.nn.Module, algo: str, scenario: ScenarioConfig | None, gym_env: str | None,
+                 obs_dim: int, act_dim: int, path: Path | None = None):
         self.actor, self.algo, self.scenario, self.gym_env = actor, algo, scenario, gym_env
+        self.obs_dim, self.act_dim, self.path = obs_dim, act_dim, path
+
+    def check_scenario(self, scenario: ScenarioConfig) -> None:
+        """Refuse to fly this policy on ``scenario`` unless its observations and actions fit."""
+        from softland.env.vector import ACT_DIM, observation_dim
+
+        what = f"the Gymnasium env {self.gym_env}" if self.gym_env else "the lander"
+        obs = observation_dim(scenario)
+        if self.gym_env or (self.obs_dim, self.act_dim) != (obs, ACT_DIM):
+            raise CheckpointError(
+                f"{self.path or 'the policy'} was trained on {what} with {self.obs_dim} observations and {self.act_dim} actions; "
+                f"this scenario gives {obs} observations and takes {ACT_DIM} actions"
+            )
 
     @torch.no_grad()
     def __call__(self, obs: np.ndarray) -> np.ndarray:
@@ -54,7 +67,7 @@ def load_policy(path: str | Path) -> LoadedPolicy:
     if path.is_dir():
         path = path / "policy.pt"
     data = load_file(path, POLICY_FORMAT)
-    algo = data["algo"]
+    algo = data.get("algo")
     if algo not in ALGORITHMS:
         raise CheckpointError(f"{path}: unknown algorithm {algo!r}")
     try:
@@ -62,7 +75,7 @@ def load_policy(path: str | Path) -> LoadedPolicy:
         scenario = from_dict(ScenarioConfig, data["scenario"], "scenario") if data["scenario"] is not None else None
         agent = make_agent(algo, data["obs_dim"], data["act_dim"], cfg, seed=0)
         agent.actor.load_state_dict(data["actor"])
-    except (ConfigError, KeyError, RuntimeError) as e:
+    except (ConfigError, KeyError, RuntimeError, TypeError, ValueError) as e:
         raise CheckpointError(f"{path}: cannot rebuild the policy ({e})") from None
     agent.actor.eval()
-    return LoadedPolicy(agent.actor, algo, scenario, data.get("gym_env"))
+    return LoadedPolicy(agent.actor, algo, scenario, data.get("gym_env"), data["obs_dim"], data["act_dim"], path)

@@ -17,10 +17,11 @@ from pathlib import Path
 from typing import Any
 
 from softland.agents import ALGORITHMS
-from softland.config import ConfigError, apply_overrides, check, from_dict, read_yaml
+from softland.config import ConfigError, apply_overrides, check, check_bounds, from_dict, read_yaml
 from softland.scenario import ScenarioConfig
 
 EXPERIMENTS_DIR = Path(__file__).resolve().parent.parent / "experiments"
+MAX_SEED = 2**32 - 1  # what every generator accepts, with room for the offsets seed + k of the trainer
 
 
 @dataclass(frozen=True)
@@ -54,12 +55,16 @@ class TrainConfig:
         check(self.buffer_size >= 1, "buffer_size", "must be >= 1")
         check(self.eval_every >= 0, "eval_every", "must be >= 0")
         check(self.eval_episodes >= 1, "eval_episodes", "must be >= 1")
-        check(not self.keep_best or self.eval_every > 0, "keep_best", "needs evaluations (eval_every > 0)")
+        check(not self.keep_best or 0 < self.eval_every <= self.total_steps, "keep_best",
+              f"needs an evaluation before the last step: eval_every ({self.eval_every}) must be in [1, total_steps ({self.total_steps})]")
         check(self.select_episodes >= 0, "select_episodes", "must be >= 0")
         check(not self.select_episodes or self.keep_best, "select_episodes", "needs keep_best=true")
         check(self.checkpoint_every >= 0, "checkpoint_every", "must be >= 0")
         check(self.log_every >= 1, "log_every", "must be >= 1")
         check(self.torch_threads >= 1, "torch_threads", "must be >= 1")
+        check_bounds(self, total_steps=(1, 10**10), num_envs=(1, 100_000), warmup_steps=(0, 10**10), updates_per_step=(0.0, 100.0),
+                     n_step=(1, 1000), buffer_size=(1, 10**9), eval_episodes=(1, 10**6), select_episodes=(0, 10**6),
+                     torch_threads=(1, 1024), seed=(0, MAX_SEED - 16), eval_seed=(0, MAX_SEED - 16))
 
 
 @dataclass(frozen=True)
@@ -69,6 +74,20 @@ class RunConfig:
     train: TrainConfig = field(default_factory=TrainConfig)
     env: ScenarioConfig = field(default_factory=ScenarioConfig)
     gym_env: str | None = None
+
+
+def check_gym_id(env_id) -> None:
+    """Refuse a Gymnasium id that is not a string or not registered, before any work."""
+    if not isinstance(env_id, str):
+        raise ConfigError("gym_env", f"expected a Gymnasium id string, got {env_id!r}")
+    try:
+        import gymnasium as gym
+    except ImportError:
+        raise ConfigError("gym_env", "needs Gymnasium: pip install 'softland[gym]'") from None
+    try:
+        gym.spec(env_id)
+    except gym.error.Error as e:
+        raise ConfigError("gym_env", f"no Gymnasium env {env_id!r} ({' '.join(str(e).split())})") from None
 
 
 def resolve(data: dict, base_dir: Path) -> dict:
@@ -92,8 +111,8 @@ def from_mapping(data: dict) -> RunConfig:
     if algo not in ALGORITHMS:
         raise ConfigError("algo", f"must be one of {sorted(ALGORITHMS)}, got {algo!r}")
     gym_env = data.get("gym_env")
-    if gym_env is not None and not isinstance(gym_env, str):
-        raise ConfigError("gym_env", f"expected a Gymnasium id string, got {gym_env!r}")
+    if gym_env is not None:
+        check_gym_id(gym_env)
     return RunConfig(
         algo=algo,
         agent=from_dict(ALGORITHMS[algo][1], data.get("agent"), "agent"),

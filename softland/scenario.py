@@ -7,11 +7,12 @@ paper leaves unstated is documented in ``docs/paper-notes.md``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
-from softland.config import check, from_dict, read_yaml
+from softland.config import check, check_bounds, from_dict, read_yaml
 
 Vec3 = tuple[float, float, float]
 
@@ -41,6 +42,9 @@ class LanderConfig:
         check(self.t_min <= self.t_max, "t_min", f"must be <= t_max ({self.t_max}), got {self.t_min}")
         check(0 <= self.cant_deg < 90, "cant_deg", f"must be in [0, 90), got {self.cant_deg}")
         check(len(self.azimuths_deg) == 6, "azimuths_deg", "six thrusters: need 6 azimuths")
+        check(self.fuel_mass > 0, "fuel_mass", f"must be > 0 (a lander with no fuel cannot fly), got {self.fuel_mass}")
+        check_bounds(self, wet_mass=(1.0, 1e7), size=(0.1, 1e3), isp=(1.0, 1e5), g0=(0.1, 100.0), t_max=(1e-3, 1e9),
+                     arm=(1e-3, 1e3), azimuths_deg=(-720.0, 720.0))
 
     @property
     def dry_mass(self) -> float:
@@ -53,6 +57,7 @@ class WorldConfig:
 
     def __post_init__(self):
         check(self.gravity >= 0, "gravity", f"must be >= 0, got {self.gravity}")
+        check_bounds(self, gravity=(0.0, 1e3))
 
 
 @dataclass(frozen=True)
@@ -67,6 +72,7 @@ class SimConfig:
         check(self.dt > 0, "dt", f"must be > 0, got {self.dt}")
         check(self.substeps >= 1, "substeps", f"must be >= 1, got {self.substeps}")
         check(self.t_final >= self.dt, "t_final", f"must be >= dt ({self.dt}), got {self.t_final}")
+        check_bounds(self, dt=(1e-4, 10.0), substeps=(1, 1000), t_final=(1e-4, 1e6))
 
 
 @dataclass(frozen=True)
@@ -85,6 +91,7 @@ class WindConfig:
         check(self.gust_amplitude >= 0, "gust_amplitude", "must be >= 0")
         check(0 < self.gust_period[0] <= self.gust_period[1], "gust_period", "need 0 < low <= high")
         check(self.gust_components >= 0, "gust_components", "must be >= 0")
+        check_bounds(self, steady_force=(0.0, 1e8), gust_amplitude=(0.0, 1e8), gust_period=(1e-3, 1e6), gust_components=(0, 100))
 
 
 @dataclass(frozen=True)
@@ -103,6 +110,7 @@ class ReferenceConfig:
         check(self.k_v1 > 0, "k_v1", f"must be > 0, got {self.k_v1}")
         check(self.k_v2 > 0, "k_v2", f"must be > 0, got {self.k_v2}")
         check(self.h1 >= 0, "h1", f"must be >= 0, got {self.h1}")
+        check_bounds(self, k_v1=(1e-3, 1e6), k_v2=(1e-3, 1e6), h1=(0.0, 1e6), r1=(-1e6, 1e6), r2=(-1e6, 1e6), velocity=(-1e4, 1e4))
 
 
 @dataclass(frozen=True)
@@ -120,6 +128,7 @@ class RewardConfig:
         check(self.velocity <= 0, "velocity", "beta is a penalty: must be <= 0")
         check(self.crash <= 0, "crash", "eta is a penalty: must be <= 0")
         check(self.fuel <= 0, "fuel", "alpha is a penalty: must be <= 0")
+        check_bounds(self, goal=(0.0, 1e6), velocity=(-1e6, 0.0), crash=(-1e6, 0.0), fuel=(-1e6, 0.0), constant=(-1e6, 1e6))
 
 
 @dataclass(frozen=True)
@@ -136,6 +145,7 @@ class ObservationConfig:
 
     def __post_init__(self):
         check(self.position_scale > 0, "position_scale", f"must be > 0, got {self.position_scale}")
+        check_bounds(self, position_scale=(1e-3, 1e9))
 
 
 @dataclass(frozen=True)
@@ -154,6 +164,7 @@ class LimitsConfig:
         check(self.touchdown_yaw_deg is None or self.touchdown_yaw_deg > 0, "touchdown_yaw_deg", "must be > 0")
         check(self.touchdown_rate > 0, "touchdown_rate", "must be > 0")
         check(0 < self.crash_attitude_deg <= 90, "crash_attitude_deg", "must be in (0, 90]")
+        check_bounds(self, touchdown_speed=(0.0, 1e4), touchdown_rate=(0.0, 1e3))
 
 
 def _check_box(low: tuple, high: tuple, key: str) -> None:
@@ -183,6 +194,8 @@ class InitialConfig:
         check(0 <= self.roll_pitch_deg < 90, "roll_pitch_deg", "must be in [0, 90)")
         check(0 <= self.yaw_deg <= 180, "yaw_deg", "must be in [0, 180]")
         check(self.rate >= 0, "rate", "must be >= 0")
+        check_bounds(self, position_low=(-1e6, 1e6), position_high=(-1e6, 1e6), dv_body_low=(-1e4, 1e4), dv_body_high=(-1e4, 1e4),
+                     rate=(0.0, 10.0))
 
 
 @dataclass(frozen=True)
@@ -196,6 +209,16 @@ class ScenarioConfig:
     observation: ObservationConfig = field(default_factory=ObservationConfig)
     limits: LimitsConfig = field(default_factory=LimitsConfig)
     initial: InitialConfig = field(default_factory=InitialConfig)
+
+    def __post_init__(self):
+        lander, g, dt = self.lander, self.world.gravity, self.sim.dt
+        lift = 6 * lander.t_max * math.cos(math.radians(lander.cant_deg))
+        weight = lander.wet_mass * g
+        check(lift > weight, "lander.t_max",
+              f"the lander cannot hover: six thrusters at full thrust lift {lift:.6g} N, the weight m0 g is {weight:.6g} N")
+        burn = 6 * lander.t_max / (lander.isp * lander.g0) * dt
+        check(burn < lander.fuel_mass, "lander.fuel_mass",
+              f"{lander.fuel_mass:g} kg of fuel runs out in the first control period at full thrust (which burns {burn:.6g} kg)")
 
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "experiments" / "scenarios"

@@ -19,6 +19,7 @@ from softland.agents import ALGORITHMS
 from softland.checkpoint import CheckpointError
 from softland.config import ConfigError, apply_overrides, read_yaml
 from softland.runconfig import from_mapping, load_run_config
+from softland.rundir import DirectoryBusy
 
 
 def parse_args(argv):
@@ -50,22 +51,28 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.resume:
             run_dir = args.resume
+            if not (run_dir / "checkpoint.pt").is_file():
+                raise CheckpointError(f"{run_dir} holds no checkpoint.pt to resume")
             cfg = from_mapping(apply_overrides(read_yaml(run_dir / "config.yaml"), overrides))
         else:
             cfg = load_run_config(args.config, overrides, args.algo)
             run_dir = args.run_dir or Path("runs") / f"{cfg.algo}-seed{cfg.train.seed}"
-            if (run_dir / "checkpoint.pt").exists():
-                print(f"error: {run_dir} already holds a run; use --resume {run_dir} or another --run-dir", file=sys.stderr)
-                return 2
         from softland.trainer import Trainer
 
         trainer = Trainer(cfg, run_dir, resume=bool(args.resume), progress=not args.no_progress)
-    except (ConfigError, CheckpointError, ValueError) as e:
+    except (ConfigError, CheckpointError, DirectoryBusy, OSError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    print(f"softland: training {cfg.algo} ({cfg.gym_env or 'lander'}) for {cfg.train.total_steps} steps into {run_dir}")
+    if args.resume:
+        print(f"softland: resuming {cfg.algo} ({cfg.gym_env or 'lander'}) in {run_dir} from step {trainer.step} of {cfg.train.total_steps}")
+    else:
+        print(f"softland: training {cfg.algo} ({cfg.gym_env or 'lander'}) for {cfg.train.total_steps} steps into {run_dir}")
     print(f"  watch it: tensorboard --logdir {run_dir / 'tb'}")
-    summary = trainer.run()
+    try:
+        summary = trainer.run()
+    except OSError as e:  # a full disk or a read-only directory: what is on disk stays as it was
+        print(f"error: {e if e.filename is None else f'cannot write {e.filename}: {e.strerror}'}", file=sys.stderr)
+        return 1
     if not summary["finished"]:
         print(f"stopped at step {summary['step']}; checkpoint saved. Continue with: python -m softland.train --resume {run_dir}")
         return 130

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import copy
 import csv
+import dataclasses
+import os
 import shutil
 import signal
 import threading
@@ -26,13 +28,16 @@ import yaml
 from softland.agents import make_agent
 from softland.agents.networks import polyak_update
 from softland.buffers import ReplayBuffer
-from softland.checkpoint import CheckpointError, load_file, save_atomic, write_json
-from softland.config import to_dict
+from softland.checkpoint import CheckpointError, WriteError, load_file, save_file, write_json
+from softland.config import ConfigError, to_dict
 from softland.env.reward import REWARD_TERMS
 from softland.env.vector import Outcome, VectorLanderEnv
 from softland.runconfig import RunConfig, from_mapping
+from softland.rundir import DirectoryLock
 
 CHECKPOINT_FORMAT = "softland-checkpoint"
+RUN_FILES = ("checkpoint.pt", "policy.pt", "episodes.csv")  # a fresh run refuses a directory holding any of them
+RESUMABLE_KEYS = ("total_steps",)  # train.* keys a resume may change: extending a run
 EPISODE_FIELDS = ["step", "episode", "return", "length", "outcome"] + [f"reward_{k}" for k in REWARD_TERMS]
 
 
@@ -105,8 +110,16 @@ class Trainer:
         interface (num_envs, obs_dim, act_dim, reset, step; state_dict for exact resumes)."""
         self.cfg, self.run_dir, self.progress = cfg, Path(run_dir), progress
         tc = cfg.train
+        self.lock = DirectoryLock(self.run_dir).acquire()  # refuses a directory another live process trains in
+        if not resume:
+            held = [name for name in RUN_FILES if (self.run_dir / name).exists()]
+            if held:
+                self.lock.release()
+                raise CheckpointError(f"{self.run_dir} already holds {', '.join(held)}: continue it with "
+                                      f"python -m softland.train --resume {self.run_dir}, or train into another directory")
         torch.set_num_threads(tc.torch_threads)
         self.env = env if env is not None else make_train_env(cfg)
+        _check_buffer_memory(tc, self.env.obs_dim, self.env.act_dim)
         self.agent = make_agent(cfg.algo, self.env.obs_dim, self.env.act_dim, cfg.agent, seed=tc.seed)
         # The policy that is evaluated and delivered: the actor, or a Polyak average of its
         # weights along training, which smooths the swings of the last updates (SWA-style).
@@ -126,29 +139,34 @@ class Trainer:
         self.best: tuple | None = None  # (score, step) of the best evaluation so far
         self.metrics: dict[str, torch.Tensor] = {}
         self.stop_requested = False
-        self.run_dir.mkdir(parents=True, exist_ok=True)
         if resume:
             self._load_checkpoint()
         else:
             self.obs, _ = self.env.reset(seed=tc.seed)
-            (self.run_dir / "config.yaml").write_text(yaml.safe_dump(to_dict(cfg), sort_keys=False))
+            self._write_config()
             for name, header in (("episodes.csv", EPISODE_FIELDS), ("evals.csv", ["step", "success_rate", "return_mean", "landing_error_median"])):
-                with open(self.run_dir / name, "w", newline="") as f:
-                    csv.writer(f).writerow(header)
+                _write_rows(self.run_dir / name, [header], "w")
 
     # ---------------------------------------------------------------- checkpoints
     @property
     def checkpoint_path(self) -> Path:
         return self.run_dir / "checkpoint.pt"
 
+    def _write_config(self) -> None:
+        path = self.run_dir / "config.yaml"
+        try:
+            path.write_text(yaml.safe_dump(to_dict(self.cfg), sort_keys=False))
+        except OSError as e:
+            raise WriteError(f"cannot write {path}: {e.strerror}") from None
+
     def save_checkpoint(self) -> None:
-        with open(self.run_dir / "episodes.csv", "a", newline="") as f:
-            csv.writer(f).writerows(self.pending_rows)
+        _write_rows(self.run_dir / "episodes.csv", self.pending_rows)
         self.pending_rows = []
         env_state = self.env.state_dict() if hasattr(self.env, "state_dict") else None
-        save_atomic(
+        save_file(
+            self.checkpoint_path,
+            CHECKPOINT_FORMAT,
             {
-                "format": CHECKPOINT_FORMAT,
                 "config": to_dict(self.cfg),
                 "agent": self.agent.state_dict(),
                 "policy_avg": self.policy_avg.state_dict() if self.policy_avg is not None else None,
@@ -168,14 +186,11 @@ class Trainer:
                     "ep_terms": self.ep_terms,
                 },
             },
-            self.checkpoint_path,
         )
 
     def _load_checkpoint(self) -> None:
         ck = load_file(self.checkpoint_path, CHECKPOINT_FORMAT)
-        saved = from_mapping(ck["config"])
-        if saved.algo != self.cfg.algo or saved.agent != self.cfg.agent or saved.env != self.cfg.env:
-            raise CheckpointError(f"{self.checkpoint_path} was written for a different algorithm, agent or scenario config")
+        changes = resume_changes(from_mapping(ck["config"]), self.cfg, self.run_dir)
         self.agent.load_state_dict(ck["agent"])
         if self.policy_avg is not None:
             self.policy_avg.load_state_dict(ck["policy_avg"] or self.agent.actor.state_dict())
@@ -196,6 +211,10 @@ class Trainer:
             self.ep_length[:] = 0
         _truncate_csv(self.run_dir / "episodes.csv", self.step)
         _truncate_csv(self.run_dir / "evals.csv", self.step)
+        if changes:
+            self._write_config()
+        note = "; ".join(f"train.{k}: {a!r} -> {b!r}" for k, (a, b) in changes.items()) or "no change"
+        _write_rows(self.run_dir / "resume.log", [[f"step {self.step}: resumed ({note})"]])
 
     # ---------------------------------------------------------------- the loop
     def run(self) -> dict:
@@ -203,6 +222,7 @@ class Trainer:
         from torch.utils.tensorboard import SummaryWriter
         from tqdm import tqdm
 
+        self.lock.acquire()
         writer = SummaryWriter(str(self.run_dir / "tb"), purge_step=self.step if self.step else None)
         bar = tqdm(total=tc.total_steps, initial=self.step, unit="step", disable=not self.progress, dynamic_ncols=True)
         old_handler = None
@@ -230,28 +250,40 @@ class Trainer:
                 bar.update(self.step - prev)
             self.wall_s = wall_start + time.perf_counter() - t_start
             self.save_checkpoint()
-            finished = self.step >= tc.total_steps
-            summary = {"step": self.step, "episodes": self.episodes, "finished": finished, "wall_s": self.wall_s,
+            summary = {"step": self.step, "episodes": self.episodes, "finished": False, "wall_s": self.wall_s,
                        **self._postfix_values()}
-            if finished:
-                if tc.keep_best:
-                    self._save_policy("policy_last.pt")
-                    if tc.select_episodes:
-                        summary["policy_step"], chosen = self._select()
-                    else:
-                        summary["policy_step"], chosen = self.best[1], self.run_dir / "policy_best.pt"
-                    tmp = self.run_dir / "policy.pt.tmp"
-                    shutil.copyfile(chosen, tmp)
-                    tmp.replace(self.run_dir / "policy.pt")
-                else:
-                    self._save_policy("policy.pt")
-                write_json(self.run_dir / "summary.json", summary)
+            chosen = self._deliver() if self.step >= tc.total_steps and not self.stop_requested else None
+            if chosen is None:  # interrupted: the current policy, so that the run can be evaluated as it stands
+                self._save_policy("policy.pt")
+                return summary
+            summary["finished"] = True
+            if tc.keep_best:
+                summary["policy_step"] = chosen
+            write_json(self.run_dir / "summary.json", summary)
             return summary
         finally:
             bar.close()
             writer.close()
             if old_handler is not None:
                 signal.signal(signal.SIGINT, old_handler)
+            self.lock.release()
+
+    def _deliver(self) -> int | None:
+        """Write the final ``policy.pt``; return the step of the chosen policy, or None when a
+        stop was requested during the choice (a resume makes it again)."""
+        tc = self.cfg.train
+        if not tc.keep_best:
+            self._save_policy("policy.pt")
+            return tc.total_steps
+        self._save_policy("policy_last.pt")
+        choice = self._select() if tc.select_episodes else (self.best[1], self.run_dir / "policy_best.pt")
+        if choice is None:
+            return None
+        step, chosen = choice
+        tmp = self.run_dir / "policy.pt.tmp"
+        shutil.copyfile(chosen, tmp)
+        tmp.replace(self.run_dir / "policy.pt")
+        return step
 
     @property
     def policy(self) -> torch.nn.Module:
@@ -373,8 +405,7 @@ class Trainer:
             writer.add_scalar("eval/success_rate", success, self.step)
         if err is not None:
             writer.add_scalar("eval/landing_error_median", err, self.step)
-        with open(self.run_dir / "evals.csv", "a", newline="") as f:
-            csv.writer(f).writerow([self.step, success, ret, err])
+        _write_rows(self.run_dir / "evals.csv", [[self.step, success, ret, err]])
         score = (success if success is not None else 0.0, ret)
         if tc.keep_best and (self.best is None or score > tuple(self.best[0])):
             self.best = (score, self.step)
@@ -384,7 +415,7 @@ class Trainer:
             self._save_policy(f"candidates/step{self.step:08d}.pt")
         return rep
 
-    def _select(self) -> tuple[int, Path]:
+    def _select(self) -> tuple[int, Path] | None:
         """Fly every evaluation's policy on ``select_episodes`` landers of their own
         (SeedSequence(eval_seed + 1)); return the step and file of the best (success, then return).
 
@@ -397,6 +428,8 @@ class Trainer:
         tc = self.cfg.train
         rows, best = [], None
         for path in sorted((self.run_dir / "candidates").glob("step*.pt")):
+            if self.stop_requested:
+                return None
             step = int(path.stem[4:])
             rep = evaluate_policy(self.cfg, load_policy(path), tc.select_episodes, tc.eval_seed + 1)
             success, ret = rep.get("success_rate"), rep["episode_return"]["mean"]
@@ -404,8 +437,7 @@ class Trainer:
             score = (success if success is not None else 0.0, ret)
             if best is None or score > best[0]:
                 best = (score, step, path)
-        with open(self.run_dir / "selection.csv", "w", newline="") as f:
-            csv.writer(f).writerows([["step", "success_rate", "return_mean", "landing_error_median"], *rows])
+        _write_rows(self.run_dir / "selection.csv", [["step", "success_rate", "return_mean", "landing_error_median"], *rows], "w")
         return best[1], best[2]
 
 
@@ -414,17 +446,53 @@ class Trainer:
         return self.policy(torch.as_tensor(obs, dtype=torch.float32)).numpy()
 
 
+def resume_changes(saved: RunConfig, wanted: RunConfig, run_dir: Path) -> dict[str, tuple]:
+    """``{key: (saved, wanted)}`` of the train.* values a resume of ``run_dir`` changes; raises
+    for a change a resume cannot make (anything but :data:`RESUMABLE_KEYS`)."""
+    if (saved.algo, saved.agent, saved.env, saved.gym_env) != (wanted.algo, wanted.agent, wanted.env, wanted.gym_env):
+        raise CheckpointError(f"the run in {run_dir} was trained with a different algorithm, agent or scenario config")
+    changes = {f.name: (getattr(saved.train, f.name), getattr(wanted.train, f.name)) for f in dataclasses.fields(saved.train)
+               if getattr(saved.train, f.name) != getattr(wanted.train, f.name)}
+    fixed = [k for k in changes if k not in RESUMABLE_KEYS]
+    if fixed:
+        old, new = changes[fixed[0]]
+        raise ConfigError(f"train.{fixed[0]}", f"the run in {run_dir} was trained with {old!r}, not {new!r}; "
+                                               f"a resume may change only {', '.join('train.' + k for k in RESUMABLE_KEYS)}")
+    return changes
+
+
 def _crossed(prev: int, now: int, every: int) -> bool:
     return now // every > prev // every
 
 
+def _write_rows(path: Path, rows: list, mode: str = "a") -> None:
+    try:
+        with open(path, mode, newline="") as f:
+            csv.writer(f).writerows(rows)
+    except OSError as e:
+        raise WriteError(f"cannot write {path}: {e.strerror}") from None
+
+
 def _truncate_csv(path: Path, step: int) -> None:
-    """Drop rows logged after ``step`` (written after the checkpoint being resumed)."""
+    """Drop rows logged after ``step`` (written after the checkpoint being resumed), and a last
+    row that a kill cut short (no line end), whatever it holds."""
     if not path.exists():
         return
-    with open(path, newline="") as f:
-        rows = list(csv.reader(f))
-    keep = rows[:1] + [r for r in rows[1:] if r and int(r[0]) <= step]
-    with open(path, "w", newline="") as f:
-        csv.writer(f).writerows(keep)
+    text = path.read_text()
+    lines = text.splitlines(keepends=True)
+    if lines and not lines[-1].endswith("\n"):
+        lines.pop()
+    rows = list(csv.reader(lines))
+    width = len(rows[0]) if rows else 0
+    keep = rows[:1] + [r for r in rows[1:] if len(r) == width and r[0].isdigit() and int(r[0]) <= step]
+    _write_rows(path, keep, "w")
+
+
+def _check_buffer_memory(tc, obs_dim: int, act_dim: int) -> None:
+    """Refuse a replay buffer that would not fit in this machine's memory, before allocating it."""
+    rows = min(tc.buffer_size, tc.total_steps)  # the buffer never holds more than one row per env step
+    need = rows * (4 * (2 * obs_dim + act_dim + 2) + 1)
+    have = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    if need > have:
+        raise ConfigError("train.buffer_size", f"{rows} transitions need {need / 2**30:.1f} GiB, more than this machine's {have / 2**30:.1f} GiB")
 

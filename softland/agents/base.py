@@ -10,7 +10,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from softland.config import check
+from softland.config import check, check_bounds
 
 
 class Batch(NamedTuple):
@@ -47,6 +47,8 @@ class OffPolicyConfig:
         check(0.0 <= self.polyak < 1.0, "polyak", "must be in [0, 1)")
         check(0.0 <= self.gamma <= 1.0, "gamma", "must be in [0, 1]")
         check(self.batch_size >= 1, "batch_size", "must be >= 1")
+        check(len(self.hidden) <= 16, "hidden", f"at most 16 layers, got {len(self.hidden)}")
+        check_bounds(self, hidden=(1, 8192), actor_lr=(0.0, 1.0), critic_lr=(0.0, 1.0), batch_size=(1, 65536))
 
 
 def gaussian_exploration(action: torch.Tensor, sigma: float, generator: torch.Generator) -> torch.Tensor:

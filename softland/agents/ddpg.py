@@ -15,7 +15,7 @@ import torch
 from softland.agents.base import Batch, OffPolicyConfig, bootstrap_discount
 from softland.agents.deterministic import DeterministicAgent
 from softland.agents.networks import polyak_update
-from softland.config import check
+from softland.config import check, check_bounds
 
 
 @dataclass(frozen=True)
@@ -27,6 +27,7 @@ class DDPGConfig(OffPolicyConfig):
     def __post_init__(self):
         super().__post_init__()
         check(self.exploration_noise >= 0, "exploration_noise", "must be >= 0")
+        check_bounds(self, exploration_noise=(0.0, 10.0))
 
 
 class DDPG(DeterministicAgent):

@@ -15,7 +15,7 @@ import torch
 
 from softland.agents.base import Agent, Batch, OffPolicyConfig, adam, bootstrap_discount, frozen
 from softland.agents.networks import Critics, GaussianActor, polyak_update
-from softland.config import check
+from softland.config import check, check_bounds
 
 
 @dataclass(frozen=True)
@@ -34,6 +34,8 @@ class SACConfig(OffPolicyConfig):
         check(self.alpha > 0, "alpha", "must be > 0")
         check(self.alpha_lr > 0, "alpha_lr", "must be > 0")
         check(self.log_std_min < self.log_std_max, "log_std_min", "must be < log_std_max")
+        check_bounds(self, alpha=(0.0, 1e3), alpha_lr=(0.0, 1.0), log_std_min=(-50.0, 10.0), log_std_max=(-50.0, 10.0),
+                     target_entropy=(-1e3, 1e3))
 
 
 class SAC(Agent):

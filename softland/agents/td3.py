@@ -15,7 +15,7 @@ import torch
 from softland.agents.base import Batch, OffPolicyConfig, bootstrap_discount
 from softland.agents.deterministic import DeterministicAgent
 from softland.agents.networks import polyak_update
-from softland.config import check
+from softland.config import check, check_bounds
 
 
 @dataclass(frozen=True)
@@ -32,6 +32,7 @@ class TD3Config(OffPolicyConfig):
         check(self.policy_noise >= 0, "policy_noise", "must be >= 0")
         check(self.noise_clip >= 0, "noise_clip", "must be >= 0")
         check(self.policy_delay >= 1, "policy_delay", "must be >= 1")
+        check_bounds(self, exploration_noise=(0.0, 10.0), policy_noise=(0.0, 10.0), noise_clip=(0.0, 10.0), policy_delay=(1, 1000))
 
 
 class TD3(DeterministicAgent):
