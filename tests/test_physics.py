@@ -5,11 +5,14 @@ import dataclasses
 import numpy as np
 import pytest
 
+from softland.env.vector import Outcome, VectorLanderEnv
 from softland.sim.dynamics import STATE_DIM, fuel_limited_thrust, inertia, make_params, rk4_step, state_derivative
 from softland.sim.rotation import (
     dcm_earth_to_body,
+    euler_from_dcm,
     euler_from_quat,
     euler_rates,
+    euler_trig_from_dcm,
     quat_from_euler,
     quat_multiply,
 )
@@ -244,3 +247,87 @@ def test_fuel_exhaustion_caps_the_burn(paper):
     assert burn[0] == pytest.approx(1.0)
     assert burn[1] == pytest.approx(6 * 2880.0 * 0.2 / p.exhaust_velocity)
     assert burn[2] == 0.0
+
+
+def _old_euler_trig(c):
+    """euler_trig_from_dcm before the pitch +-90 deg fix: the values the committed policies saw."""
+    sin_t = np.clip(-c[:, 0, 2], -1.0, 1.0)
+    cos_t = np.sqrt(1.0 - sin_t * sin_t)
+    inv = 1.0 / np.maximum(cos_t, 1e-12)
+    sin = np.stack([c[:, 1, 2] * inv, sin_t, c[:, 0, 1] * inv], axis=-1)
+    return sin, np.stack([c[:, 2, 2] * inv, cos_t, c[:, 0, 0] * inv], axis=-1)
+
+
+def _cx_cy_cz(phi, sin_t, cos_t, psi):
+    """Cx(phi) Cy(theta) Cz(psi) (N, 3, 3) with theta given by its exact sine and cosine."""
+    n = len(phi)
+    cx, cy, cz = (np.zeros((n, 3, 3)) for _ in range(3))
+    cx[:, 0, 0] = cy[:, 1, 1] = cz[:, 2, 2] = 1.0
+    cx[:, 1, 1] = cx[:, 2, 2] = np.cos(phi)
+    cx[:, 1, 2], cx[:, 2, 1] = np.sin(phi), -np.sin(phi)
+    cy[:, 0, 0] = cy[:, 2, 2] = cos_t
+    cy[:, 0, 2], cy[:, 2, 0] = -sin_t, sin_t
+    cz[:, 0, 0] = cz[:, 1, 1] = np.cos(psi)
+    cz[:, 0, 1], cz[:, 1, 0] = np.sin(psi), -np.sin(psi)
+    return cx @ cy @ cz
+
+
+def test_euler_trig_stays_in_range_at_pitch_90():
+    """At and near theta = +-90 deg every sine and cosine is finite, in [-1, 1], sin^2 + cos^2 = 1,
+    and the angles they give rebuild C_e^b (phi and psi alone are undefined there, phi -+ psi is not).
+    Dividing C23, C33, C12, C11 by sqrt(1 - C13^2) gave values up to ~1e4 here."""
+    rng = np.random.default_rng(7)
+    mats = []
+    for sign in (1.0, -1.0):
+        for delta in (0.0, 1e-16, 1e-14, 1e-12, 1e-10, 1e-9, 1e-8, 1e-7, 1e-6, 1e-4, 1e-2, 0.09, 0.11):
+            phi, psi = rng.uniform(-np.pi, np.pi, size=(2, 200))
+            mats.append(dcm_earth_to_body(quat_from_euler(phi, np.full(200, sign * (np.pi / 2 - delta)), psi)))
+        phi, psi = rng.uniform(-np.pi, np.pi, size=(2, 50))
+        mats.append(_cx_cy_cz(phi, np.full(50, sign), np.zeros(50), psi))  # exactly +-90 deg
+    c = np.concatenate(mats)
+    sin, cos = euler_trig_from_dcm(c)
+    assert np.isfinite(sin).all() and np.isfinite(cos).all()
+    assert np.abs(sin).max() <= 1.0 and np.abs(cos).max() <= 1.0
+    np.testing.assert_allclose(sin**2 + cos**2, 1.0, atol=1e-12)
+    assert (cos[:, 1] >= 0.0).all()
+    np.testing.assert_allclose(sin[:, 1], -c[:, 0, 2], atol=1e-15)
+    phi, psi = np.arctan2(sin[:, 0], cos[:, 0]), np.arctan2(sin[:, 2], cos[:, 2])
+    np.testing.assert_allclose(_cx_cy_cz(phi, sin[:, 1], cos[:, 1], psi), c, atol=1e-7)
+
+
+def test_euler_trig_is_the_old_formula_bit_for_bit_at_ordinary_attitudes():
+    """Away from pitch +-90 deg (|theta| < 84 deg) the values are the old ones, bit for bit, so the
+    committed policies see the same observations; they are the sines and cosines of euler_from_dcm."""
+    rng = np.random.default_rng(8)
+    n = 20000
+    roll_pitch = np.deg2rad(rng.uniform(-84.0, 84.0, size=(2, n)))
+    psi = rng.uniform(-np.pi, np.pi, n)
+    c = dcm_earth_to_body(quat_from_euler(roll_pitch[0], roll_pitch[1], psi))
+    sin, cos = euler_trig_from_dcm(c)
+    old_sin, old_cos = _old_euler_trig(c)
+    np.testing.assert_array_equal(sin, old_sin)
+    np.testing.assert_array_equal(cos, old_cos)
+    np.testing.assert_allclose(sin**2 + cos**2, 1.0, atol=1e-12)
+    small = np.abs(roll_pitch[1]) < np.deg2rad(60.0)
+    euler = euler_from_dcm(c[small])
+    np.testing.assert_allclose(sin[small], np.sin(euler), atol=1e-13)
+    np.testing.assert_allclose(cos[small], np.cos(euler), atol=1e-13)
+
+
+def test_lander_out_of_fuel_ends_that_step_as_out_of_fuel_and_restarts(calm):
+    """The period that empties the tank is flown at the scaled thrust, ends the episode as
+    out_of_fuel (charged eta) and the lander restarts in the same step; the others fly on."""
+    env = VectorLanderEnv(2, calm)
+    env.reset(seed=3)
+    p = env.params
+    env.state[0, 13] = p.dry_mass + 0.5  # a full-thrust period burns 1.57 kg
+    _, _, terminated, truncated, info = env.step(np.ones((2, 6)))
+    assert terminated.tolist() == [True, False] and not truncated.any()
+    assert info["outcome"].tolist() == [Outcome.OUT_OF_FUEL, Outcome.RUNNING]
+    assert info["fuel_used"][0] == pytest.approx(calm.lander.fuel_mass)
+    assert info["mass_rate"][0] * calm.sim.dt == pytest.approx(0.5)
+    assert info["mass_rate"][1] == pytest.approx(6 * calm.lander.t_max / p.exhaust_velocity)
+    assert info["reward_terms"]["crash"].tolist() == [calm.reward.crash, 0.0]
+    assert env.state[0, 13] == calm.lander.wet_mass and env.time[0] == 0.0  # a fresh lander
+    assert env.time[1] == pytest.approx(calm.sim.dt)
+    assert not env.state_dict()["exhausted"].any()  # so no step starts with an exhausted lander

@@ -201,7 +201,6 @@ class VectorLanderEnv:
         cfg = self.scenario
         dt = cfg.sim.dt
         thrust, exhausted = fuel_limited_thrust(thrust_from_action(a, cfg.lander), self.state[:, 13], self.params, dt)
-        thrust[self._exhausted] = 0.0
         self._exhausted |= exhausted
         ext = wind_force(self.wind, self.time) if cfg.wind.enabled else np.zeros((self.num_envs, 3))
         s = rk4_step(self.state, thrust, ext, self.params, dt, cfg.sim.substeps)

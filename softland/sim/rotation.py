@@ -96,17 +96,52 @@ def euler_from_dcm(c: np.ndarray) -> np.ndarray:
     )
 
 
+# Below this cos(theta) (|theta| > 84.3 deg) 1 - C13^2 cancels and dividing by cos(theta)
+# blows up, so euler_trig_from_dcm normalises each pair of entries by its hypot instead.
+_TRIG_SWITCH_COS = 0.1
+_GIMBAL_LOCK_COS = 1e-8  # below this cos(theta), phi and psi are not separable in float64
+
+
+def _unit(y: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(sin, cos) of atan2(y, x): (y, x) / hypot(y, x); (0, 1) where y = x = 0 (gimbal lock)."""
+    h = np.hypot(y, x)
+    zero = h == 0.0
+    h = np.where(zero, 1.0, h)
+    return np.clip(y / h, -1.0, 1.0), np.where(zero, 1.0, np.clip(x / h, -1.0, 1.0))
+
+
 def euler_trig_from_dcm(c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(sin, cos) of (phi, theta, psi), each (N, 3), straight from C_e^b without inverse trig.
 
     C13 = -sin(theta); C23 = sin(phi) cos(theta), C33 = cos(phi) cos(theta);
     C12 = sin(psi) cos(theta), C11 = cos(psi) cos(theta); cos(theta) >= 0 on Eq. (5)'s range.
+    Every value lies in [-1, 1] at every attitude, pitch +-90 deg included: where
+    cos(theta) >= 0.1 the entries are divided by cos(theta) = sqrt(1 - C13^2) (the values the
+    committed policies were trained with, bit for bit), nearer +-90 deg each pair is
+    normalised by its own length, (C23, C33), (C12, C11) and (-C13, hypot(C23, C33)).
+    Within 1e-8 of gimbal lock only phi -+ psi is defined: there psi = 0 and phi comes from
+    C22 = cos(phi), C32 = -sin(phi), which hold for any theta when psi = 0.
     """
     sin_t = np.clip(-c[:, 0, 2], -1.0, 1.0)
     cos_t = np.sqrt(1.0 - sin_t * sin_t)
-    inv = 1.0 / np.maximum(cos_t, 1e-12)
+    inv = 1.0 / np.maximum(cos_t, _TRIG_SWITCH_COS)
     sin = np.stack([c[:, 1, 2] * inv, sin_t, c[:, 0, 1] * inv], axis=-1)
     cos = np.stack([c[:, 2, 2] * inv, cos_t, c[:, 0, 0] * inv], axis=-1)
+    np.clip(sin, -1.0, 1.0, out=sin)  # rounding can put C23 / cos(theta) and the like an ulp past 1
+    np.clip(cos, -1.0, 1.0, out=cos)
+    near = cos_t < _TRIG_SWITCH_COS
+    if near.any():
+        cn = c[near]
+        s_phi, c_phi = _unit(cn[:, 1, 2], cn[:, 2, 2])
+        s_psi, c_psi = _unit(cn[:, 0, 1], cn[:, 0, 0])
+        s_t, c_t = _unit(-cn[:, 0, 2], np.hypot(cn[:, 1, 2], cn[:, 2, 2]))
+        lock = (np.hypot(cn[:, 1, 2], cn[:, 2, 2]) < _GIMBAL_LOCK_COS) | (np.hypot(cn[:, 0, 1], cn[:, 0, 0]) < _GIMBAL_LOCK_COS)
+        if lock.any():
+            s_lock, c_lock = _unit(-cn[:, 2, 1], cn[:, 1, 1])
+            s_phi, c_phi = np.where(lock, s_lock, s_phi), np.where(lock, c_lock, c_phi)
+            s_psi, c_psi = np.where(lock, 0.0, s_psi), np.where(lock, 1.0, c_psi)
+        sin[near] = np.stack([s_phi, s_t, s_psi], axis=-1)
+        cos[near] = np.stack([c_phi, c_t, c_psi], axis=-1)
     return sin, cos
 
 
