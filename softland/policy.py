@@ -68,7 +68,7 @@ def load_policy(path: str | Path) -> LoadedPolicy:
         path = path / "policy.pt"
     data = load_file(path, POLICY_FORMAT)
     algo = data.get("algo")
-    if algo not in ALGORITHMS:
+    if not isinstance(algo, str) or algo not in ALGORITHMS:
         raise CheckpointError(f"{path}: unknown algorithm {algo!r}")
     try:
         cfg = from_dict(ALGORITHMS[algo][1], data["agent"], "agent")

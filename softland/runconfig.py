@@ -96,7 +96,10 @@ def resolve(data: dict, base_dir: Path) -> dict:
     env = data.get("env")
     if isinstance(env, str):
         path = Path(env) if Path(env).is_absolute() else base_dir / env
-        data["env"] = read_yaml(path)
+        try:
+            data["env"] = read_yaml(path)
+        except ConfigError as e:
+            raise ConfigError("env", e.message) from None
     return data
 
 
@@ -108,7 +111,7 @@ def from_mapping(data: dict) -> RunConfig:
     if unknown:
         raise ConfigError(unknown[0], "unknown key (known keys: algo, agent, train, env, gym_env)")
     algo = data.get("algo")
-    if algo not in ALGORITHMS:
+    if not isinstance(algo, str) or algo not in ALGORITHMS:
         raise ConfigError("algo", f"must be one of {sorted(ALGORITHMS)}, got {algo!r}")
     gym_env = data.get("gym_env")
     if gym_env is not None:
