@@ -43,7 +43,7 @@ def bench_update(algos, obs_dim: int = 16, act_dim: int = 6, count: int = 40, re
     print(f"single-thread matmul 256x200 @ 200x200: {rate / 1e9:.1f} GFLOP/s")
     rows = []
     for algo in algos:
-        cfg = ALGORITHMS[algo][1]()  # Tables 2-4 defaults: 3 x 200 networks, batch 256
+        cfg = ALGORITHMS[algo].config()  # Tables 2-4 defaults: 3 x 200 networks, batch 256
         agent = make_agent(algo, obs_dim, act_dim, cfg, seed=0)
         buf = _filled_buffer(obs_dim, act_dim)
         for _ in range(5):

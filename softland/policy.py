@@ -12,6 +12,7 @@ import numpy as np
 import torch
 
 from softland.agents import ALGORITHMS, make_agent
+from softland.agents.base import deterministic_actions
 from softland.checkpoint import CheckpointError, load_file, save_file
 from softland.config import ConfigError, from_dict, to_dict
 from softland.scenario import ScenarioConfig
@@ -56,9 +57,8 @@ class LoadedPolicy:
                 f"this scenario gives {obs} observations and takes {ACT_DIM} actions"
             )
 
-    @torch.no_grad()
     def __call__(self, obs: np.ndarray) -> np.ndarray:
-        return self.actor(torch.as_tensor(obs, dtype=torch.float32)).numpy()
+        return deterministic_actions(self.actor, obs)
 
 
 def load_policy(path: str | Path) -> LoadedPolicy:
@@ -71,7 +71,7 @@ def load_policy(path: str | Path) -> LoadedPolicy:
     if not isinstance(algo, str) or algo not in ALGORITHMS:
         raise CheckpointError(f"{path}: unknown algorithm {algo!r}")
     try:
-        cfg = from_dict(ALGORITHMS[algo][1], data["agent"], "agent")
+        cfg = from_dict(ALGORITHMS[algo].config, data["agent"], "agent")
         scenario = from_dict(ScenarioConfig, data["scenario"], "scenario") if data["scenario"] is not None else None
         agent = make_agent(algo, data["obs_dim"], data["act_dim"], cfg, seed=0)
         agent.actor.load_state_dict(data["actor"])

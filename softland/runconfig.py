@@ -118,7 +118,7 @@ def from_mapping(data: dict) -> RunConfig:
         check_gym_id(gym_env)
     return RunConfig(
         algo=algo,
-        agent=from_dict(ALGORITHMS[algo][1], data.get("agent"), "agent"),
+        agent=from_dict(ALGORITHMS[algo].config, data.get("agent"), "agent"),
         train=from_dict(TrainConfig, data.get("train"), "train"),
         env=from_dict(ScenarioConfig, data.get("env"), "env"),
         gym_env=gym_env,

@@ -94,14 +94,14 @@ def test_td3_delays_actor_and_target_updates():
     critic0 = copy.deepcopy(agent.critic.state_dict())
     for _ in range(2):  # updates 1 and 2: not delayed steps
         m = agent.update(b)
-        assert "loss_pi" not in m
+        assert "actor_loss" not in m
     for k, v in agent.actor.state_dict().items():
         assert torch.equal(v, actor0[k])
     for k, v in agent.critic_targ.state_dict().items():
         assert torch.equal(v, targ0[k])
     assert any(not torch.equal(v, critic0[k]) for k, v in agent.critic.state_dict().items())
     m = agent.update(b)  # update 3: actor and targets move
-    assert "loss_pi" in m
+    assert "actor_loss" in m
     assert any(not torch.equal(v, actor0[k]) for k, v in agent.actor.state_dict().items())
     assert any(not torch.equal(v, targ0[k]) for k, v in agent.critic_targ.state_dict().items())
 
@@ -130,7 +130,7 @@ def test_sac_log_prob_matches_torch_distributions():
 
 def test_sac_actor_loss_does_not_reach_the_critics():
     agent = SAC(OBS, ACT, SACConfig(hidden=HID), seed=0)
-    loss, _ = agent.actor_loss(_batch().obs)
+    loss, _ = agent.compute_loss_pi(_batch().obs)
     loss.backward()
     assert all(p.grad is None for p in agent.critic.parameters())
     assert all(p.grad is not None and p.grad.abs().sum() > 0 for p in agent.actor.parameters())

@@ -64,13 +64,32 @@ def adam(params, lr: float) -> torch.optim.Adam:
         return torch.optim.Adam(params, lr=lr, foreach=True)
 
 
+def optimize(opt: torch.optim.Optimizer, loss: torch.Tensor) -> None:
+    """One gradient step of ``opt`` on ``loss``: the only place an agent's optimisers step."""
+    opt.zero_grad(set_to_none=True)
+    loss.backward()
+    opt.step()
+
+
+@torch.no_grad()
+def deterministic_actions(actor: nn.Module, obs: np.ndarray) -> np.ndarray:
+    """actor(obs) for a NumPy batch (N, obs_dim): actions (N, act_dim) in [-1, 1]."""
+    return actor(torch.as_tensor(obs, dtype=torch.float32)).numpy()
+
+
 def bootstrap_discount(batch: Batch, gamma: float):
     """What multiplies (1 - d) Q_targ(s', .) in every target: gamma, or gamma^k for n-step returns."""
     return gamma if batch.discount is None else batch.discount
 
 
 class Agent(ABC):
-    """An off-policy actor-critic agent acting in the normalised action space [-1, 1]^A."""
+    """An off-policy actor-critic agent acting in the normalised action space [-1, 1]^A.
+
+    Every agent names its losses after the math, ``compute_loss_q(batch)`` and
+    ``compute_loss_pi(obs)`` (Spinning Up's names), and ``update(batch)`` steps them with
+    :func:`optimize` in the algorithm's order, returning metrics named as Stable-Baselines3
+    logs them under ``train/`` (``critic_loss``, ``actor_loss``, ``ent_coef``, ...).
+    """
 
     name: str
     actor: nn.Module  # actor(obs) -> deterministic action in [-1, 1]
@@ -80,20 +99,28 @@ class Agent(ABC):
         self.generator = torch.Generator().manual_seed(seed)
         self.updates = 0
 
-    @torch.no_grad()
     def act(self, obs: np.ndarray, deterministic: bool = False) -> np.ndarray:
         """Actions (N, A) for observations (N, obs_dim); exploration unless ``deterministic``."""
-        o = torch.as_tensor(obs, dtype=torch.float32)
-        a = self.actor(o) if deterministic else self.explore(o)
-        return a.numpy()
+        if deterministic:
+            return deterministic_actions(self.actor, obs)
+        with torch.no_grad():
+            return self.explore(torch.as_tensor(obs, dtype=torch.float32)).numpy()
 
     @abstractmethod
     def explore(self, obs: torch.Tensor) -> torch.Tensor:
         """Exploratory actions in [-1, 1]."""
 
     @abstractmethod
+    def compute_loss_q(self, batch: Batch) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+        """The critics' loss on a batch and its detached metrics."""
+
+    @abstractmethod
+    def compute_loss_pi(self, obs: torch.Tensor):
+        """The actor's loss (the critics frozen, so no gradient reaches them)."""
+
+    @abstractmethod
     def update(self, batch: Batch) -> dict[str, torch.Tensor]:
-        """One gradient step on a batch; returns detached scalar metrics."""
+        """One update on a batch; returns detached scalar metrics."""
 
     def modules(self) -> dict[str, nn.Module]:
         return {k: v for k, v in vars(self).items() if isinstance(v, nn.Module)}

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import torch
 
-from softland.agents.base import Batch, OffPolicyConfig, bootstrap_discount
+from softland.agents.base import Batch, OffPolicyConfig, bootstrap_discount, optimize
 from softland.agents.deterministic import DeterministicAgent
 from softland.agents.networks import polyak_update
 from softland.config import check, check_bounds
@@ -41,16 +41,17 @@ class DDPG(DeterministicAgent):
         q_targ = self.critic_targ(batch.next_obs, self.actor_targ(batch.next_obs))[0]
         return batch.rew + bootstrap_discount(batch, self.cfg.gamma) * (1.0 - batch.done) * q_targ
 
-    def update(self, batch: Batch) -> dict[str, torch.Tensor]:
-        y = self.target(batch)
+    def compute_loss_q(self, batch: Batch) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
         q = self.critic(batch.obs, batch.act)[0]
-        loss_q = (q - y).pow(2).mean()
-        self.critic_opt.zero_grad(set_to_none=True)
-        loss_q.backward()
-        self.critic_opt.step()
+        loss_q = (q - self.target(batch)).pow(2).mean()
+        return loss_q, {"critic_loss": loss_q.detach(), "q_mean": q.detach().mean()}
 
-        loss_pi = self.actor_step(batch.obs)
+    def update(self, batch: Batch) -> dict[str, torch.Tensor]:
+        loss_q, metrics = self.compute_loss_q(batch)
+        optimize(self.critic_opt, loss_q)
+        loss_pi = self.compute_loss_pi(batch.obs)
+        optimize(self.actor_opt, loss_pi)
         polyak_update(self.actor_targ, self.actor, self.cfg.polyak)
         polyak_update(self.critic_targ, self.critic, self.cfg.polyak)
         self.updates += 1
-        return {"loss_q1": loss_q.detach(), "q1": q.detach().mean(), "loss_pi": loss_pi}
+        return {**metrics, "actor_loss": loss_pi.detach()}

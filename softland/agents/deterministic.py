@@ -29,11 +29,7 @@ class DeterministicAgent(Agent):
     def explore(self, obs: torch.Tensor) -> torch.Tensor:
         return gaussian_exploration(self.actor(obs), self.cfg.exploration_noise, self.generator)
 
-    def actor_step(self, obs: torch.Tensor) -> torch.Tensor:
-        """One Adam step on -Q_1(s, mu(s)); the critics are frozen so no gradient reaches them."""
+    def compute_loss_pi(self, obs: torch.Tensor) -> torch.Tensor:
+        """-Q_1(s, mu(s)); the critics are frozen so no gradient reaches them."""
         with frozen(self.critic):
-            loss_pi = -self.critic(obs, self.actor(obs))[0].mean()
-        self.actor_opt.zero_grad(set_to_none=True)
-        loss_pi.backward()
-        self.actor_opt.step()
-        return loss_pi.detach()
+            return -self.critic(obs, self.actor(obs))[0].mean()

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import torch
 
-from softland.agents.base import Agent, Batch, OffPolicyConfig, adam, bootstrap_discount, frozen
+from softland.agents.base import Agent, Batch, OffPolicyConfig, adam, bootstrap_discount, frozen, optimize
 from softland.agents.networks import Critics, GaussianActor, polyak_update
 from softland.config import check, check_bounds
 
@@ -70,47 +70,40 @@ class SAC(Agent):
         alpha = self.log_alpha.detach().exp()
         return batch.rew + bootstrap_discount(batch, self.cfg.gamma) * (1.0 - batch.done) * (torch.min(q1_targ, q2_targ) - alpha * next_logp)
 
-    def update(self, batch: Batch) -> dict[str, torch.Tensor]:
+    def compute_loss_q(self, batch: Batch) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
         with torch.no_grad():
             next_act, next_logp = self.actor.sample(batch.next_obs, self.generator)
         y = self.target(batch, next_act, next_logp)
         q1, q2 = self.critic(batch.obs, batch.act)
-        loss_q1, loss_q2 = (q1 - y).pow(2).mean(), (q2 - y).pow(2).mean()
-        self.critic_opt.zero_grad(set_to_none=True)
-        (loss_q1 + loss_q2).backward()
-        self.critic_opt.step()
+        loss_q = (q1 - y).pow(2).mean() + (q2 - y).pow(2).mean()
+        return loss_q, {"critic_loss": loss_q.detach(), "q_mean": q1.detach().mean()}
 
-        loss_pi, logp_pi = self.actor_loss(batch.obs)
-        self.actor_opt.zero_grad(set_to_none=True)
-        loss_pi.backward()
-        self.actor_opt.step()
-
-        metrics = {
-            "loss_q1": loss_q1.detach(),
-            "loss_q2": loss_q2.detach(),
-            "q1": q1.detach().mean(),
-            "q2": q2.detach().mean(),
-            "loss_pi": loss_pi.detach(),
-            "entropy": -logp_pi.detach().mean(),
-        }
-        if self.cfg.autotune:
-            loss_alpha = -(self.log_alpha * (logp_pi.detach() + self.target_entropy)).mean()
-            self.alpha_opt.zero_grad(set_to_none=True)
-            loss_alpha.backward()
-            self.alpha_opt.step()
-            metrics["loss_alpha"] = loss_alpha.detach()
-        metrics["alpha"] = self.log_alpha.detach().exp()
-        polyak_update(self.critic_targ, self.critic, self.cfg.polyak)
-        self.updates += 1
-        return metrics
-
-    def actor_loss(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """Eq. (29) as a loss; the critics are frozen so no gradient reaches them."""
+    def compute_loss_pi(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Eq. (29) as a loss, and log pi(a~|s); the critics are frozen so no gradient reaches them."""
         act, logp_pi = self.actor.sample(obs, self.generator)
         with frozen(self.critic):
             q1_pi, q2_pi = self.critic(obs, act)
         alpha = self.log_alpha.detach().exp()
         return (alpha * logp_pi - torch.min(q1_pi, q2_pi)).mean(), logp_pi
+
+    def compute_loss_alpha(self, logp_pi: torch.Tensor) -> torch.Tensor:
+        """The temperature's loss: alpha rises while the entropy is below its target."""
+        return -(self.log_alpha * (logp_pi.detach() + self.target_entropy)).mean()
+
+    def update(self, batch: Batch) -> dict[str, torch.Tensor]:
+        loss_q, metrics = self.compute_loss_q(batch)
+        optimize(self.critic_opt, loss_q)
+        loss_pi, logp_pi = self.compute_loss_pi(batch.obs)
+        optimize(self.actor_opt, loss_pi)
+        metrics.update(actor_loss=loss_pi.detach(), entropy=-logp_pi.detach().mean())
+        if self.cfg.autotune:
+            loss_alpha = self.compute_loss_alpha(logp_pi)
+            optimize(self.alpha_opt, loss_alpha)
+            metrics["ent_coef_loss"] = loss_alpha.detach()
+        metrics["ent_coef"] = self.log_alpha.detach().exp()
+        polyak_update(self.critic_targ, self.critic, self.cfg.polyak)
+        self.updates += 1
+        return metrics
 
     def extra_state(self) -> dict:
         return {"log_alpha": self.log_alpha.detach().clone()}

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import torch
 
-from softland.agents.base import Batch, OffPolicyConfig, bootstrap_discount
+from softland.agents.base import Batch, OffPolicyConfig, bootstrap_discount, optimize
 from softland.agents.deterministic import DeterministicAgent
 from softland.agents.networks import polyak_update
 from softland.config import check, check_bounds
@@ -54,23 +54,20 @@ class TD3(DeterministicAgent):
         q1_targ, q2_targ = self.critic_targ(batch.next_obs, next_act)
         return batch.rew + bootstrap_discount(batch, self.cfg.gamma) * (1.0 - batch.done) * torch.min(q1_targ, q2_targ)
 
-    def update(self, batch: Batch) -> dict[str, torch.Tensor]:
+    def compute_loss_q(self, batch: Batch) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
         y = self.target(batch, self.target_action(batch.next_obs))
         q1, q2 = self.critic(batch.obs, batch.act)
-        loss_q1, loss_q2 = (q1 - y).pow(2).mean(), (q2 - y).pow(2).mean()
-        self.critic_opt.zero_grad(set_to_none=True)
-        (loss_q1 + loss_q2).backward()
-        self.critic_opt.step()
-        self.updates += 1
-        metrics = {
-            "loss_q1": loss_q1.detach(),
-            "loss_q2": loss_q2.detach(),
-            "q1": q1.detach().mean(),
-            "q2": q2.detach().mean(),
-        }
+        loss_q = (q1 - y).pow(2).mean() + (q2 - y).pow(2).mean()
+        return loss_q, {"critic_loss": loss_q.detach(), "q_mean": q1.detach().mean()}
 
+    def update(self, batch: Batch) -> dict[str, torch.Tensor]:
+        loss_q, metrics = self.compute_loss_q(batch)
+        optimize(self.critic_opt, loss_q)
+        self.updates += 1
         if self.updates % self.cfg.policy_delay == 0:
-            metrics["loss_pi"] = self.actor_step(batch.obs)
+            loss_pi = self.compute_loss_pi(batch.obs)
+            optimize(self.actor_opt, loss_pi)
+            metrics["actor_loss"] = loss_pi.detach()
             polyak_update(self.actor_targ, self.actor, self.cfg.polyak)
             polyak_update(self.critic_targ, self.critic, self.cfg.polyak)
         return metrics
