@@ -9,7 +9,6 @@ agent:
   autotune: false           # the paper keeps alpha fixed
   log_std_min: -20.0        # unstated: the usual clamp
   log_std_max: 2.0
-  shared_trunk: false       # Fig. 4c: two separate paths
   gamma: 0.99               # unstated: ~100-step horizon against ~250-step episodes
   batch_size: 256           # unstated: a common choice for 3x200 networks
 train:

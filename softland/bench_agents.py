@@ -69,19 +69,32 @@ def bench_update(algos, obs_dim: int = 16, act_dim: int = 6, count: int = 40, re
 
 
 def _time_softland(env_id: str, steps: int, warmup: int, shared_trunk: bool) -> float:
+    from softland.agents import SAC
+    from softland.agents.base import adam
+    from softland.agents.networks import GaussianActor
     from softland.runconfig import from_mapping
     from softland.trainer import Trainer
 
     cfg = from_mapping(
         {
             "algo": "sac",
-            "agent": {"hidden": [200, 200, 200], "batch_size": 256, "actor_lr": 1e-3, "critic_lr": 1e-3, "shared_trunk": shared_trunk},
+            "agent": {"hidden": [200, 200, 200], "batch_size": 256, "actor_lr": 1e-3, "critic_lr": 1e-3},
             "train": {"total_steps": steps, "warmup_steps": warmup, "eval_every": 0, "checkpoint_every": 0, "buffer_size": steps},
             "gym_env": env_id,
+            "env": None,
         }
     )
+    agent = None
+    if shared_trunk:  # SB3's actor: one trunk, two heads (Fig. 4c has two separate paths)
+        import gymnasium as gym
+
+        probe = gym.make(env_id)
+        obs_dim, act_dim = int(np.prod(probe.observation_space.shape)), int(np.prod(probe.action_space.shape))
+        agent = SAC(obs_dim, act_dim, cfg.agent, seed=0)
+        agent.actor = GaussianActor(obs_dim, act_dim, cfg.agent.hidden, cfg.agent.log_std_min, cfg.agent.log_std_max, shared_trunk=True)
+        agent.actor_opt = adam(agent.actor.parameters(), cfg.agent.actor_lr)
     with tempfile.TemporaryDirectory() as d:
-        trainer = Trainer(cfg, d, progress=False)
+        trainer = Trainer(cfg, d, progress=False, agent=agent)
         t0 = time.perf_counter()
         trainer.run()
         return steps / (time.perf_counter() - t0)

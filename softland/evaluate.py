@@ -18,8 +18,10 @@ import numpy as np
 
 from softland.checkpoint import write_json
 from softland.env.vector import OUTCOME_NAMES, Outcome, VectorLanderEnv
+from softland.env.wrappers import EpisodeStatistics
 from softland.runconfig import MAX_SEED
 from softland.scenario import ScenarioConfig, load_scenario
+from softland.sim.dynamics import POS
 from softland.stats import summarize, wilson_interval
 
 Policy = Callable[[np.ndarray], np.ndarray]
@@ -33,8 +35,9 @@ def run_episodes(
     record: bool = False,
 ) -> dict:
     """Fly ``episodes`` landers once each; return per-episode arrays (and trajectories if ``record``)."""
-    env = VectorLanderEnv(episodes, scenario)
-    policy = make_policy(env)
+    lander = VectorLanderEnv(episodes, scenario)
+    policy = make_policy(lander)
+    env = EpisodeStatistics(lander)
     obs, _ = env.reset(seed=seed)
     n = episodes
     keys = ("episode_return", "episode_length", "landing_error", "touchdown_speed", "fuel_used", "flight_time")
@@ -42,13 +45,13 @@ def run_episodes(
     out["outcome"] = np.zeros(n, dtype=np.int8)
     out["final_position"] = np.full((n, 3), np.nan)
     finished = np.zeros(n, dtype=bool)
-    traj_pos, traj_dv = [env.state[:, 0:3].copy()], [obs[:, 0:3].copy()]
+    traj_pos, traj_dv = [lander.state[:, POS].copy()], [obs[:, 0:3].copy()]
     while not finished.all():
         obs, _, terminated, truncated, info = env.step(policy(obs))
         done = (terminated | truncated) & ~finished
         if record:
             alive = ~finished
-            pos = np.where(alive[:, None], env.state[:, 0:3], np.nan)
+            pos = np.where(alive[:, None], lander.state[:, POS], np.nan)
             dv = np.where(alive[:, None], obs[:, 0:3], np.nan)
             if done.any():
                 pos[done] = np.nan
@@ -67,7 +70,7 @@ def run_episodes(
     return out
 
 
-def report(results: dict) -> dict:
+def summarize_landings(results: dict) -> dict:
     """Success rate with Wilson interval, counts per outcome, metric medians and p95."""
     outcome = results["outcome"]
     n = int(outcome.size)
@@ -147,7 +150,7 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, OSError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    rep = report(run_episodes(scenario, make_policy, args.episodes, args.seed))
+    rep = summarize_landings(run_episodes(scenario, make_policy, args.episodes, args.seed))
     print(format_report(rep, f"{title}, {args.episodes} episodes, seed {args.seed}"))
     if args.json:
         try:

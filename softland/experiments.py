@@ -187,7 +187,7 @@ def _train_and_record(spec: dict, run_dir: Path) -> dict:
 
 def evaluate_trial(spec: dict, make_policy) -> tuple[dict, dict]:
     """Table 5 and Fig. 6 landings of one policy: (result without ``train``, arrays for Figs. 6-8)."""
-    from softland.evaluate import report, run_episodes
+    from softland.evaluate import run_episodes, summarize_landings
     from softland.scenario import ScenarioConfig, load_scenario
 
     scenario = from_dict(ScenarioConfig, spec["scenario"])
@@ -206,7 +206,7 @@ def evaluate_trial(spec: dict, make_policy) -> tuple[dict, dict]:
     out = {
         "name": spec["name"],
         "seed": spec["seed"],
-        "table5": report(res),
+        "table5": summarize_landings(res),
         "eval_wall_s": time.perf_counter() - t_eval,
         "config": spec["config"],
         "scenario": spec["scenario"],

@@ -3,8 +3,8 @@
     algo: sac
     agent: {alpha: 0.05, ...}            # the algorithm's config dataclass
     train: {total_steps: 100000, ...}    # TrainConfig
-    env: scenarios/paper.yaml            # a scenario file (relative to this YAML) or an inline mapping
-    gym_env: null                        # or a Gymnasium id with Box spaces, e.g. Pendulum-v1
+    env: scenarios/paper.yaml            # the lander: a scenario file (relative to this YAML) or an inline mapping
+    gym_env: Pendulum-v1                 # or, instead of env, a Gymnasium id with Box spaces
 
 ``--set agent.batch_size=256`` style overrides apply to the resolved mapping, so
 ``--set env.wind.enabled=false`` reaches into the scenario.
@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from softland.agents import ALGORITHMS
 from softland.config import ConfigError, apply_overrides, check, check_bounds, from_dict, read_yaml
@@ -25,20 +25,32 @@ MAX_SEED = 2**32 - 1  # what every generator accepts, with room for the offsets 
 
 
 @dataclass(frozen=True)
+class SelectionConfig:
+    """Which policy ``policy.pt`` holds: the ``last``; the ``best_eval`` of the in-training
+    evaluations (success, then return); or, ``fresh``, the best of every evaluation's policy on
+    ``episodes`` landers of their own, which no evaluation has seen."""
+
+    mode: Literal["last", "best_eval", "fresh"] = "last"
+    episodes: int = 0  # fresh: landers each evaluated policy flies after the last step
+
+    def __post_init__(self):
+        check((self.mode == "fresh") == (self.episodes > 0), "episodes",
+              f"fresh selection needs episodes >= 1, the other modes none; got mode {self.mode!r}, episodes {self.episodes}")
+        check_bounds(self, episodes=(0, 10**6))
+
+
+@dataclass(frozen=True)
 class TrainConfig:
     total_steps: int = 100_000  # env steps (all envs together)
     num_envs: int = 1  # landers collected in one batch
     warmup_steps: int = 5_000  # uniform random actions, no updates, before learning
     updates_per_step: float = 1.0  # gradient updates per env step
     n_step: int = 1  # n-step returns in the critics' targets (1: Eqs. 15, 16, 25 as printed)
-    lr_schedule: str = "constant"  # "linear": every learning rate falls as 1 - step / total_steps
-    policy_average: float = 0.0  # > 0: evaluate and deliver a Polyak average of the actor's weights
     buffer_size: int = 1_000_000  # D, Tables 2-4
     eval_every: int = 10_000  # env steps between deterministic evaluations (0: never)
     eval_episodes: int = 20
     eval_seed: int = 1_000_003  # evaluation landers, disjoint from training seeds
-    keep_best: bool = False  # policy.pt: the best evaluation's policy (success, then return), not the last
-    select_episodes: int = 0  # > 0 (with keep_best): choose among the evaluations' policies on this many fresh landers
+    selection: SelectionConfig = field(default_factory=SelectionConfig)
     checkpoint_every: int = 10_000  # env steps between checkpoints (0: only at the end)
     log_every: int = 1_000  # env steps between tensorboard scalars
     torch_threads: int = 1  # small networks run fastest on one thread per process
@@ -50,29 +62,29 @@ class TrainConfig:
         check(self.warmup_steps >= 0, "warmup_steps", "must be >= 0")
         check(self.updates_per_step > 0, "updates_per_step", "must be > 0")
         check(self.n_step >= 1, "n_step", f"must be >= 1, got {self.n_step}")
-        check(self.lr_schedule in ("constant", "linear"), "lr_schedule", f"constant or linear, got {self.lr_schedule!r}")
-        check(0.0 <= self.policy_average < 1.0, "policy_average", f"must be in [0, 1), got {self.policy_average}")
         check(self.buffer_size >= 1, "buffer_size", "must be >= 1")
         check(self.eval_every >= 0, "eval_every", "must be >= 0")
         check(self.eval_episodes >= 1, "eval_episodes", "must be >= 1")
-        check(not self.keep_best or 0 < self.eval_every <= self.total_steps, "keep_best",
-              f"needs an evaluation before the last step: eval_every ({self.eval_every}) must be in [1, total_steps ({self.total_steps})]")
-        check(self.select_episodes >= 0, "select_episodes", "must be >= 0")
-        check(not self.select_episodes or self.keep_best, "select_episodes", "needs keep_best=true")
+        check(self.selection.mode == "last" or 0 < self.eval_every <= self.total_steps, "selection.mode",
+              f"{self.selection.mode} needs an evaluation before the last step: "
+              f"eval_every ({self.eval_every}) must be in [1, total_steps ({self.total_steps})]")
         check(self.checkpoint_every >= 0, "checkpoint_every", "must be >= 0")
         check(self.log_every >= 1, "log_every", "must be >= 1")
         check(self.torch_threads >= 1, "torch_threads", "must be >= 1")
         check_bounds(self, total_steps=(1, 10**10), num_envs=(1, 100_000), warmup_steps=(0, 10**10), updates_per_step=(0.0, 100.0),
-                     n_step=(1, 1000), buffer_size=(1, 10**9), eval_episodes=(1, 10**6), select_episodes=(0, 10**6),
+                     n_step=(1, 1000), buffer_size=(1, 10**9), eval_episodes=(1, 10**6),
                      torch_threads=(1, 1024), seed=(0, MAX_SEED - 16), eval_seed=(0, MAX_SEED - 16))
 
 
 @dataclass(frozen=True)
 class RunConfig:
+    """What to train (``algo``, ``agent``), how (``train``) and on what: the lander ``env``, or,
+    with ``env`` None, the Gymnasium env ``gym_env``."""
+
     algo: str
     agent: Any  # DDPGConfig | TD3Config | SACConfig
     train: TrainConfig = field(default_factory=TrainConfig)
-    env: ScenarioConfig = field(default_factory=ScenarioConfig)
+    env: ScenarioConfig | None = field(default_factory=ScenarioConfig)
     gym_env: str | None = None
 
 
@@ -116,11 +128,12 @@ def from_mapping(data: dict) -> RunConfig:
     gym_env = data.get("gym_env")
     if gym_env is not None:
         check_gym_id(gym_env)
+        check(data.get("env") is None, "env", f"a run trains on the lander (env) or on a Gymnasium env (gym_env {gym_env!r}), not both")
     return RunConfig(
         algo=algo,
         agent=from_dict(ALGORITHMS[algo].config, data.get("agent"), "agent"),
         train=from_dict(TrainConfig, data.get("train"), "train"),
-        env=from_dict(ScenarioConfig, data.get("env"), "env"),
+        env=None if gym_env is not None else from_dict(ScenarioConfig, data.get("env"), "env"),
         gym_env=gym_env,
     )
 

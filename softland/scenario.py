@@ -137,11 +137,9 @@ class ObservationConfig:
     velocity, attitude, and angular rate", but Eq. (38) as printed has no position; the paper
     configs keep Eq. (38), ``position: true`` adds it (docs/paper-notes.md)."""
 
-    quaternion: bool = True  # Eq. (38)'s q; false drops it: q and -q are one attitude (see paper-notes)
     position: bool = False  # append r / position_scale (x, y, h)
     position_scale: float = 100.0  # m
     mass: bool = False  # append the fuel fraction left, (m - m_dry) / m_fuel
-    time: bool = False  # append the time left, (Tf - t) / Tf: with sim.timeout "fail" the MDP needs it
 
     def __post_init__(self):
         check(self.position_scale > 0, "position_scale", f"must be > 0, got {self.position_scale}")

@@ -46,8 +46,8 @@ def main(argv: list[str] | None = None) -> int:
     for flag, key in ((args.steps, "train.total_steps"), (args.seed, "train.seed"), (args.num_envs, "train.num_envs")):
         if flag is not None:
             overrides.append(f"{key}={flag}")
-    if args.env:
-        overrides.append(f"gym_env={args.env}")
+    if args.env:  # a Gymnasium env instead of the lander of the run config
+        overrides += [f"gym_env={args.env}", "env=null"]
     try:
         if args.resume:
             run_dir = args.resume

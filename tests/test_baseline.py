@@ -5,12 +5,12 @@ import json
 import numpy as np
 
 from softland import evaluate
-from softland.evaluate import baseline_policy, report, run_episodes
+from softland.evaluate import baseline_policy, run_episodes, summarize_landings
 from softland.stats import wilson_interval
 
 
 def test_baseline_lands_at_least_99_percent_of_1000(paper):
-    rep = report(run_episodes(paper, baseline_policy, episodes=1000, seed=0))
+    rep = summarize_landings(run_episodes(paper, baseline_policy, episodes=1000, seed=0))
     assert rep["episodes"] == 1000
     assert rep["success_rate"] >= 0.99, rep["outcomes"]
     assert rep["touchdown_speed_mps"]["p95"] < paper.limits.touchdown_speed

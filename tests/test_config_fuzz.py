@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 
 from softland.config import ConfigError, from_dict
 from softland.env.vector import VectorLanderEnv
-from softland.runconfig import EXPERIMENTS_DIR, from_mapping, resolve
+from softland.runconfig import EXPERIMENTS_DIR, SelectionConfig, from_mapping, resolve
 from softland.scenario import ScenarioConfig
 
 SCENARIO = yaml.safe_load((EXPERIMENTS_DIR / "scenarios" / "paper.yaml").read_text())
@@ -107,7 +107,7 @@ def test_a_mutated_run_config_is_refused_by_key_or_trains_finite(data):
         cfg = from_mapping(resolve(data, EXPERIMENTS_DIR))
         # 100 steps of what the mutant asks for: updates start after at most 50 warm-up steps
         cfg = replace(cfg, train=replace(cfg.train, total_steps=100, warmup_steps=min(cfg.train.warmup_steps, 50), eval_every=0,
-                                         keep_best=False, select_episodes=0, checkpoint_every=0))
+                                         selection=SelectionConfig(), checkpoint_every=0))
     except ConfigError as e:
         _assert_names_a_key(e)
         return

@@ -64,27 +64,11 @@ def test_observation_extras_append_position_and_fuel(paper):
     assert (obs[:, 19] < 1.0).all()
 
 
-def test_observation_without_quaternion_drops_only_q(paper):
-    """quaternion: false removes Eq. (38)'s q (indices 12:16); the rest and the extras shift up."""
-    full = dataclasses.replace(paper, observation=ObservationConfig(position=True, mass=True))
-    no_q = dataclasses.replace(paper, observation=ObservationConfig(quaternion=False, position=True, mass=True))
-    env_full, env = VectorLanderEnv(6, full), VectorLanderEnv(6, no_q)
-    assert env.obs_dim == env_full.obs_dim - 4 == OBS_DIM
-    obs_full, _ = env_full.reset(seed=3)
-    obs, _ = env.reset(seed=3)
-    for _ in range(3):
-        np.testing.assert_array_equal(obs, np.delete(obs_full, np.s_[12:16], axis=1))
-        obs_full, *_ = env_full.step(np.full((6, 6), 0.3))
-        obs, *_ = env.step(np.full((6, 6), 0.3))
-    bound = observation_bound(no_q)
-    np.testing.assert_array_equal(np.flatnonzero(~np.isfinite(bound)), [0, 1, 2, 9, 10, 11, 12, 13, 14])
-
-
 def test_observation_bound_follows_the_layout(paper):
-    full = dataclasses.replace(paper, observation=ObservationConfig(position=True, mass=True, time=True))
+    full = dataclasses.replace(paper, observation=ObservationConfig(position=True, mass=True))
     bound = observation_bound(full)
     finite = np.isfinite(bound)
-    assert bound.shape == (OBS_DIM + 5,)
+    assert bound.shape == (OBS_DIM + 4,)
     np.testing.assert_array_equal(np.flatnonzero(~finite), [0, 1, 2, 9, 10, 11, 16, 17, 18])  # dv_b, rates, r
     np.testing.assert_array_equal(bound[finite], 1.0)
     np.testing.assert_array_equal(observation_bound(paper), bound[:OBS_DIM])
@@ -197,28 +181,22 @@ def test_time_limit_truncates(calm):
         _, _, terminated, truncated, info = env.step(np.zeros((2, 6)))
     assert truncated.all() and not terminated.any()
     assert (info["outcome"] == Outcome.TIMEOUT).all()
-    assert (info["episode_length"] == 5).all()
+    np.testing.assert_allclose(info["flight_time"], 5 * 0.2)
     assert (info["reward_terms"]["crash"] == 0).all()
 
 
-def test_time_limit_can_be_a_failure_with_time_observed(calm):
-    short = dataclasses.replace(
-        calm, sim=dataclasses.replace(calm.sim, t_final=1.0, timeout="fail"), observation=ObservationConfig(time=True)
-    )
+def test_time_limit_can_be_a_failure(calm):
+    short = dataclasses.replace(calm, sim=dataclasses.replace(calm.sim, t_final=1.0, timeout="fail"))
     env = VectorLanderEnv(2, short)
-    obs, _ = env.reset(seed=0)
-    assert env.obs_dim == OBS_DIM + 1
-    np.testing.assert_array_equal(obs[:, -1], 1.0)
-    for k in range(1, 5):
+    env.reset(seed=0)
+    for _ in range(1, 5):
         obs, reward, terminated, truncated, info = env.step(np.zeros((2, 6)))
-        np.testing.assert_allclose(obs[:, -1], 1.0 - 0.2 * k, atol=1e-6)
         assert not (terminated | truncated).any()
     obs, reward, terminated, truncated, info = env.step(np.zeros((2, 6)))
     assert terminated.all() and not truncated.any()
     assert (info["outcome"] == Outcome.TIMEOUT).all()
     np.testing.assert_array_equal(info["reward_terms"]["crash"], calm.reward.crash)  # charged eta
-    np.testing.assert_allclose(info["final_obs"][:, -1], 0.0, atol=1e-6)
-    np.testing.assert_array_equal(obs[:, -1], 1.0)  # the reset landers start with the whole time left
+    np.testing.assert_array_equal(env.time, 0.0)  # the reset landers start with the whole time left
 
 
 def test_running_out_of_fuel_ends_the_episode(calm):

@@ -75,7 +75,7 @@ def test_committed_policies_reproduce_the_committed_table5():
     landers between failure modes (seen: attitude crash <-> timeout, up to 3 of 100 for the
     paper-faithful DDPG). So the landings must agree within 2 and each failure count within 5.
     """
-    from softland.evaluate import report, run_episodes
+    from softland.evaluate import run_episodes, summarize_landings
     from softland.policy import load_policy
 
     table = ROOT / "results" / "table5.json"
@@ -89,7 +89,7 @@ def test_committed_policies_reproduce_the_committed_table5():
         if row["policy"] is None:
             continue
         policy = load_policy(ROOT / "results" / row["policy"])
-        rep = report(run_episodes(policy.scenario, lambda env, p=policy: p, row["episodes"], row["eval_seed"]))
+        rep = summarize_landings(run_episodes(policy.scenario, lambda env, p=policy: p, row["episodes"], row["eval_seed"]))
         now, then = rep["outcomes"], row["outcomes"]
         assert now.keys() == then.keys(), key
         assert abs(now["landed"] - then["landed"]) <= 2, (key, now, then)

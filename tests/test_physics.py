@@ -330,4 +330,3 @@ def test_lander_out_of_fuel_ends_that_step_as_out_of_fuel_and_restarts(calm):
     assert info["reward_terms"]["crash"].tolist() == [calm.reward.crash, 0.0]
     assert env.state[0, 13] == calm.lander.wet_mass and env.time[0] == 0.0  # a fresh lander
     assert env.time[1] == pytest.approx(calm.sim.dt)
-    assert not env.state_dict()["exhausted"].any()  # so no step starts with an exhausted lander

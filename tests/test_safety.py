@@ -19,6 +19,7 @@ import yaml
 
 from softland import evaluate, experiments, train
 from softland.checkpoint import MAGIC, CheckpointError, load_file, save_file
+from softland.hooks import Hook
 from softland.policy import POLICY_FORMAT, load_policy, save_policy
 from softland.runconfig import from_mapping
 from softland.rundir import DirectoryBusy, DirectoryLock
@@ -204,8 +205,8 @@ def test_two_study_processes_on_one_study_write_the_records_one_process_writes(t
         (["--set", "agent.hidden=[100000000]"], "agent.hidden"),
         (["--seed", "-1"], "train.seed"),
         (["--set", "train.eval_seed=-5"], "train.eval_seed"),
-        (["--set", "train.keep_best=true", "--set", "train.eval_every=10000", "--steps", "500"], "train.keep_best"),
-        (["--set", "train.keep_best=true", "--set", "train.select_episodes=10", "--set", "train.eval_every=0"], "train.keep_best"),
+        (["--set", "train.selection.mode=best_eval", "--set", "train.eval_every=10000", "--steps", "500"], "train.selection.mode"),
+        (["--set", "train.selection.mode=fresh", "--set", "train.selection.episodes=10", "--set", "train.eval_every=0"], "train.selection.mode"),
         (["--env", "Nonexistent-v0"], "gym_env"),
     ],
 )
@@ -261,20 +262,19 @@ def test_resume_refuses_changed_train_values_and_records_a_longer_run(tmp_path, 
     assert (run / "resume.log").read_text().splitlines() == ["step 300: resumed (train.total_steps: 300 -> 500)"]
 
 
-def _stop_at(trainer, step):
-    collect = trainer._collect
+class _CtrlCAt(Hook):
+    """Sends this process a real SIGINT after the env step that reaches ``step``."""
 
-    def collect_then_interrupt(writer):
-        collect(writer)
-        if trainer.step == step:
+    def __init__(self, step):
+        self.step = step
+
+    def on_step(self, trainer):
+        if trainer.step == self.step:
             os.kill(os.getpid(), signal.SIGINT)
-
-    trainer._collect = collect_then_interrupt
 
 
 def test_an_interrupted_run_leaves_a_policy_that_evaluates(tmp_path, capsys):
-    trainer = Trainer(_cfg(1000), tmp_path, progress=False)
-    _stop_at(trainer, 400)
+    trainer = Trainer(_cfg(1000), tmp_path, progress=False, hooks=[_CtrlCAt(400)])
     summary = trainer.run()
     assert summary["finished"] is False and summary["step"] == 400
     assert not (tmp_path / "summary.json").exists()
@@ -304,22 +304,22 @@ def test_partial_last_csv_rows_are_dropped_on_resume(tmp_path):
 
 
 def test_sigint_during_the_final_choice_stops_and_a_resume_chooses_the_same(tmp_path, monkeypatch):
-    import softland.trainer as trainer_module
+    from softland.tasks import LanderTask
 
-    cfg = _cfg(600, eval_every=200, eval_episodes=3, keep_best=True, select_episodes=5)
+    cfg = _cfg(600, eval_every=200, eval_episodes=3, selection={"mode": "fresh", "episodes": 5})
     straight = Trainer(cfg, tmp_path / "straight", progress=False).run()
-    evaluate_policy = trainer_module.evaluate_policy
+    evaluate = LanderTask.evaluate
 
-    def interrupt_the_choice(cfg_, policy, episodes, seed):
-        if episodes == cfg.train.select_episodes:
+    def interrupt_the_choice(self, policy, episodes, seed):
+        if episodes == cfg.train.selection.episodes:
             os.kill(os.getpid(), signal.SIGINT)
-        return evaluate_policy(cfg_, policy, episodes, seed)
+        return evaluate(self, policy, episodes, seed)
 
-    monkeypatch.setattr(trainer_module, "evaluate_policy", interrupt_the_choice)
+    monkeypatch.setattr(LanderTask, "evaluate", interrupt_the_choice)
     stopped = Trainer(cfg, tmp_path / "split", progress=False).run()
     assert stopped["finished"] is False and not (tmp_path / "split" / "summary.json").exists()
     assert (tmp_path / "split" / "policy.pt").exists()
-    monkeypatch.setattr(trainer_module, "evaluate_policy", evaluate_policy)
+    monkeypatch.setattr(LanderTask, "evaluate", evaluate)
     resumed = Trainer(cfg, tmp_path / "split", resume=True, progress=False).run()
     assert resumed["finished"] and resumed["policy_step"] == straight["policy_step"]
     assert (tmp_path / "split" / "selection.csv").read_text() == (tmp_path / "straight" / "selection.csv").read_text()

@@ -47,67 +47,6 @@ def test_resume_is_bitwise_exact(tmp_path, algo, kw):
     assert lines == (tmp_path / "straight" / "episodes.csv").read_text().splitlines()
 
 
-def test_linear_lr_schedule_anneals_and_resumes_exactly(tmp_path):
-    cfg = _cfg("td3", 1200, lr_schedule="linear")
-    straight = Trainer(cfg, tmp_path / "straight", progress=False)
-    straight.run()
-    for opt in straight.agent.optimizers().values():
-        for group in opt.param_groups:
-            assert group["initial_lr"] == 1e-3  # Table 3's rates
-            assert group["lr"] == 0.0  # 1 - step / total_steps at the last step
-    first = Trainer(cfg, tmp_path / "split", progress=False)
-    learn = first._learn
-
-    def learn_then_stop_at_700():
-        learn()
-        first.stop_requested = first.step >= 700
-        if first.step == 700:
-            assert first.agent.actor_opt.param_groups[0]["lr"] == pytest.approx(1e-3 * (1 - 700 / 1200))
-
-    first._learn = learn_then_stop_at_700
-    assert first.run()["finished"] is False
-    second = Trainer(cfg, tmp_path / "split", resume=True, progress=False)
-    assert second.step == 700
-    second.run()
-    for a, b in zip(_params(straight), _params(second)):
-        assert torch.equal(a, b)
-    with pytest.raises(ConfigError, match="lr_schedule"):
-        _cfg("td3", 10, lr_schedule="cosine")
-
-
-def test_policy_average_follows_the_polyak_recursion_and_is_delivered(tmp_path):
-    rho = 0.9
-    cfg = _cfg("sac", 800, policy_average=rho)
-    trainer = Trainer(cfg, tmp_path / "avg", progress=False)
-    learn, checked = trainer._learn, []
-
-    def learn_and_check():
-        before = [p.clone() for p in trainer.policy_avg.parameters()]
-        updates = trainer.agent.updates
-        learn()
-        if trainer.agent.updates == updates + 1:  # one update: avg <- rho avg + (1 - rho) actor
-            for b, a, w in zip(before, trainer.policy_avg.parameters(), trainer.agent.actor.parameters()):
-                assert torch.allclose(a, rho * b + (1 - rho) * w, atol=1e-7)
-            checked.append(trainer.step)
-        else:
-            assert trainer.agent.updates == updates  # warm-up
-    trainer._learn = learn_and_check
-    trainer.run()
-    assert len(checked) == trainer.agent.updates > 400
-    delivered = load_policy(tmp_path / "avg").actor.state_dict()
-    averaged, actor = trainer.policy_avg.state_dict(), trainer.agent.actor.state_dict()
-    assert all(torch.equal(delivered[k], averaged[k]) for k in delivered)
-    assert not all(torch.equal(delivered[k], actor[k]) for k in delivered)
-    # a run stopped at step 500 and resumed ends with the same average as one straight run
-    first = Trainer(dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, total_steps=500)), tmp_path / "split", progress=False)
-    first.run()
-    second = Trainer(cfg, tmp_path / "split", resume=True, progress=False)
-    second.run()
-    assert all(torch.equal(a, b) for a, b in zip(second.policy_avg.parameters(), trainer.policy_avg.parameters()))
-    with pytest.raises(ConfigError, match="policy_average"):
-        _cfg("sac", 10, policy_average=1.0)
-
-
 def test_run_dir_contents_and_policy_file(tmp_path):
     cfg = dataclasses.replace(_cfg("ddpg", 600), train=dataclasses.replace(_cfg().train, total_steps=600, eval_every=300, eval_episodes=3))
     Trainer(cfg, tmp_path, progress=False).run()
@@ -122,11 +61,10 @@ def test_run_dir_contents_and_policy_file(tmp_path):
     assert json.loads((tmp_path / "summary.json").read_text())["finished"] is True
 
 
-def test_keep_best_delivers_the_best_evaluated_policy(tmp_path):
-    from softland.trainer import evaluate_policy
-
-    cfg = _cfg("td3", 1500, eval_every=300, eval_episodes=4, keep_best=True)
-    summary = Trainer(cfg, tmp_path, progress=False).run()
+def test_best_eval_selection_delivers_the_best_evaluated_policy(tmp_path):
+    cfg = _cfg("td3", 1500, eval_every=300, eval_episodes=4, selection={"mode": "best_eval"})
+    trainer = Trainer(cfg, tmp_path, progress=False)
+    summary = trainer.run()
     rows = [r.split(",") for r in (tmp_path / "evals.csv").read_text().splitlines()[1:]]
     scores = [((float(r[1]), float(r[2])), int(r[0])) for r in rows]
     assert len(scores) == 5
@@ -135,20 +73,18 @@ def test_keep_best_delivers_the_best_evaluated_policy(tmp_path):
     tc = cfg.train
 
     def mean_return(name):
-        policy = load_policy(tmp_path / name)
-        return evaluate_policy(cfg, policy, tc.eval_episodes, tc.eval_seed)["episode_return"]["mean"]
+        return trainer.task.evaluate(load_policy(tmp_path / name), tc.eval_episodes, tc.eval_seed).mean_return
 
     assert mean_return("policy.pt") == pytest.approx(best_score[1], rel=1e-6)
     assert mean_return("policy_last.pt") == pytest.approx(scores[-1][0][1], rel=1e-6)
-    with pytest.raises(ConfigError, match="keep_best"):
-        _cfg("td3", 100, keep_best=True)
+    with pytest.raises(ConfigError, match="selection.mode"):
+        _cfg("td3", 100, selection={"mode": "best_eval"})
 
 
-def test_select_episodes_delivers_the_candidate_best_on_fresh_landers(tmp_path):
-    from softland.trainer import evaluate_policy
-
-    cfg = _cfg("td3", 1500, eval_every=300, eval_episodes=4, keep_best=True, select_episodes=6)
-    summary = Trainer(cfg, tmp_path, progress=False).run()
+def test_fresh_selection_delivers_the_candidate_best_on_fresh_landers(tmp_path):
+    cfg = _cfg("td3", 1500, eval_every=300, eval_episodes=4, selection={"mode": "fresh", "episodes": 6})
+    trainer = Trainer(cfg, tmp_path, progress=False)
+    summary = trainer.run()
     candidates = sorted((tmp_path / "candidates").glob("step*.pt"))
     assert [p.name for p in candidates] == [f"step{s:08d}.pt" for s in (300, 600, 900, 1200, 1500)]
     rows = [r.split(",") for r in (tmp_path / "selection.csv").read_text().splitlines()[1:]]
@@ -158,15 +94,17 @@ def test_select_episodes_delivers_the_candidate_best_on_fresh_landers(tmp_path):
     tc = cfg.train
     # the selection landers are not the in-training evaluation's, and policy.pt is the chosen candidate
     chosen = load_policy(tmp_path / "policy.pt")
-    fresh = evaluate_policy(cfg, chosen, tc.select_episodes, tc.eval_seed + 1)["episode_return"]["mean"]
+    fresh = trainer.task.evaluate(chosen, tc.selection.episodes, tc.eval_seed + 1).mean_return
     assert fresh == pytest.approx(best_score[1], rel=1e-6)
-    same_as_eval = evaluate_policy(cfg, chosen, tc.select_episodes, tc.eval_seed)["episode_return"]["mean"]
+    same_as_eval = trainer.task.evaluate(chosen, tc.selection.episodes, tc.eval_seed).mean_return
     assert same_as_eval != pytest.approx(fresh, rel=1e-6)
     # a resume after the end selects again, from the same files, the same policy
     again = Trainer(cfg, tmp_path, resume=True, progress=False).run()
     assert again["policy_step"] == best_step
-    with pytest.raises(ConfigError, match="select_episodes"):
-        _cfg("td3", 100, select_episodes=10)
+    with pytest.raises(ConfigError, match="selection.episodes"):
+        _cfg("td3", 100, selection={"mode": "fresh"})
+    with pytest.raises(ConfigError, match="selection.episodes"):
+        _cfg("td3", 100, selection={"mode": "last", "episodes": 10})
 
 
 def test_truncated_checkpoint_and_policy_give_clear_errors(tmp_path):

@@ -39,11 +39,9 @@ reward:                     # Eqs. (30)-(36), signed; unstated in the paper
   fuel: -0.1                # alpha, per kg/s of mass flow
   constant: 1.5             # kappa: keeps a surviving step worth more than a crash
 observation:                # Eq. (38) as printed; Section 3.2 also names position (docs/paper-notes.md)
-  quaternion: true          # Eq. (38)'s q; false drops it (q and -q are one attitude)
   position: false           # append r / position_scale
   position_scale: 100.0     # m
   mass: false               # append the fuel fraction left
-  time: false               # append the time fraction left
 limits:                     # Eqs. (30) and (33); unstated in the paper
   touchdown_speed: 2.0      # v_lim, m/s
   touchdown_attitude_deg: 10.0

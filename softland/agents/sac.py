@@ -27,7 +27,6 @@ class SACConfig(OffPolicyConfig):
     alpha_lr: float = 3e-4
     log_std_min: float = -20.0
     log_std_max: float = 2.0
-    shared_trunk: bool = False  # Fig. 4c has two separate paths
 
     def __post_init__(self):
         super().__post_init__()
@@ -45,7 +44,7 @@ class SAC(Agent):
         super().__init__(seed)
         self.cfg = cfg
         init = torch.Generator().manual_seed(seed + 1)
-        self.actor = GaussianActor(obs_dim, act_dim, cfg.hidden, cfg.log_std_min, cfg.log_std_max, cfg.shared_trunk, init)
+        self.actor = GaussianActor(obs_dim, act_dim, cfg.hidden, cfg.log_std_min, cfg.log_std_max, generator=init)
         self.critic = Critics(obs_dim, act_dim, cfg.hidden, n=2, generator=init)  # Q1, Q2
         self.critic_targ = copy.deepcopy(self.critic).requires_grad_(False)
         self.actor_opt = adam(self.actor.parameters(), cfg.actor_lr)

@@ -16,6 +16,7 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
 from softland.env.vector import ACT_DIM, OUTCOME_NAMES, VectorLanderEnv, observation_bound
+from softland.env.wrappers import EpisodeStatistics
 from softland.scenario import ScenarioConfig, load_scenario
 
 
@@ -70,9 +71,9 @@ class LanderVectorEnv(gym.vector.VectorEnv):
     def __init__(self, num_envs: int = 1, scenario: ScenarioConfig | str | Path | None = None, **kwargs):
         if kwargs:
             raise TypeError(f"unexpected arguments: {sorted(kwargs)}")
-        self.core = VectorLanderEnv(num_envs, _scenario(scenario))
+        self.core = EpisodeStatistics(VectorLanderEnv(num_envs, _scenario(scenario)))
         self.num_envs = num_envs
-        self.single_observation_space, self.single_action_space = _spaces(self.core)
+        self.single_observation_space, self.single_action_space = _spaces(self.core.env)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)
 

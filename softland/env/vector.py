@@ -9,14 +9,15 @@ new episode's first, and ``info["final_obs"]`` holds the one the episode ended o
 from __future__ import annotations
 
 import enum
+from typing import NamedTuple
 
 import numpy as np
 
 from softland.env.reference import reference_velocity
 from softland.env.reward import REWARD_TERMS, reward_terms
 from softland.env.wind import WindParams, wind_force, wind_from_uniforms, wind_uniforms
-from softland.scenario import ObservationConfig, ScenarioConfig, load_scenario
-from softland.sim.dynamics import STATE_DIM, fuel_limited_thrust, make_params, rk4_step
+from softland.scenario import ScenarioConfig, load_scenario
+from softland.sim.dynamics import MASS, POS, QUAT, RATE, STATE_DIM, VEL, fuel_limited_thrust, make_params, rk4_step
 from softland.sim.rotation import dcm_earth_to_body, euler_trig_from_dcm, quat_from_euler
 from softland.sim.thrusters import thrust_from_action
 
@@ -24,24 +25,18 @@ OBS_DIM = 16  # Eq. (38); scenario.observation can append position and fuel (obs
 ACT_DIM = 6
 
 
-def _eq38_dim(o: ObservationConfig) -> int:
-    return OBS_DIM - 4 * (not o.quaternion)
-
-
 def observation_dim(scenario: ScenarioConfig) -> int:
-    """Length of the observation vector for ``scenario``: Eq. (38) (less q if so configured) plus
-    the configured extras."""
+    """Length of the observation vector for ``scenario``: Eq. (38) plus the configured extras."""
     o = scenario.observation
-    return _eq38_dim(o) + 3 * o.position + o.mass + o.time
+    return OBS_DIM + 3 * o.position + o.mass
 
 
 def observation_bound(scenario: ScenarioConfig) -> np.ndarray:
     """|obs_i| <= bound_i for the layout of :func:`observation_dim`: dv_b, (p, q, r) and the position
-    are unbounded; sines, cosines, the quaternion and the fuel and time fractions lie in [-1, 1]."""
-    o, eq38 = scenario.observation, _eq38_dim(scenario.observation)
+    are unbounded; sines, cosines, the quaternion and the fuel fraction lie in [-1, 1]."""
     bound = np.full(observation_dim(scenario), np.inf, dtype=np.float32)
-    bound[3:9] = bound[12:eq38] = 1.0
-    bound[eq38 + 3 * o.position :] = 1.0
+    bound[3:9] = bound[12:OBS_DIM] = 1.0
+    bound[OBS_DIM + 3 * scenario.observation.position :] = 1.0
     return bound
 
 
@@ -57,6 +52,70 @@ class Outcome(enum.IntEnum):
 
 
 OUTCOME_NAMES = {o: o.name.lower() for o in Outcome if o is not Outcome.RUNNING}
+
+
+def observe(s: np.ndarray, c_eb: np.ndarray, scenario: ScenarioConfig):
+    """Eq. (38) for states ``s`` (N, 14) with C_e^b ``c_eb``, and what the rest of
+    the step reuses: (obs (N, obs_dim) float32, cos of the Euler angles (N, 3), v - v_ref (N, 3))."""
+    sin, cos = euler_trig_from_dcm(c_eb)
+    v_err = s[:, VEL] - reference_velocity(s[:, POS], scenario.reference)
+    obs = np.empty((s.shape[0], observation_dim(scenario)), dtype=np.float32)
+    obs[:, 0:3] = np.einsum("nij,nj->ni", c_eb, v_err)  # dv_b, Eq. (37)
+    obs[:, 3:9:2] = sin
+    obs[:, 4:9:2] = cos
+    obs[:, 9:12] = s[:, RATE]
+    obs[:, 12:16] = s[:, QUAT]
+    o, extra = scenario.observation, OBS_DIM
+    if o.position:
+        obs[:, extra : extra + 3] = s[:, POS] / o.position_scale
+        extra += 3
+    if o.mass:
+        lander = scenario.lander
+        obs[:, extra] = (s[:, MASS] - lander.dry_mass) / lander.fuel_mass
+    return obs, cos, v_err
+
+
+class Ending(NamedTuple):
+    """How each lander's step ended: Eq. (30)'s soft landing, Eq. (33)'s crash and the rest."""
+
+    outcome: np.ndarray  # (N,) int8 Outcome codes; RUNNING where the episode goes on
+    landed: np.ndarray  # (N,) bool, Eq. (30): earns lambda
+    failed: np.ndarray  # (N,) bool, terminated but not landed: charged eta
+    terminated: np.ndarray
+    truncated: np.ndarray
+    speed: np.ndarray  # (N,) |v|, m/s
+
+
+def classify(s: np.ndarray, cos_euler: np.ndarray, exhausted: np.ndarray, t: np.ndarray, scenario: ScenarioConfig) -> Ending:
+    """Eqs. (30) and (33) on the states after a step; ``exhausted``: the fuel ran out in it."""
+    lim = scenario.limits
+    touchdown = s[:, POS][:, 2] < 0.0
+    speed = np.sqrt(np.einsum("ni,ni->n", s[:, VEL], s[:, VEL]))
+    cos_tilt = np.minimum(cos_euler[:, 0], cos_euler[:, 1])  # cos of the larger of |phi|, |theta|
+    soft = (
+        touchdown
+        & (s[:, VEL][:, 2] < 0.0)
+        & (speed < lim.touchdown_speed)
+        & (cos_tilt > np.cos(np.deg2rad(lim.touchdown_attitude_deg)))
+        & (np.sqrt(np.einsum("ni,ni->n", s[:, RATE], s[:, RATE])) < lim.touchdown_rate)
+    )
+    if lim.touchdown_yaw_deg is not None:
+        soft &= cos_euler[:, 2] > np.cos(np.deg2rad(lim.touchdown_yaw_deg))
+    attitude_crash = ~touchdown & (cos_tilt < np.cos(np.deg2rad(lim.crash_attitude_deg)))
+    out_of_fuel = ~touchdown & ~attitude_crash & exhausted
+    terminated = touchdown | attitude_crash | out_of_fuel
+    timed_out = ~terminated & (t >= scenario.sim.t_final - 1e-9)
+    if scenario.sim.timeout == "fail":
+        terminated, truncated = terminated | timed_out, np.zeros_like(timed_out)
+    else:
+        truncated = timed_out
+    outcome = np.zeros(s.shape[0], dtype=np.int8)
+    outcome[soft] = Outcome.LANDED
+    outcome[touchdown & ~soft] = Outcome.HARD_LANDING
+    outcome[attitude_crash] = Outcome.ATTITUDE_CRASH
+    outcome[out_of_fuel] = Outcome.OUT_OF_FUEL
+    outcome[timed_out] = Outcome.TIMEOUT
+    return Ending(outcome, soft, terminated & ~soft, terminated, truncated, speed)
 
 
 def _base_uniforms() -> int:
@@ -82,9 +141,6 @@ class VectorLanderEnv:
         self.time = np.zeros(self.num_envs)
         self.wind: WindParams | None = None
         self._rngs: list[np.random.Generator] | None = None
-        self._return = np.zeros(self.num_envs)
-        self._length = np.zeros(self.num_envs, dtype=np.int64)
-        self._exhausted = np.zeros(self.num_envs, dtype=bool)
 
     # ------------------------------------------------------------------ resets
     def reset(self, seed: int | None = None) -> tuple[np.ndarray, dict]:
@@ -114,32 +170,26 @@ class VectorLanderEnv:
         v0 = reference_velocity(r0, cfg.reference) + np.einsum("nji,nj->ni", c_eb, dv_b)
         rates = init.rate * (2.0 * u[:, 9:11] - 1.0)
         s = self.state
-        s[idx, 0:3] = r0
-        s[idx, 3:6] = v0
-        s[idx, 6:10] = q
-        s[idx, 10:12] = rates
+        s[idx, POS] = r0
+        s[idx, VEL] = v0
+        s[idx, QUAT] = q
+        s[idx, 10:12] = rates  # p, q; r = 0
         s[idx, 12] = 0.0
-        s[idx, 13] = cfg.lander.wet_mass
+        s[idx, MASS] = cfg.lander.wet_mass
         wind = wind_from_uniforms(u[:, n_base:], cfg.wind)
         if self.wind is None:
             self.wind = WindParams(*(np.zeros((self.num_envs,) + a.shape[1:]) for a in wind))
         for full, part in zip(self.wind, wind):
             full[idx] = part
         self.time[idx] = 0.0
-        self._return[idx] = 0.0
-        self._length[idx] = 0
-        self._exhausted[idx] = False
 
     def state_dict(self) -> dict:
-        """Everything needed to continue bit for bit: states, clocks, wind, generators, tallies."""
+        """Everything needed to continue bit for bit: states, clocks, wind, generators."""
         return {
             "state": self.state.copy(),
             "time": self.time.copy(),
             "wind": [a.copy() for a in self.wind] if self.wind is not None else None,
             "rngs": [g.bit_generator.state for g in self._rngs] if self._rngs is not None else None,
-            "return": self._return.copy(),
-            "length": self._length.copy(),
-            "exhausted": self._exhausted.copy(),
         }
 
     def load_state_dict(self, d: dict) -> None:
@@ -152,36 +202,11 @@ class VectorLanderEnv:
             self._rngs = [np.random.default_rng() for _ in d["rngs"]]
             for g, st in zip(self._rngs, d["rngs"]):
                 g.bit_generator.state = st
-        self._return, self._length, self._exhausted = d["return"].copy(), d["length"].copy(), d["exhausted"].copy()
 
     # ------------------------------------------------------------ observation
     def observe(self) -> np.ndarray:
         """Eq. (38) for the current states."""
-        return self._observation(self.state, dcm_earth_to_body(self.state[:, 6:10]), self.time)[0]
-
-    def _observation(self, s: np.ndarray, c_eb: np.ndarray, t: np.ndarray):
-        sin, cos = euler_trig_from_dcm(c_eb)
-        v_err = s[:, 3:6] - reference_velocity(s[:, 0:3], self.scenario.reference)
-        dv_b = np.einsum("nij,nj->ni", c_eb, v_err)  # Eq. (37)
-        obs = np.empty((s.shape[0], self.obs_dim), dtype=np.float32)
-        obs[:, 0:3] = dv_b
-        obs[:, 3:9:2] = sin
-        obs[:, 4:9:2] = cos
-        obs[:, 9:12] = s[:, 10:13]
-        o = self.scenario.observation
-        if o.quaternion:
-            obs[:, 12:16] = s[:, 6:10]
-        extra = _eq38_dim(o)
-        if o.position:
-            obs[:, extra : extra + 3] = s[:, 0:3] / o.position_scale
-            extra += 3
-        if o.mass:
-            lander = self.scenario.lander
-            obs[:, extra] = (s[:, 13] - (lander.wet_mass - lander.fuel_mass)) / lander.fuel_mass
-            extra += 1
-        if o.time:
-            obs[:, extra] = 1.0 - t / self.scenario.sim.t_final
-        return obs, cos, v_err
+        return observe(self.state, dcm_earth_to_body(self.state[:, QUAT]), self.scenario)[0]
 
     # ------------------------------------------------------------------- step
     def check_action(self, action) -> np.ndarray:
@@ -195,68 +220,38 @@ class VectorLanderEnv:
         return np.clip(a, -1.0, 1.0)
 
     def step(self, action):
+        """Thrust (Eq. 39, fuel-limited), dynamics, observation (Eq. 38), ending (Eqs. 30, 33),
+        reward (Eqs. 30-36), then same-step autoreset of the landers whose episode ended."""
         if self._rngs is None:
             raise RuntimeError("call reset() before step()")
-        a = self.check_action(action)
         cfg = self.scenario
         dt = cfg.sim.dt
-        thrust, exhausted = fuel_limited_thrust(thrust_from_action(a, cfg.lander), self.state[:, 13], self.params, dt)
-        self._exhausted |= exhausted
+        thrust, exhausted = fuel_limited_thrust(thrust_from_action(self.check_action(action), cfg.lander), self.state[:, MASS], self.params, dt)
         ext = wind_force(self.wind, self.time) if cfg.wind.enabled else np.zeros((self.num_envs, 3))
-        s = rk4_step(self.state, thrust, ext, self.params, dt, cfg.sim.substeps)
-        self.state = s
+        s = self.state = rk4_step(self.state, thrust, ext, self.params, dt, cfg.sim.substeps)
         self.time = self.time + dt
-        self._length += 1
-
-        c_eb = dcm_earth_to_body(s[:, 6:10])
-        obs, cos_euler, v_err = self._observation(s, c_eb, self.time)
-        lim = cfg.limits
-        touchdown = s[:, 2] < 0.0
-        speed = np.sqrt(np.einsum("ni,ni->n", s[:, 3:6], s[:, 3:6]))
-        cos_tilt = np.minimum(cos_euler[:, 0], cos_euler[:, 1])  # cos of the larger of |phi|, |theta|
-        soft = (
-            touchdown
-            & (s[:, 5] < 0.0)
-            & (speed < lim.touchdown_speed)
-            & (cos_tilt > np.cos(np.deg2rad(lim.touchdown_attitude_deg)))
-            & (np.sqrt(np.einsum("ni,ni->n", s[:, 10:13], s[:, 10:13])) < lim.touchdown_rate)
-        )
-        if lim.touchdown_yaw_deg is not None:
-            soft &= cos_euler[:, 2] > np.cos(np.deg2rad(lim.touchdown_yaw_deg))
-        attitude_crash = ~touchdown & (cos_tilt < np.cos(np.deg2rad(lim.crash_attitude_deg)))
-        out_of_fuel = ~touchdown & ~attitude_crash & self._exhausted
-        terminated = touchdown | attitude_crash | out_of_fuel
-        timed_out = ~terminated & (self.time >= cfg.sim.t_final - 1e-9)
-        if cfg.sim.timeout == "fail":
-            terminated, truncated = terminated | timed_out, np.zeros_like(timed_out)
-        else:
-            truncated = timed_out
-
+        obs, cos_euler, v_err = observe(s, dcm_earth_to_body(s[:, QUAT]), cfg)
+        end = classify(s, cos_euler, exhausted, self.time, cfg)
         mass_rate = thrust @ np.full(ACT_DIM, 1.0 / self.params.exhaust_velocity)
-        terms = reward_terms(np.sqrt(np.einsum("ni,ni->n", v_err, v_err)), mass_rate, soft, terminated & ~soft, cfg.reward)
+        terms = reward_terms(np.sqrt(np.einsum("ni,ni->n", v_err, v_err)), mass_rate, end.landed, end.failed, cfg.reward)
         reward = sum(terms[k] for k in REWARD_TERMS)
-        self._return += reward
-
-        outcome = np.zeros(self.num_envs, dtype=np.int8)
-        outcome[soft] = Outcome.LANDED
-        outcome[touchdown & ~soft] = Outcome.HARD_LANDING
-        outcome[attitude_crash] = Outcome.ATTITUDE_CRASH
-        outcome[out_of_fuel] = Outcome.OUT_OF_FUEL
-        outcome[timed_out] = Outcome.TIMEOUT
-        done = terminated | truncated
-        info = {"reward_terms": terms, "outcome": outcome, "mass_rate": mass_rate}
+        info = {"reward_terms": terms, "outcome": end.outcome, "mass_rate": mass_rate}
+        done = end.terminated | end.truncated
         if done.any():
             info.update(
                 final_obs=obs.copy(),
-                episode_return=self._return.copy(),
-                episode_length=self._length.copy(),
-                landing_error=np.hypot(s[:, 0], s[:, 1]),
-                final_position=s[:, 0:3].copy(),
-                touchdown_speed=speed,
-                fuel_used=cfg.lander.wet_mass - s[:, 13],
+                landing_error=np.hypot(s[:, 0], s[:, 1]),  # x, y
+                final_position=s[:, POS].copy(),
+                touchdown_speed=end.speed,
+                fuel_used=cfg.lander.wet_mass - s[:, MASS],
                 flight_time=self.time.copy(),
             )
-            self._reset_where(done)
-            fresh = self.state[done]
-            obs[done] = self._observation(fresh, dcm_earth_to_body(fresh[:, 6:10]), self.time[done])[0]
-        return obs, reward, terminated, truncated, info
+            obs = self._autoreset(done, obs)
+        return obs, reward, end.terminated, end.truncated, info
+
+    def _autoreset(self, done: np.ndarray, obs: np.ndarray) -> np.ndarray:
+        """Same-step autoreset: fresh landers where ``done``, their first observation in ``obs``."""
+        self._reset_where(done)
+        fresh = self.state[done]
+        obs[done] = observe(fresh, dcm_earth_to_body(fresh[:, QUAT]), self.scenario)[0]
+        return obs

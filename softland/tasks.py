@@ -1,0 +1,181 @@
+"""What a training run is trained on: the seam between the training loop and the world.
+
+A :class:`Task` makes the batched training envs, evaluates a policy into an
+:class:`Evaluation`, names the per-episode fields the episode log records, and says what a
+policy file must carry to fly again. The loop in :mod:`softland.trainer` sees only this
+interface, so the lander, any Gymnasium env and a user's own env train the same way.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from softland.env.reward import REWARD_TERMS
+from softland.env.vector import Outcome, VectorLanderEnv
+from softland.env.wrappers import EpisodeStatistics
+from softland.scenario import ScenarioConfig
+
+Policy = Callable[[np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """A deterministic evaluation: its score orders policies (success, then mean return)."""
+
+    episodes: int
+    mean_return: float
+    success_rate: float | None = None  # tasks with a notion of success
+    landing_error_median: float | None = None
+    report: dict = field(default_factory=dict)  # the task's full report (the lander's Monte Carlo report)
+
+    @property
+    def score(self) -> tuple[float, float]:
+        return (self.success_rate if self.success_rate is not None else 0.0, self.mean_return)
+
+
+class Task:
+    """Base of every task; subclasses fill in the four methods."""
+
+    name: str
+    episode_fields: tuple[str, ...] = ()  # extra columns of episodes.csv
+
+    def make_env(self, num_envs: int):
+        """The batched training env, wrapped so that ``info`` carries episode totals."""
+        raise NotImplementedError
+
+    def evaluate(self, policy: Policy, episodes: int, seed: int) -> Evaluation:
+        raise NotImplementedError
+
+    def episode_values(self, info: dict, i: int) -> list:
+        """The ``episode_fields`` of env ``i``'s episode that ended in this step."""
+        return []
+
+    def landed(self, info: dict, i: int) -> bool | None:
+        """Whether env ``i``'s episode ended in success (None: the task has no success)."""
+        return None
+
+    def policy_metadata(self) -> dict:
+        """What a policy file records to fly again: ``scenario`` (lander) and ``gym_env``."""
+        return {"scenario": None, "gym_env": None}
+
+
+class LanderTask(Task):
+    """The paper's landing task on ``scenario``; evaluations are the batched Monte Carlo report."""
+
+    name = "lander"
+    episode_fields = ("outcome", *(f"reward_{k}" for k in REWARD_TERMS))
+
+    def __init__(self, scenario: ScenarioConfig):
+        self.scenario = scenario
+
+    def make_env(self, num_envs: int):
+        return EpisodeStatistics(VectorLanderEnv(num_envs, self.scenario))
+
+    def evaluate(self, policy: Policy, episodes: int, seed: int) -> Evaluation:
+        from softland.evaluate import run_episodes, summarize_landings
+
+        rep = summarize_landings(run_episodes(self.scenario, lambda env: policy, episodes, seed))
+        return Evaluation(episodes, rep["episode_return"]["mean"], rep["success_rate"], rep["landing_error_m"]["median"], rep)
+
+    def episode_values(self, info: dict, i: int) -> list:
+        terms = info["episode_reward_terms"]
+        return [int(info["outcome"][i]), *(float(terms[k][i]) for k in REWARD_TERMS)]
+
+    def landed(self, info: dict, i: int) -> bool:
+        return int(info["outcome"][i]) == Outcome.LANDED
+
+    def policy_metadata(self) -> dict:
+        return {"scenario": self.scenario, "gym_env": None}
+
+
+def _rollout_returns(env, policy: Policy, episodes: int, seed: int) -> list[float]:
+    """Returns of the first ``episodes`` episodes that a batched env's envs finish from reset(seed)."""
+    env = EpisodeStatistics(env)
+    obs, _ = env.reset(seed=seed)
+    returns: list[float] = []
+    while len(returns) < episodes:
+        obs, _, terminated, truncated, info = env.step(policy(obs))
+        returns += [float(info["episode_return"][i]) for i in np.flatnonzero(terminated | truncated)]
+    return returns[:episodes]
+
+
+class GymTask(Task):
+    """Any Gymnasium env with Box spaces (``env_id``); an evaluation flies one env per seed."""
+
+    def __init__(self, env_id: str):
+        self.name = env_id
+
+    def make_env(self, num_envs: int):
+        return EpisodeStatistics(GymnasiumVectorEnv(self.name, num_envs))
+
+    def evaluate(self, policy: Policy, episodes: int, seed: int) -> Evaluation:
+        env = GymnasiumVectorEnv(self.name, 1)
+        returns = [_rollout_returns(env, policy, 1, seed + i)[0] for i in range(episodes)]
+        return Evaluation(episodes, float(np.mean(returns)),
+                          report={"episodes": episodes, "episode_return": {"mean": float(np.mean(returns)), "median": float(np.median(returns))}})
+
+    def policy_metadata(self) -> dict:
+        return {"scenario": None, "gym_env": self.name}
+
+
+class EnvTask(Task):
+    """A user's own batched env object; an evaluation flies a copy of it, so training goes on
+    undisturbed (and resumes exactly)."""
+
+    name = "custom"
+
+    def __init__(self, env):
+        self.env = env
+
+    def make_env(self, num_envs: int):
+        return EpisodeStatistics(self.env)
+
+    def evaluate(self, policy: Policy, episodes: int, seed: int) -> Evaluation:
+        returns = _rollout_returns(copy.deepcopy(self.env), policy, episodes, seed)
+        return Evaluation(episodes, float(np.mean(returns)),
+                          report={"episodes": episodes, "episode_return": {"mean": float(np.mean(returns)), "median": float(np.median(returns))}})
+
+
+def make_task(cfg) -> Task:
+    """The task of a :class:`~softland.runconfig.RunConfig`: the lander, or its Gymnasium env."""
+    return GymTask(cfg.gym_env) if cfg.gym_env is not None else LanderTask(cfg.env)
+
+
+class GymnasiumVectorEnv:
+    """Any Gymnasium env with Box spaces behind the batched interface (actions in [-1, 1])."""
+
+    def __init__(self, env_id: str, num_envs: int):
+        import gymnasium as gym
+        from gymnasium.vector import AutoresetMode
+
+        self.env = gym.make_vec(
+            env_id, num_envs=num_envs, vectorization_mode="sync", vector_kwargs={"autoreset_mode": AutoresetMode.SAME_STEP}
+        )
+        obs_space, act_space = self.env.single_observation_space, self.env.single_action_space
+        if not isinstance(obs_space, gym.spaces.Box) or not isinstance(act_space, gym.spaces.Box):
+            raise ValueError(f"{env_id}: softland's agents need Box observation and action spaces")
+        self.num_envs = num_envs
+        self.obs_dim = int(np.prod(obs_space.shape))
+        self.act_dim = int(np.prod(act_space.shape))
+        self.low, self.high = act_space.low.astype(np.float64), act_space.high.astype(np.float64)
+
+    def reset(self, seed: int | None = None):
+        obs, _ = self.env.reset(seed=seed)
+        return obs.reshape(self.num_envs, -1).astype(np.float32), {}
+
+    def step(self, action: np.ndarray):
+        scaled = self.low + 0.5 * (np.clip(action, -1, 1) + 1.0) * (self.high - self.low)
+        obs, reward, terminated, truncated, infos = self.env.step(scaled.reshape((self.num_envs, *self.env.single_action_space.shape)))
+        obs = obs.reshape(self.num_envs, -1).astype(np.float32)
+        info = {}
+        done = terminated | truncated
+        if done.any():
+            final = obs.copy()
+            for i in np.flatnonzero(done):
+                final[i] = np.asarray(infos["final_obs"][i], dtype=np.float32).reshape(-1)
+            info["final_obs"] = final
+        return obs, np.asarray(reward, dtype=np.float64), terminated, truncated, info
