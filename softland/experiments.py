@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import concurrent.futures as cf
+import dataclasses
 import json
 import multiprocessing
 import shutil
@@ -91,8 +92,68 @@ def load_study(path: Path, quick: bool = False) -> tuple[StudyConfig, Path]:
     return study, path.resolve().parent
 
 
-def plan_trials(study: StudyConfig, base: Path) -> list[dict]:
-    """The (trial, seed) specs as plain, picklable data."""
+@dataclass(frozen=True)
+class TrialSpec:
+    """One (trial, seed) of a study as plain, picklable data: what :func:`run_trial` needs."""
+
+    name: str
+    seed: int
+    run_dir: str  # scratch: checkpoints, tensorboard
+    record_dir: str  # results/trials/NAME-seedK: committed
+    policy_path: str  # results/policies/NAME_seedK.pt
+    config: dict | None  # the resolved run config; None for a classical controller
+    controller: str | None  # "baseline", or None for a learning trial
+    scenario: dict  # the scenario its policy is evaluated on
+    tracking_scenario: str  # Fig. 6
+    eval_episodes: int
+    eval_seed: int
+
+    @property
+    def total_steps(self) -> int:
+        return self.config["train"]["total_steps"] if self.config else 0
+
+
+@dataclass(frozen=True)
+class TrainInfo:
+    env_steps: int
+    episodes: int | None
+    wall_s: float
+    recovered: str | None = None  # records rebuilt from an older report say what was lost
+
+
+@dataclass(frozen=True)
+class TrialResult:
+    """A finished trial: ``result.json`` of its record."""
+
+    name: str
+    seed: int
+    table5: dict  # :func:`softland.evaluate.summarize_landings` of its Table 5 landings
+    eval_wall_s: float
+    config: dict | None
+    scenario: dict
+    train: TrainInfo | None = None
+
+    @property
+    def algo(self) -> str | None:
+        return self.config["algo"] if self.config else None
+
+    @classmethod
+    def from_json(cls, data: dict) -> TrialResult:
+        train = data.get("train")
+        return cls(**{**data, "train": TrainInfo(**train) if train else None})
+
+
+@dataclass(frozen=True)
+class Skipped:
+    """A trial another live process is running."""
+
+    name: str
+    seed: int
+    why: str
+
+
+def plan_trials(study: StudyConfig, base: Path) -> list[TrialSpec]:
+    """The (trial, seed) specs of a study, every config validated now, not in a worker."""
     from softland.runconfig import from_mapping, resolve
     from softland.scenario import ScenarioConfig, load_scenario
 
@@ -113,37 +174,31 @@ def plan_trials(study: StudyConfig, base: Path) -> list[dict]:
                 cfg = to_dict(from_mapping(data))  # validates now, not in a worker
                 scenario = cfg["env"]
             results = (base / study.results_dir).resolve()
-            specs.append(
-                {
-                    "name": entry.name,
-                    "seed": seed,
-                    "run_dir": str((base / study.runs_dir / f"{entry.name}-seed{seed}").resolve()),
-                    "record_dir": str(results / "trials" / f"{entry.name}-seed{seed}"),
-                    "policy_path": str(results / "policies" / f"{entry.name}_seed{seed}.pt"),
-                    "config": cfg,
-                    "scenario": scenario,
-                    "tracking_scenario": str((base / study.tracking_scenario).resolve()),
-                    "eval_episodes": study.eval_episodes,
-                    "eval_seed": study.eval_seed,
-                }
-            )
+            specs.append(TrialSpec(
+                name=entry.name, seed=seed,
+                run_dir=str((base / study.runs_dir / f"{entry.name}-seed{seed}").resolve()),
+                record_dir=str(results / "trials" / f"{entry.name}-seed{seed}"),
+                policy_path=str(results / "policies" / f"{entry.name}_seed{seed}.pt"),
+                config=cfg, controller=entry.controller, scenario=scenario,
+                tracking_scenario=str((base / study.tracking_scenario).resolve()),
+                eval_episodes=study.eval_episodes, eval_seed=study.eval_seed,
+            ))
     return specs
 
 
-def run_trial(spec: dict) -> dict:
+def run_trial(spec: TrialSpec) -> TrialResult | Skipped:
     """Train (or resume) one trial, evaluate it for Table 5 and Figs. 6-8, write its record.
 
-    Returns the record's ``result.json`` content. A trial whose record exists is not rerun;
-    a trial that another live process runs is skipped: ``{"name", "seed", "skipped": why}``.
+    A trial whose record exists is not rerun; a trial that another live process runs is skipped.
     """
-    record = Path(spec["record_dir"])
+    record = Path(spec.record_dir)
     if (record / "result.json").exists():
         return load_record(spec)
-    run_dir = Path(spec["run_dir"])
+    run_dir = Path(spec.run_dir)
     try:
         lock = DirectoryLock(run_dir, "trial").acquire()
     except DirectoryBusy as e:
-        return {"name": spec["name"], "seed": spec["seed"], "skipped": str(e)}
+        return Skipped(spec.name, spec.seed, str(e))
     try:
         if (record / "result.json").exists():  # the other process finished it before we took the lock
             return load_record(spec)
@@ -152,7 +207,7 @@ def run_trial(spec: dict) -> dict:
         lock.release()
 
 
-def _train_and_record(spec: dict, run_dir: Path) -> dict:
+def _train_and_record(spec: TrialSpec, run_dir: Path) -> TrialResult:
     import torch
 
     from softland.evaluate import baseline_policy
@@ -163,39 +218,38 @@ def _train_and_record(spec: dict, run_dir: Path) -> dict:
             if p.name != ".lock":  # the lock file stays: it is what other processes lock
                 shutil.rmtree(p) if p.is_dir() else p.unlink()
     train_info = None
-    if spec["config"] is None:
+    if spec.controller is not None:
         make_policy = baseline_policy
     else:
         from softland.policy import load_policy
         from softland.runconfig import from_mapping
         from softland.trainer import Trainer
 
-        cfg = from_mapping(spec["config"])
+        cfg = from_mapping(spec.config)
         resume = (run_dir / "checkpoint.pt").exists()
         trainer = Trainer(cfg, run_dir, resume=resume, progress=False)
         summary = trainer.run()
         if not summary["finished"]:
-            raise RuntimeError(f"trial {spec['name']} seed {spec['seed']} stopped at step {summary['step']}")
+            raise RuntimeError(f"trial {spec.name} seed {spec.seed} stopped at step {summary['step']}")
         policy = load_policy(run_dir)
         make_policy = lambda env: policy  # noqa: E731
-        train_info = {"env_steps": summary["step"], "episodes": summary["episodes"], "wall_s": summary["wall_s"]}
-    out, arrays = evaluate_trial(spec, make_policy)
-    out["train"] = train_info
-    write_record(spec, out, arrays, run_dir)
-    return out
+        train_info = TrainInfo(summary["step"], summary["episodes"], summary["wall_s"])
+    result, arrays = evaluate_trial(spec, make_policy, train_info)
+    write_record(spec, result, arrays, run_dir)
+    return result
 
 
-def evaluate_trial(spec: dict, make_policy) -> tuple[dict, dict]:
-    """Table 5 and Fig. 6 landings of one policy: (result without ``train``, arrays for Figs. 6-8)."""
+def evaluate_trial(spec: TrialSpec, make_policy, train_info: TrainInfo | None = None) -> tuple[TrialResult, dict]:
+    """Table 5 and Fig. 6 landings of one policy: (its result, arrays for Figs. 6-8)."""
     from softland.evaluate import run_episodes, summarize_landings
     from softland.scenario import ScenarioConfig, load_scenario
 
-    scenario = from_dict(ScenarioConfig, spec["scenario"])
+    scenario = from_dict(ScenarioConfig, spec.scenario)
     t_eval = time.perf_counter()
-    res = run_episodes(scenario, make_policy, spec["eval_episodes"], spec["eval_seed"], record=True)
+    res = run_episodes(scenario, make_policy, spec.eval_episodes, spec.eval_seed, record=True)
     # Fig. 6 flies the trial's policy, so the tracking scenario takes the trial's observation layout
-    tracking_scenario = replace(load_scenario(spec["tracking_scenario"]), observation=scenario.observation)
-    tracking = run_episodes(tracking_scenario, make_policy, 1, spec["eval_seed"], record=True)
+    tracking_scenario = replace(load_scenario(spec.tracking_scenario), observation=scenario.observation)
+    tracking = run_episodes(tracking_scenario, make_policy, 1, spec.eval_seed, record=True)
     arrays = {
         "position": res["trajectory_position"][:FIG7_LANDERS].astype(np.float32),
         "final_position": res["final_position"],
@@ -203,32 +257,25 @@ def evaluate_trial(spec: dict, make_policy) -> tuple[dict, dict]:
         "tracking_dv": tracking["trajectory_dv_body"][0].astype(np.float32),
         **{k: res[k] for k in ("landing_error", "touchdown_speed", "fuel_used", "flight_time", "episode_return")},
     }
-    out = {
-        "name": spec["name"],
-        "seed": spec["seed"],
-        "table5": summarize_landings(res),
-        "eval_wall_s": time.perf_counter() - t_eval,
-        "config": spec["config"],
-        "scenario": spec["scenario"],
-    }
-    return out, arrays
+    result = TrialResult(spec.name, spec.seed, summarize_landings(res), time.perf_counter() - t_eval, spec.config, spec.scenario, train_info)
+    return result, arrays
 
 
-def write_record(spec: dict, result: dict, arrays: dict, run_dir: Path) -> None:
+def write_record(spec: TrialSpec, result: TrialResult, arrays: dict, run_dir: Path) -> None:
     """Write a finished trial's record: its result and landings, with the training curve and
     policy copied out of its run directory."""
-    record = Path(spec["record_dir"])
+    record = Path(spec.record_dir)
     tmp = record.with_name(record.name + ".tmp")
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir(parents=True)
     np.savez_compressed(tmp / "eval_trajectories.npz", **arrays)
-    if spec["config"] is not None:
+    if spec.config is not None:
         shutil.copyfile(run_dir / "episodes.csv", tmp / "episodes.csv")
-        policy = Path(spec["policy_path"])
+        policy = Path(spec.policy_path)
         policy.parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(run_dir / "policy.pt", policy.with_suffix(".tmp"))
         policy.with_suffix(".tmp").replace(policy)
-    write_json(tmp / "result.json", result)  # last: a record with result.json is complete
+    write_json(tmp / "result.json", dataclasses.asdict(result))  # last: a record with result.json is complete
     shutil.rmtree(record, ignore_errors=True)
     tmp.replace(record)
 
@@ -257,27 +304,27 @@ def config_changes(recorded, wanted) -> list[str]:
     return [f"{k}: {a[k]!r} -> {b[k]!r}" for k in sorted(a.keys() & b.keys()) if norm(a[k]) != norm(b[k])]
 
 
-def load_record(spec: dict) -> dict:
+def load_record(spec: TrialSpec) -> TrialResult:
     """A trial's recorded result, checked against the spec it should answer."""
-    record = Path(spec["record_dir"])
-    result = json.loads((record / "result.json").read_text())
-    changes = config_changes(result["config"], spec["config"]) + config_changes(result.get("scenario", {}), spec["scenario"])
+    record = Path(spec.record_dir)
+    result = TrialResult.from_json(json.loads((record / "result.json").read_text()))
+    changes = config_changes(result.config, spec.config) + config_changes(result.scenario, spec.scenario)
     if changes:
         raise StaleRecordError(
-            f"record {record} of trial {spec['name']} seed {spec['seed']} was made with another config "
+            f"record {record} of trial {spec.name} seed {spec.seed} was made with another config "
             f"({'; '.join(changes[:5])}{'; ...' if len(changes) > 5 else ''}); delete it (and its run directory "
-            f"{spec['run_dir']}) to rerun the trial"
+            f"{spec.run_dir}) to rerun the trial"
         )
     return result
 
 
-def _progress(specs: list[dict]) -> tuple[int, int]:
+def _progress(specs: list[TrialSpec]) -> tuple[int, int]:
     done = total = 0
     for s in specs:
-        steps = s["config"]["train"]["total_steps"] if s["config"] else 0
+        steps = s.total_steps
         total += steps
-        p = Path(s["run_dir"])
-        if (Path(s["record_dir"]) / "result.json").exists():
+        p = Path(s.run_dir)
+        if (Path(s.record_dir) / "result.json").exists():
             done += steps
         elif (p / "progress.json").exists():
             try:
@@ -287,12 +334,12 @@ def _progress(specs: list[dict]) -> tuple[int, int]:
     return done, total
 
 
-def run_study(study: StudyConfig, specs: list[dict], workers: int | None = None, progress: bool = True) -> list[dict]:
+def run_study(study: StudyConfig, specs: list[TrialSpec], workers: int | None = None, progress: bool = True) -> list[TrialResult]:
     """Run ``specs`` (skipping finished ones) in worker processes, with one progress bar for all."""
     from tqdm import tqdm
 
     workers = workers or study.workers
-    results: list[dict] = []
+    results: list[TrialResult] = []
     done0, total = _progress(specs)
     bar = tqdm(total=max(total, 1), initial=done0, unit="step", disable=not progress, dynamic_ncols=True, desc=study.name)
     ctx = multiprocessing.get_context("spawn")
@@ -303,8 +350,8 @@ def run_study(study: StudyConfig, specs: list[dict], workers: int | None = None,
             finished, pending = cf.wait(pending, timeout=2.0)
             for f in finished:
                 result = f.result()  # a failed trial raises here, with its own message
-                if "skipped" in result:
-                    bar.write(f"skipped {result['name']} seed {result['seed']}: {result['skipped']}")
+                if isinstance(result, Skipped):
+                    bar.write(f"skipped {result.name} seed {result.seed}: {result.why}")
                 else:
                     results.append(result)
             running = sum(1 for f in pending if f.running())
@@ -316,22 +363,22 @@ def run_study(study: StudyConfig, specs: list[dict], workers: int | None = None,
     return results
 
 
-def check_resumable(specs: list[dict]) -> None:
+def check_resumable(specs: list[TrialSpec]) -> None:
     """Refuse, before any training, a trial whose run directory was trained with other train.* values."""
     from softland.runconfig import from_mapping
     from softland.trainer import resume_changes
 
     for s in specs:
-        run_dir = Path(s["run_dir"])
-        if s["config"] is not None and (run_dir / "checkpoint.pt").exists() and (run_dir / "config.yaml").exists():
-            resume_changes(from_mapping(read_yaml(run_dir / "config.yaml")), from_mapping(s["config"]), run_dir)
+        run_dir = Path(s.run_dir)
+        if s.config is not None and (run_dir / "checkpoint.pt").exists() and (run_dir / "config.yaml").exists():
+            resume_changes(from_mapping(read_yaml(run_dir / "config.yaml")), from_mapping(s.config), run_dir)
 
 
-def finished_results(specs: list[dict]) -> tuple[list[dict], list[dict]]:
+def finished_results(specs: list[TrialSpec]) -> tuple[list[TrialResult], list[TrialSpec]]:
     """(results of finished trials, specs not finished), in plan order."""
     done, missing = [], []
     for s in specs:
-        if (Path(s["record_dir"]) / "result.json").exists():
+        if (Path(s.record_dir) / "result.json").exists():
             done.append(load_record(s))
         else:
             missing.append(s)
@@ -360,14 +407,14 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    unknown = set(args.trials or ()) - {s["name"] for s in specs}
+    unknown = set(args.trials or ()) - {s.name for s in specs}
     if unknown:
         print(f"error: no trial named {sorted(unknown)} in {args.study}", file=sys.stderr)
         return 2
     try:
         _, missing = finished_results(specs)  # checks every record against the study before training
         if not args.report_only:
-            chosen = [s for s in missing if (not args.trials or s["name"] in args.trials) and (not args.seeds or s["seed"] in args.seeds)]
+            chosen = [s for s in missing if (not args.trials or s.name in args.trials) and (not args.seeds or s.seed in args.seeds)]
             check_resumable(chosen)
             run_study(study, chosen, args.workers, not args.no_progress)
         results, missing = finished_results(specs)

@@ -9,7 +9,6 @@ import numpy as np
 
 from softland.checkpoint import write_json
 from softland.env.vector import OUTCOME_NAMES, Outcome
-from softland.stats import summarize, wilson_interval
 
 PAPER_SUCCESS = {"ddpg": 0.74, "td3": 0.92, "sac": 0.96}  # Table 5
 FIG7_LANDERS = 30  # trajectories drawn in Fig. 7, and kept in a trial record
@@ -31,12 +30,8 @@ def _get(cfg: dict, dotted: str):
     return cfg
 
 
-def _algo(result: dict) -> str | None:
-    return result["config"]["algo"] if result["config"] else None
-
-
 def _names(specs) -> str:
-    return ", ".join(f"{s['name']} seed {s['seed']}" for s in specs)
+    return ", ".join(f"{s.name} seed {s.seed}" for s in specs)
 
 
 def _fmt(x, spec=".3g") -> str:
@@ -48,12 +43,12 @@ def _fmt(x, spec=".3g") -> str:
 def _tables_2_4(groups: dict) -> list[str]:
     lines = []
     for name, rows in groups.items():
-        algo = _algo(rows[0])
+        algo = rows[0].algo
         if algo is None:
             continue
         table = {"ddpg": "Table 2", "td3": "Table 3", "sac": "Table 4"}[algo] + ("" if name == algo else " (deviation)")
         lines += [f"### {table}: {name} ({algo.upper()})", "", "| parameter | config key | used | paper |", "|---|---|---|---|"]
-        cfg = rows[0]["config"]
+        cfg = rows[0].config
         for label, (key, paper) in PAPER_TABLES[algo].items():
             lines.append(f"| {label} | `{key}` | {_fmt(_get(cfg, key), 'g')} | {paper:g} |")
         for key in UNSTATED:
@@ -66,14 +61,22 @@ def _load(record: Path) -> dict:
     return dict(np.load(record / "eval_trajectories.npz"))
 
 
-def write_report(study, base: Path, results: list[dict], missing: list[dict] = ()) -> Path:
+def pooled_landings(arrays: list[dict]) -> dict:
+    """The landings of several records as one :func:`~softland.evaluate.run_episodes` result."""
+    keys = ("outcome", "landing_error", "touchdown_speed", "fuel_used", "flight_time", "episode_return")
+    return {k: np.concatenate([a[k] for a in arrays]) for k in keys}
+
+
+def write_report(study, base: Path, results: list, missing: list = ()) -> Path:
     """Write report.md, table5.json and the PNG figures under the study's results_dir, from its trial records."""
+    from softland.evaluate import summarize_landings
+
     out = (base / study.results_dir).resolve()
     records = out / "trials"
-    groups: dict[str, list[dict]] = {}
+    groups: dict[str, list] = {}
     for r in results:
-        groups.setdefault(r["name"], []).append(r)
-    data = {name: [_load(records / f"{r['name']}-seed{r['seed']}") for r in rows] for name, rows in groups.items()}
+        groups.setdefault(r.name, []).append(r)
+    data = {name: [_load(records / f"{r.name}-seed{r.seed}") for r in rows] for name, rows in groups.items()}
 
     lines = [
         f"# softland study `{study.name}`: reproduction of Tables 2–5 and Figures 5–8",
@@ -91,24 +94,21 @@ def write_report(study, base: Path, results: list[dict], missing: list[dict] = (
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name, rows in groups.items():
-        rates = [r["table5"]["success_rate"] for r in rows]
-        outcome = np.concatenate([d["outcome"] for d in data[name]])
-        landed = int((outcome == Outcome.LANDED).sum())
-        lo, hi = wilson_interval(landed, outcome.size)
-        touched = (outcome == Outcome.LANDED) | (outcome == Outcome.HARD_LANDING)
-        err = summarize(np.concatenate([d["landing_error"] for d in data[name]])[touched])
-        spd = summarize(np.concatenate([d["touchdown_speed"] for d in data[name]])[touched])
-        fuel = summarize(np.concatenate([d["fuel_used"] for d in data[name]]))
-        flight = summarize(np.concatenate([d["flight_time"] for d in data[name]]))
-        counts = "/".join(str(int((outcome == o).sum())) for o in OUTCOME_NAMES)
-        algo = _algo(rows[0])
+        rates = [r.table5["success_rate"] for r in rows]
+        pooled = summarize_landings(pooled_landings(data[name]))  # the same summary as every evaluation
+        landed, n = pooled["outcomes"]["landed"], pooled["episodes"]
+        lo, hi = pooled["success_ci95"]
+        err, spd = pooled["landing_error_m"], pooled["touchdown_speed_mps"]
+        fuel, flight = pooled["fuel_used_kg"], pooled["flight_time_s"]
+        counts = "/".join(str(c) for c in pooled["outcomes"].values())
+        algo = rows[0].algo
         paper = f"{PAPER_SUCCESS[algo]:.0%}" if algo in PAPER_SUCCESS else "–"
-        steps = [r["train"]["env_steps"] for r in rows if r["train"]]
-        wall = [r["train"]["wall_s"] / 60 for r in rows if r["train"]]
+        steps = [r.train.env_steps for r in rows if r.train]
+        wall = [r.train.wall_s / 60 for r in rows if r.train]
         std = f" ± {np.std(rates):.1%}" if len(rates) > 1 else ""
-        seeds = ", ".join(str(r["seed"]) for r in rows)
+        seeds = ", ".join(str(r.seed) for r in rows)
         lines.append(
-            f"| {name} | {seeds} | {paper} | {np.mean(rates):.1%}{std} | {landed}/{outcome.size} | [{lo:.1%}, {hi:.1%}] | {counts} "
+            f"| {name} | {seeds} | {paper} | {np.mean(rates):.1%}{std} | {landed}/{n} | [{lo:.1%}, {hi:.1%}] | {counts} "
             f"| {_fmt(err['median'])}, {_fmt(err['p95'])} | {_fmt(spd['median'])}, {_fmt(spd['p95'])} | {_fmt(fuel['median'])} "
             f"| {_fmt(flight['median'])} | {int(np.mean(steps)) if steps else '–'} | {_fmt(np.mean(wall) if wall else None)} |"
         )
@@ -136,13 +136,13 @@ def _write_table5_json(study, results: list[dict], out: Path) -> None:
     """Per-policy Table 5 counts, so a test can re-evaluate the committed policies against them."""
     rows = {}
     for r in results:
-        key = f"{r['name']}_seed{r['seed']}"
+        key = f"{r.name}_seed{r.seed}"
         rows[key] = {
-            "policy": f"policies/{key}.pt" if r["config"] else None,
-            "episodes": r["table5"]["episodes"],
+            "policy": f"policies/{key}.pt" if r.config else None,
+            "episodes": r.table5["episodes"],
             "eval_seed": study.eval_seed,
-            "outcomes": r["table5"]["outcomes"],
-            "success_rate": r["table5"]["success_rate"],
+            "outcomes": r.table5["outcomes"],
+            "success_rate": r.table5["success_rate"],
         }
     write_json(out / "table5.json", rows)
 
@@ -164,52 +164,67 @@ def _smooth(x: np.ndarray, window: int) -> np.ndarray:
 
 
 def _figures(groups: dict, data: dict, records: Path, out: Path) -> list[tuple[str, str, str | None]]:
+    """Draw Figs. 5-8; (title, file, note) of each for the report."""
     import matplotlib
 
     matplotlib.use("Agg")
+    learners = [n for n, rows in groups.items() if rows[0].config]
+    figs = [fig5_training_curves(groups, learners, records, out)] if learners else []
+    return figs + [fig6_velocity_tracking(groups, data, out), fig7_trajectories(data, out), fig8_landing_points(data, out)]
+
+
+def fig5_training_curves(groups: dict, learners: list[str], records: Path, out: Path) -> tuple[str, str, str | None]:
     import matplotlib.pyplot as plt
 
-    learners = [n for n, rows in groups.items() if rows[0]["config"]]
-    figs = []
     unlogged = []
-    if learners:  # Fig. 5
-        fig, axes = plt.subplots(1, len(learners), figsize=(5 * len(learners), 3.5), squeeze=False)
-        for ax, name in zip(axes[0], learners):
-            logs = {r["seed"]: _episode_curve(records / f"{name}-seed{r['seed']}") for r in groups[name]}
-            curves = [_smooth(c, 50) for c in logs.values() if c is not None]
-            lost = [seed for seed, c in logs.items() if c is None]
-            unlogged += [f"{name} seed {seed}" for seed in lost]
-            if lost:
-                ax.text(0.02, 0.02, f"no training log recorded for seeds {lost}", transform=ax.transAxes, fontsize=7)
-            n = min((c.size for c in curves), default=0)
-            if n:
-                stack = np.stack([c[:n] for c in curves])
-                x = np.arange(n) + 1
-                ax.plot(x, stack.mean(0), color="darkred", label="mean over seeds")
-                ax.fill_between(x, stack.min(0), stack.max(0), alpha=0.3, color="salmon", label="min-max over seeds")
-            ax.set(title=name, xlabel="training episode", ylabel="episode reward (50-episode mean)")
-            if n:
-                ax.legend(fontsize=7)
-        fig.tight_layout()
-        fig.savefig(out / "fig5_rewards.png", dpi=110)
-        plt.close(fig)
-        note = (f"No training log is recorded for {', '.join(unlogged)}: these trials ran before records were "
-                "committed and their run directories are gone (docs/experiments-log.md).") if unlogged else None
-        figs.append(("Fig. 5: episode reward during training", "fig5_rewards.png", note))
-    names = list(groups)
-    fig, axes = plt.subplots(1, len(names), figsize=(4.5 * len(names), 3.2), squeeze=False)  # Fig. 6
+    fig, axes = plt.subplots(1, len(learners), figsize=(5 * len(learners), 3.5), squeeze=False)
+    for ax, name in zip(axes[0], learners):
+        logs = {r.seed: _episode_curve(records / f"{name}-seed{r.seed}") for r in groups[name]}
+        curves = [_smooth(c, 50) for c in logs.values() if c is not None]
+        lost = [seed for seed, c in logs.items() if c is None]
+        unlogged += [f"{name} seed {seed}" for seed in lost]
+        if lost:
+            ax.text(0.02, 0.02, f"no training log recorded for seeds {lost}", transform=ax.transAxes, fontsize=7)
+        n = min((c.size for c in curves), default=0)
+        if n:
+            stack = np.stack([c[:n] for c in curves])
+            x = np.arange(n) + 1
+            ax.plot(x, stack.mean(0), color="darkred", label="mean over seeds")
+            ax.fill_between(x, stack.min(0), stack.max(0), alpha=0.3, color="salmon", label="min-max over seeds")
+        ax.set(title=name, xlabel="training episode", ylabel="episode reward (50-episode mean)")
+        if n:
+            ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out / "fig5_rewards.png", dpi=110)
+    plt.close(fig)
+    note = (f"No training log is recorded for {', '.join(unlogged)}: these trials ran before records were "
+            "committed and their run directories are gone (docs/experiments-log.md).") if unlogged else None
+    return "Fig. 5: episode reward during training", "fig5_rewards.png", note
+
+
+def fig6_velocity_tracking(groups: dict, data: dict, out: Path) -> tuple[str, str, None]:
+    import matplotlib.pyplot as plt
+
+    names = list(data)
+    fig, axes = plt.subplots(1, len(names), figsize=(4.5 * len(names), 3.2), squeeze=False)
     for ax, name in zip(axes[0], names):
         dv = data[name][0]["tracking_dv"]
         t = np.arange(dv.shape[0]) * 0.2
         for k, lab in enumerate(("δv_bx", "δv_by", "δv_bz")):
             ax.plot(t, dv[:, k], label=lab)
-        ax.set(title=f"{name} (seed {groups[name][0]['seed']})", xlabel="t (s)", ylabel="velocity deviation (m/s)")
+        ax.set(title=f"{name} (seed {groups[name][0].seed})", xlabel="t (s)", ylabel="velocity deviation (m/s)")
         ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(out / "fig6_velocity_tracking.png", dpi=110)
     plt.close(fig)
-    figs.append(("Fig. 6: velocity tracking, v_d = 0, v_b0 = (−2, 2, 10) m/s", "fig6_velocity_tracking.png", None))
-    fig = plt.figure(figsize=(4.5 * len(names), 4))  # Fig. 7
+    return "Fig. 6: velocity tracking, v_d = 0, v_b0 = (−2, 2, 10) m/s", "fig6_velocity_tracking.png", None
+
+
+def fig7_trajectories(data: dict, out: Path) -> tuple[str, str, None]:
+    import matplotlib.pyplot as plt
+
+    names = list(data)
+    fig = plt.figure(figsize=(4.5 * len(names), 4))
     for i, name in enumerate(names):
         ax = fig.add_subplot(1, len(names), i + 1, projection="3d")
         pos = data[name][0]["position"]
@@ -219,8 +234,14 @@ def _figures(groups: dict, data: dict, records: Path, out: Path) -> list[tuple[s
     fig.tight_layout()
     fig.savefig(out / "fig7_trajectories.png", dpi=110)
     plt.close(fig)
-    figs.append(("Fig. 7: landing trajectories (30 landers, first seed)", "fig7_trajectories.png", None))
-    fig, axes = plt.subplots(1, len(names), figsize=(4 * len(names), 4), squeeze=False)  # Fig. 8
+    return "Fig. 7: landing trajectories (30 landers, first seed)", "fig7_trajectories.png", None
+
+
+def fig8_landing_points(data: dict, out: Path) -> tuple[str, str, None]:
+    import matplotlib.pyplot as plt
+
+    names = list(data)
+    fig, axes = plt.subplots(1, len(names), figsize=(4 * len(names), 4), squeeze=False)
     for ax, name in zip(axes[0], names):
         final = np.concatenate([d["final_position"] for d in data[name]])
         outcome = np.concatenate([d["outcome"] for d in data[name]])
@@ -232,5 +253,4 @@ def _figures(groups: dict, data: dict, records: Path, out: Path) -> list[tuple[s
     fig.tight_layout()
     fig.savefig(out / "fig8_landing_points.png", dpi=110)
     plt.close(fig)
-    figs.append(("Fig. 8: landing points, all seeds", "fig8_landing_points.png", None))
-    return figs
+    return "Fig. 8: landing points, all seeds", "fig8_landing_points.png", None

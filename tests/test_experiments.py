@@ -108,8 +108,8 @@ def test_controller_trials_take_env_overrides_only(tmp_path):
     path = tmp_path / "study.yaml"
     path.write_text(yaml.safe_dump(study))
     specs = experiments.plan_trials(*experiments.load_study(path))
-    assert len(specs) == 1 and specs[0]["config"] is None  # a controller is flown once, not per seed
-    assert specs[0]["scenario"]["reference"]["r1"] == [0.0, 0.0, -100.0]
+    assert len(specs) == 1 and specs[0].config is None  # a controller is flown once, not per seed
+    assert specs[0].scenario["reference"]["r1"] == [0.0, 0.0, -100.0]
     study["trials"][0]["overrides"] = ["agent.batch_size=3"]
     path.write_text(yaml.safe_dump(study))
     with pytest.raises(ConfigError, match="only env"):
