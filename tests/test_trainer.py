@@ -221,3 +221,31 @@ def _yaml(path):
     import yaml
 
     return yaml.safe_load(path.read_text())
+
+
+def test_an_injected_env_is_evaluated_on_copies_of_itself(tmp_path):
+    from double_integrator import DoubleIntegrator
+
+    def cfg(eval_every):
+        return from_mapping({"algo": "sac", "agent": {"hidden": [16], "batch_size": 16},
+                             "train": {"total_steps": 400, "warmup_steps": 100, "eval_every": eval_every, "eval_episodes": 5,
+                                       "checkpoint_every": 0}})
+
+    trainer = Trainer(cfg(200), tmp_path / "eval", progress=False, env=DoubleIntegrator())
+    trainer.run()
+    rows = [r.split(",") for r in (tmp_path / "eval" / "evals.csv").read_text().splitlines()[1:]]
+    assert [r[0] for r in rows] == ["200", "400"] and rows[-1][1] == ""  # no success rate: the task has none
+    # the last evaluation: five consecutive 40-step episodes of a DoubleIntegrator reset with eval_seed
+    env = DoubleIntegrator(1)
+    obs, _ = env.reset(seed=trainer.cfg.train.eval_seed)
+    returns, total = [], 0.0
+    while len(returns) < 5:
+        obs, r, _, truncated, _ = env.step(trainer.act_deterministic(obs))
+        total += float(r[0])
+        if truncated[0]:
+            returns, total = returns + [total], 0.0
+    assert float(rows[-1][2]) == pytest.approx(np.mean(returns), rel=1e-9)
+    # evaluating never disturbs training: the curve is the one of a run without evaluations
+    Trainer(cfg(0), tmp_path / "plain", progress=False, env=DoubleIntegrator()).run()
+    assert (tmp_path / "eval" / "episodes.csv").read_text() == (tmp_path / "plain" / "episodes.csv").read_text()
+    assert load_policy(tmp_path / "eval").scenario is None

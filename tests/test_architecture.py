@@ -1,0 +1,47 @@
+"""docs/architecture.md stays true: every module is in its layer table, and no module imports
+one of a higher layer."""
+
+import ast
+import re
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _documented_layers() -> dict[str, int]:
+    layers = {}
+    for line in (ROOT / "docs" / "architecture.md").read_text().splitlines():
+        m = re.match(r"\| (\d+) \| (.+?) \|", line)
+        if m:
+            for name in re.findall(r"`(softland[\w.]*)`", m.group(2)):
+                layers[name] = int(m.group(1))
+    return layers
+
+
+def _imports() -> dict[str, set[str]]:
+    out = {}
+    for path in sorted((ROOT / "softland").rglob("*.py")):
+        name = ".".join(path.relative_to(ROOT).with_suffix("").parts).removesuffix(".__init__")
+        deps = set()
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.module and node.module.split(".")[0] == "softland":
+                deps.add(node.module)
+            elif isinstance(node, ast.Import):
+                deps |= {a.name for a in node.names if a.name.split(".")[0] == "softland"}
+        out[name] = deps - {name}
+    return out
+
+
+def test_every_module_is_documented_in_a_layer():
+    layers, modules = _documented_layers(), _imports()
+    assert set(modules) == set(layers), (set(modules) ^ set(layers))
+
+
+def test_no_module_imports_a_higher_layer():
+    layers = _documented_layers()
+    upward = [(m, d) for m, deps in _imports().items() for d in deps if layers[d] > layers[m]]
+    assert not upward, upward
+
+
+def test_the_training_loop_knows_no_lander():
+    assert not {d for d in _imports()["softland.trainer"] if d.startswith(("softland.env", "softland.sim", "softland.scenario"))}

@@ -1,0 +1,26 @@
+"""The README's examples run as written."""
+
+import contextlib
+import io
+import re
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _block_after(marker: str) -> str:
+    text = (ROOT / "README.md").read_text()
+    return re.search(re.escape(marker) + r".*?```python\n(.*?)```", text, re.S).group(1)
+
+
+def test_the_custom_hook_example_runs_and_its_hook_is_called(tmp_path, monkeypatch):
+    code = _block_after("<!-- hook-example")
+    assert len(code.strip().splitlines()) <= 12
+    monkeypatch.chdir(tmp_path)
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        exec(compile(code, "README.md", "exec"), {"__name__": "readme"})
+    lines = [line for line in out.getvalue().splitlines() if "median fuel" in line]
+    assert [line.split(":")[0] for line in lines] == ["step 1000", "step 2000"]
+    assert all(float(line.split()[-2]) > 0 for line in lines)
+    assert (tmp_path / "runs" / "fuel-log" / "policy.pt").exists()
