@@ -121,12 +121,26 @@ class CsvLog(Hook):
 
 class RecentEpisodes(Hook):
     """The mean return, length and success of the latest 100 learning episodes (warm-up excluded),
-    as Stable-Baselines3's ``rollout/ep_rew_mean``, ``ep_len_mean`` and ``success_rate``."""
+    as Stable-Baselines3's ``rollout/ep_rew_mean``, ``ep_len_mean`` and ``success_rate``; and the
+    logging clock: ``due`` after a step that crosses a multiple of ``train.log_every``, with
+    ``fps``, the env steps per second since the last such step."""
 
     name = "recent"
 
     def __init__(self, window: int = 100):
         self.window: deque = deque(maxlen=window)
+        self.due, self.fps = False, None
+
+    def on_start(self, trainer) -> None:
+        self.clock = (time.perf_counter(), trainer.step)
+
+    def on_step(self, trainer) -> None:
+        every = trainer.cfg.train.log_every
+        self.due = trainer.step // every > (trainer.step - trainer.num_envs) // every
+        if self.due:
+            now = time.perf_counter()
+            self.fps = (trainer.step - self.clock[1]) / max(now - self.clock[0], 1e-9)
+            self.clock = (now, trainer.step)
 
     def on_episode_end(self, trainer, episode: Episode) -> None:
         if trainer.step > trainer.cfg.train.warmup_steps:
@@ -164,7 +178,6 @@ class Tensorboard(Hook):
         self.writer = SummaryWriter(str(self.dir), purge_step=trainer.step if trainer.step else None)
         if trainer.step == 0:
             self.writer.add_text("config", "```yaml\n" + yaml.safe_dump(to_dict(trainer.cfg), sort_keys=False) + "```", 0)
-        self.clock = (time.perf_counter(), trainer.step)
 
     def on_episode_end(self, trainer, episode: Episode) -> None:
         for name, value in zip(trainer.task.episode_fields, episode.values):
@@ -175,13 +188,9 @@ class Tensorboard(Hook):
         self.metrics = metrics
 
     def on_step(self, trainer) -> None:
-        every = trainer.cfg.train.log_every
-        if trainer.step // every == (trainer.step - trainer.num_envs) // every:
+        if not self.recent.due:
             return
-        now = time.perf_counter()
-        fps = (trainer.step - self.clock[1]) / max(now - self.clock[0], 1e-9)
-        self.clock = (now, trainer.step)
-        self.writer.add_scalar("time/fps", fps, trainer.step)
+        self.writer.add_scalar("time/fps", self.recent.fps, trainer.step)
         for k, v in self.recent.values().items():
             if v is not None:
                 self.writer.add_scalar(f"rollout/{k}", v, trainer.step)
@@ -214,16 +223,11 @@ class Progress(Hook):
         from tqdm import tqdm
 
         self.bar = tqdm(total=trainer.cfg.train.total_steps, initial=trainer.step, unit="step", disable=not self.enabled, dynamic_ncols=True)
-        self.clock = (time.perf_counter(), trainer.step)
 
     def on_step(self, trainer) -> None:
         self.bar.update(trainer.num_envs)
-        every = trainer.cfg.train.log_every
-        if trainer.step // every == (trainer.step - trainer.num_envs) // every:
+        if not self.recent.due:
             return
-        now = time.perf_counter()
-        fps = (trainer.step - self.clock[1]) / max(now - self.clock[0], 1e-9)
-        self.clock = (now, trainer.step)
         v = self.recent.values()
         postfix = {"ep": trainer.episodes}
         if v["ep_rew_mean"] is not None:
@@ -232,7 +236,7 @@ class Progress(Hook):
             postfix["success"] = f"{v['success_rate']:.0%}"
         self.bar.set_postfix(postfix, refresh=False)
         write_json(self.path, {"step": trainer.step, "total_steps": trainer.cfg.train.total_steps, "episodes": trainer.episodes,
-                               "steps_per_s": fps, **v})
+                               "steps_per_s": self.recent.fps, **v})
 
     def close(self) -> None:
         if self.bar is not None:

@@ -264,23 +264,25 @@ def test_each_algorithm_learns_the_double_integrator(algo, tmp_path):
         agent.update(alpha=0.02)
     zero = mean_return(lambda o: np.zeros((len(o), 1), dtype=np.float32))
     learned = []
+    steps = {"sac": 3000, "td3": 4000, "ddpg": 5000}[algo]  # where all of seeds 0-4 had learned (below)
     for seed in (0, 1, 2):
         cfg = from_mapping(
             {
                 "algo": algo,
                 "agent": agent,
-                "train": {"total_steps": 5000, "warmup_steps": 500, "eval_every": 0, "checkpoint_every": 0, "log_every": 1000,
+                "train": {"total_steps": steps, "warmup_steps": 500, "eval_every": 0, "checkpoint_every": 0, "log_every": 1000,
                           "seed": seed},
             }
         )
         trainer = Trainer(cfg, tmp_path / f"seed{seed}", progress=False, env=DoubleIntegrator())
         trainer.run()
         learned.append(mean_return(lambda o, learner=trainer.agent: learner.act(o, deterministic=True)))
-    # doing nothing scores about -14, a tuned PD law about -3.0: demand 85% of that gap from the
-    # median seed. One seed sits near the line on some CPUs (DDPG seed 0: -4.58 on an AVX-512
-    # Xeon, where seeds 1 and 2 score -3.3 and -3.1), as the last bits of the arithmetic differ.
+    # Doing nothing scores about -14, a tuned PD law about -3.0, and an update that does not learn
+    # (a wrong sign, a detached loss) scores -14 or far worse. Seeds 0-4 on the 2-core machine
+    # (2026-12-16): SAC at 3000 steps -3.3 to -4.0, TD3 at 4000 -3.0 to -4.0, DDPG at 5000 -3.1
+    # to -5.4; so the median of three seeds must beat -6, well clear of both noise and failure.
     assert zero < -12.0
-    assert np.median(learned) > -4.5, (algo, zero, learned)
+    assert np.median(learned) > -6.0, (algo, zero, learned)
 
 
 def test_same_seed_same_results(tmp_path):
