@@ -16,9 +16,12 @@ train:
   num_envs: 1
   warmup_steps: 5000        # unstated: uniform random actions fill the buffer first
   updates_per_step: 1.0     # unstated
+  n_step: 1                 # one-step targets, as Eqs. (15), (16), (25) print them
   buffer_size: 1000000      # D, Table 3
   eval_every: 10000
-  eval_episodes: 20
+  eval_episodes: 20         # deterministic in-training evaluations on these landers:
+  eval_seed: 1000003        #   SeedSequence(eval_seed), disjoint from training and from Table 5
+  selection: {mode: last, episodes: 0}   # policy.pt: the last policy, best_eval, or fresh (episodes: fresh landers)
   checkpoint_every: 10000
   log_every: 1000
   torch_threads: 1

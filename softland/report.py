@@ -164,16 +164,33 @@ def _smooth(x: np.ndarray, window: int) -> np.ndarray:
 
 
 def _figures(groups: dict, data: dict, records: Path, out: Path) -> list[tuple[str, str, str | None]]:
-    """Draw Figs. 5-8; (title, file, note) of each for the report."""
+    """Draw and save Figs. 5-8; (title, file, note) of each for the report."""
     import matplotlib
 
     matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
     learners = [n for n, rows in groups.items() if rows[0].config]
-    figs = [fig5_training_curves(groups, learners, records, out)] if learners else []
-    return figs + [fig6_velocity_tracking(groups, data, out), fig7_trajectories(data, out), fig8_landing_points(data, out)]
+    drawn = []
+    if learners:
+        fig, unlogged = fig5_training_curves(groups, learners, records)
+        note = (f"No training log is recorded for {', '.join(unlogged)}: these trials ran before records were "
+                "committed and their run directories are gone (docs/experiments-log.md).") if unlogged else None
+        drawn.append((fig, "Fig. 5: episode reward during training", "fig5_rewards.png", note))
+    drawn += [
+        (fig6_velocity_tracking(groups, data), "Fig. 6: velocity tracking, v_d = 0, v_b0 = (−2, 2, 10) m/s", "fig6_velocity_tracking.png", None),
+        (fig7_trajectories(data), "Fig. 7: landing trajectories (30 landers, first seed)", "fig7_trajectories.png", None),
+        (fig8_landing_points(data), "Fig. 8: landing points, all seeds", "fig8_landing_points.png", None),
+    ]
+    for fig, _, fname, _ in drawn:
+        fig.tight_layout()
+        fig.savefig(out / fname, dpi=110)
+        plt.close(fig)
+    return [(title, fname, note) for _, title, fname, note in drawn]
 
 
-def fig5_training_curves(groups: dict, learners: list[str], records: Path, out: Path) -> tuple[str, str, str | None]:
+def fig5_training_curves(groups: dict, learners: list[str], records: Path):
+    """Episode reward against training episode, mean and range over seeds; (figure, trials without a log)."""
     import matplotlib.pyplot as plt
 
     unlogged = []
@@ -191,58 +208,46 @@ def fig5_training_curves(groups: dict, learners: list[str], records: Path, out: 
             x = np.arange(n) + 1
             ax.plot(x, stack.mean(0), color="darkred", label="mean over seeds")
             ax.fill_between(x, stack.min(0), stack.max(0), alpha=0.3, color="salmon", label="min-max over seeds")
-        ax.set(title=name, xlabel="training episode", ylabel="episode reward (50-episode mean)")
-        if n:
             ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(out / "fig5_rewards.png", dpi=110)
-    plt.close(fig)
-    note = (f"No training log is recorded for {', '.join(unlogged)}: these trials ran before records were "
-            "committed and their run directories are gone (docs/experiments-log.md).") if unlogged else None
-    return "Fig. 5: episode reward during training", "fig5_rewards.png", note
+        ax.set(title=name, xlabel="training episode", ylabel="episode reward (50-episode mean)")
+    return fig, unlogged
 
 
-def fig6_velocity_tracking(groups: dict, data: dict, out: Path) -> tuple[str, str, None]:
+def fig6_velocity_tracking(groups: dict, data: dict):
+    """δv_b against time of each trial's first seed on the velocity-tracking scenario."""
     import matplotlib.pyplot as plt
 
-    names = list(data)
-    fig, axes = plt.subplots(1, len(names), figsize=(4.5 * len(names), 3.2), squeeze=False)
-    for ax, name in zip(axes[0], names):
+    fig, axes = plt.subplots(1, len(data), figsize=(4.5 * len(data), 3.2), squeeze=False)
+    for ax, name in zip(axes[0], data):
         dv = data[name][0]["tracking_dv"]
         t = np.arange(dv.shape[0]) * 0.2
         for k, lab in enumerate(("δv_bx", "δv_by", "δv_bz")):
             ax.plot(t, dv[:, k], label=lab)
         ax.set(title=f"{name} (seed {groups[name][0].seed})", xlabel="t (s)", ylabel="velocity deviation (m/s)")
         ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(out / "fig6_velocity_tracking.png", dpi=110)
-    plt.close(fig)
-    return "Fig. 6: velocity tracking, v_d = 0, v_b0 = (−2, 2, 10) m/s", "fig6_velocity_tracking.png", None
+    return fig
 
 
-def fig7_trajectories(data: dict, out: Path) -> tuple[str, str, None]:
+def fig7_trajectories(data: dict):
+    """The first FIG7_LANDERS trajectories of each trial's first seed, in 3-D."""
     import matplotlib.pyplot as plt
 
-    names = list(data)
-    fig = plt.figure(figsize=(4.5 * len(names), 4))
-    for i, name in enumerate(names):
-        ax = fig.add_subplot(1, len(names), i + 1, projection="3d")
+    fig = plt.figure(figsize=(4.5 * len(data), 4))
+    for i, name in enumerate(data):
+        ax = fig.add_subplot(1, len(data), i + 1, projection="3d")
         pos = data[name][0]["position"]
         for j in range(min(FIG7_LANDERS, pos.shape[0])):
             ax.plot(pos[j, :, 0], pos[j, :, 1], pos[j, :, 2], lw=0.7)
         ax.set(title=name, xlabel="x (m)", ylabel="y (m)", zlabel="h (m)")
-    fig.tight_layout()
-    fig.savefig(out / "fig7_trajectories.png", dpi=110)
-    plt.close(fig)
-    return "Fig. 7: landing trajectories (30 landers, first seed)", "fig7_trajectories.png", None
+    return fig
 
 
-def fig8_landing_points(data: dict, out: Path) -> tuple[str, str, None]:
+def fig8_landing_points(data: dict):
+    """Where every seed's landers touched down, landed and hard landings apart."""
     import matplotlib.pyplot as plt
 
-    names = list(data)
-    fig, axes = plt.subplots(1, len(names), figsize=(4 * len(names), 4), squeeze=False)
-    for ax, name in zip(axes[0], names):
+    fig, axes = plt.subplots(1, len(data), figsize=(4 * len(data), 4), squeeze=False)
+    for ax, name in zip(axes[0], data):
         final = np.concatenate([d["final_position"] for d in data[name]])
         outcome = np.concatenate([d["outcome"] for d in data[name]])
         for o, color in ((Outcome.LANDED, "tab:green"), (Outcome.HARD_LANDING, "tab:red")):
@@ -250,7 +255,4 @@ def fig8_landing_points(data: dict, out: Path) -> tuple[str, str, None]:
             ax.scatter(final[m, 0], final[m, 1], s=8, color=color, label=f"{OUTCOME_NAMES[o]} ({int(m.sum())})")
         ax.set(title=name, xlabel="x (m)", ylabel="y (m)", aspect="equal")
         ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(out / "fig8_landing_points.png", dpi=110)
-    plt.close(fig)
-    return "Fig. 8: landing points, all seeds", "fig8_landing_points.png", None
+    return fig

@@ -1,68 +1,110 @@
 """The study runner end to end on the --quick profile (the files, not the numbers)."""
 
+import copy
 import json
 import shutil
 from pathlib import Path
 
+import numpy as np
+import pytest
 import yaml
 
 from softland import experiments
+from softland.env.vector import Outcome
 from softland.evaluate import main as evaluate_main
 
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def test_quick_study_produces_every_table_and_figure(tmp_path, capsys):
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory):
+    """The --quick study run once for the tests below: (tmp dir, study mapping, study file, results)."""
+    tmp = tmp_path_factory.mktemp("quick")
     study = yaml.safe_load((ROOT / "experiments" / "paper.yaml").read_text())
-    study["quick"]["runs_dir"] = str(tmp_path / "runs")
-    study["quick"]["results_dir"] = str(tmp_path / "results")
+    study["quick"]["runs_dir"] = str(tmp / "runs")
+    study["quick"]["results_dir"] = str(tmp / "results")
     study["workers"] = 2
-    exp = tmp_path / "experiments"
+    exp = tmp / "experiments"
     shutil.copytree(ROOT / "experiments", exp)
     (exp / "paper.yaml").write_text(yaml.safe_dump(study))
     assert experiments.main([str(exp / "paper.yaml"), "--quick", "--no-progress"]) == 0
-    results = tmp_path / "results"
+    return tmp, study, exp / "paper.yaml", tmp / "results"
+
+
+def test_quick_study_writes_every_table_figure_and_record(quick):
+    _, _, _, results = quick
     report = (results / "report.md").read_text()
     for heading in ("Table 5", "Table 2", "Table 3", "Table 4", "Fig. 5", "Fig. 6", "Fig. 7", "Fig. 8"):
         assert heading in report
     for png in ("fig5_rewards.png", "fig6_velocity_tracking.png", "fig7_trajectories.png", "fig8_landing_points.png"):
-        assert (results / png).stat().st_size > 1000
         assert f"]({png})" in report
     for algo in ("ddpg", "td3", "sac"):
-        policy = results / "policies" / f"{algo}_seed0.pt"
-        assert policy.exists()
+        assert (results / "policies" / f"{algo}_seed0.pt").exists()
     assert "| baseline |" in report
-    # every trial leaves a record under results/trials; a rerun skips every recorded trial
-    records = results / "trials"
-    stamp = {p: p.stat().st_mtime for p in records.glob("*/result.json")}
-    assert len(stamp) == 7  # 6 learning trials and the baseline, one seed each
-    for p in stamp:
+    records = sorted((results / "trials").glob("*/result.json"))
+    assert len(records) == 7  # 6 learning trials and the baseline, one seed each
+    for p in records:
         assert 0 < json.loads(p.read_text())["eval_wall_s"] < 600
         assert (p.parent / "eval_trajectories.npz").exists()
-    assert experiments.main([str(exp / "paper.yaml"), "--quick", "--no-progress"]) == 0
+
+
+def test_the_figures_draw_the_records(quick):
+    from softland.experiments import finished_results, load_study, plan_trials
+    from softland.report import _load, fig5_training_curves, fig8_landing_points
+
+    _, _, study_path, results = quick
+    specs = plan_trials(*load_study(study_path, quick=True))
+    done, _ = finished_results(specs)
+    data = {r.name: [_load(results / "trials" / f"{r.name}-seed{r.seed}")] for r in done}
+    fig8 = fig8_landing_points(data)
+    for ax, name in zip(fig8.axes, data):
+        final, outcome = data[name][0]["final_position"], data[name][0]["outcome"]
+        landed = ax.collections[0].get_offsets()
+        np.testing.assert_allclose(np.asarray(landed), final[outcome == Outcome.LANDED, :2])
+        assert ax.get_title() == name
+    groups = {r.name: [r] for r in done if r.config}
+    fig5, unlogged = fig5_training_curves(groups, list(groups), results / "trials")
+    assert unlogged == []
+    for ax, name in zip(fig5.axes, groups):
+        returns = np.loadtxt(results / "trials" / f"{name}-seed0" / "episodes.csv", delimiter=",", skiprows=1, usecols=2, ndmin=1)
+        drawn = ax.lines[0].get_ydata() if ax.lines else np.array([])
+        expected = returns if returns.size < 50 else np.convolve(returns, np.ones(50) / 50, mode="valid")
+        np.testing.assert_allclose(drawn, expected, rtol=1e-6)
+
+
+def test_a_rerun_skips_recorded_trials_and_the_records_alone_rebuild_the_report(quick):
+    tmp, _, study_path, results = quick
+    records = results / "trials"
+    report = (results / "report.md").read_text()
+    stamp = {p: p.stat().st_mtime for p in records.glob("*/result.json")}
+    assert experiments.main([str(study_path), "--quick", "--no-progress"]) == 0
     assert stamp == {p: p.stat().st_mtime for p in records.glob("*/result.json")}
-    # the records alone rebuild the same report: the run directories are scratch
-    shutil.rmtree(tmp_path / "runs")
-    assert experiments.main([str(exp / "paper.yaml"), "--quick", "--no-progress"]) == 0
-    assert not (tmp_path / "runs").exists()
+    shutil.rmtree(tmp / "runs")  # the run directories are scratch
+    assert experiments.main([str(study_path), "--quick", "--no-progress"]) == 0
+    assert not (tmp / "runs").exists()
     assert (results / "report.md").read_text() == report
-    # a run restricted to other seeds trains only those, and its report keeps the finished seed-0 rows
-    assert experiments.main([str(exp / "paper.yaml"), "--quick", "--seeds", "7", "--trials", "sac", "--no-progress"]) == 0
+
+
+def test_other_seeds_join_and_a_stale_record_is_refused(quick, capsys):
+    _, study, study_path, results = quick
+    records = results / "trials"
+    assert experiments.main([str(study_path), "--quick", "--seeds", "7", "--trials", "sac", "--no-progress"]) == 0
     assert sorted(p.parent.name for p in records.glob("*seed7/result.json")) == ["sac-seed7"]
     table5 = json.loads((results / "table5.json").read_text())
     assert {"sac_seed0", "sac_seed7", "td3_seed0", "ddpg_seed0", "baseline_seed0"} <= set(table5)
     assert "| sac | 0, 7 |" in (results / "report.md").read_text()
     # a record made with another config is an error that names the key, and nothing is overwritten
-    sac = next(t for t in study["trials"] if t["name"] == "sac")
-    sac["overrides"] = ["agent.gamma=0.98"]
-    (exp / "paper.yaml").write_text(yaml.safe_dump(study))
+    changed = copy.deepcopy(study)
+    next(t for t in changed["trials"] if t["name"] == "sac")["overrides"] = ["agent.gamma=0.98"]
+    stale = study_path.with_name("stale.yaml")
+    stale.write_text(yaml.safe_dump(changed))
     before = (results / "report.md").read_text()
-    assert experiments.main([str(exp / "paper.yaml"), "--quick", "--no-progress"]) == 2
+    assert experiments.main([str(stale), "--quick", "--no-progress"]) == 2
     err = capsys.readouterr().err
     assert "sac-seed0" in err and "agent.gamma: 0.99 -> 0.98" in err
     assert (results / "report.md").read_text() == before
     # the committed-policy path: evaluate straight from a policy file
-    out = tmp_path / "eval.json"
+    out = results.parent / "eval.json"
     assert evaluate_main(["--policy", str(results / "policies" / "sac_seed0.pt"), "--episodes", "5", "--json", str(out)]) == 0
     assert json.loads(out.read_text())["episodes"] == 5
 
