@@ -21,7 +21,7 @@ from softland.env.vector import OUTCOME_NAMES, Outcome, VectorLanderEnv
 from softland.env.wrappers import EpisodeStatistics
 from softland.runconfig import MAX_SEED
 from softland.scenario import ScenarioConfig, load_scenario
-from softland.sim.dynamics import POS
+from softland.sim.dynamics import MASS, POS, VEL
 from softland.stats import summarize, wilson_interval
 
 Policy = Callable[[np.ndarray], np.ndarray]
@@ -34,7 +34,11 @@ def run_episodes(
     seed: int,
     record: bool = False,
 ) -> dict:
-    """Fly ``episodes`` landers once each; return per-episode arrays (and trajectories if ``record``)."""
+    """Fly ``episodes`` landers once each; return per-episode arrays (and trajectories if ``record``).
+
+    A policy with a ``retire(mask)`` method is told which landers' episodes are recorded, so it
+    can stop spending effort (an optimiser's solves) on the episodes that follow them.
+    """
     lander = VectorLanderEnv(episodes, scenario)
     policy = make_policy(lander)
     env = EpisodeStatistics(lander)
@@ -44,6 +48,7 @@ def run_episodes(
     out = {k: np.full(n, np.nan) for k in keys}
     out["outcome"] = np.zeros(n, dtype=np.int8)
     out["final_position"] = np.full((n, 3), np.nan)
+    out["initial_state"] = lander.state.copy()
     finished = np.zeros(n, dtype=bool)
     traj_pos, traj_dv = [lander.state[:, POS].copy()], [obs[:, 0:3].copy()]
     while not finished.all():
@@ -64,6 +69,8 @@ def run_episodes(
             out["outcome"][done] = info["outcome"][done]
             out["final_position"][done] = info["final_position"][done]
             finished |= done
+            if hasattr(policy, "retire"):
+                policy.retire(finished)
     if record:
         out["trajectory_position"] = np.stack(traj_pos, axis=1)  # (n, T, 3), NaN after the end
         out["trajectory_dv_body"] = np.stack(traj_dv, axis=1)
@@ -78,7 +85,7 @@ def summarize_landings(results: dict) -> dict:
     touched = landed | (outcome == Outcome.HARD_LANDING)
     k = int(landed.sum())
     lo, hi = wilson_interval(k, n)
-    return {
+    rep = {
         "episodes": n,
         "success_rate": k / n,
         "success_ci95": [lo, hi],
@@ -89,6 +96,25 @@ def summarize_landings(results: dict) -> dict:
         "flight_time_s": summarize(results["flight_time"]),
         "episode_return": summarize(results["episode_return"]),
     }
+    if "fuel_bound" in results:  # propellant against each lander's convex optimum, over touchdowns
+        rep["fuel_bound_kg"] = summarize(results["fuel_bound"])
+        rep["fuel_ratio"] = summarize((results["fuel_used"] / results["fuel_bound"])[touched])
+    return rep
+
+
+def per_episode(results: dict) -> list[dict]:
+    """Each lander's start and end, for ``--json``: what a reader needs to redo any statistic."""
+    rows = []
+    for i in range(results["outcome"].size):
+        s = results["initial_state"][i]
+        row = {"initial_position": s[POS].tolist(), "initial_velocity": s[VEL].tolist(), "initial_mass": float(s[MASS]),
+               "outcome": OUTCOME_NAMES.get(int(results["outcome"][i]), "running"),
+               "fuel_used_kg": float(results["fuel_used"][i]), "landing_error_m": float(results["landing_error"][i]),
+               "touchdown_speed_mps": float(results["touchdown_speed"][i]), "flight_time_s": float(results["flight_time"][i])}
+        if "fuel_bound" in results:
+            row["fuel_bound_kg"] = float(results["fuel_bound"][i])
+        rows.append(row)
+    return rows
 
 
 def format_report(rep: dict, title: str = "") -> str:
@@ -107,7 +133,11 @@ def format_report(rep: dict, title: str = "") -> str:
         ("fuel_used_kg", "fuel used (kg)"),
         ("flight_time_s", "flight time (s)"),
         ("episode_return", "episode return"),
+        ("fuel_bound_kg", "convex fuel bound (kg)"),
+        ("fuel_ratio", "fuel / bound (touchdowns)"),
     ):
+        if key not in rep:
+            continue
         s = rep[key]
         if s["n"]:
             lines.append(f"{label}: median {s['median']:.3g}, p95 {s['p95']:.3g} (n={s['n']})")
@@ -122,24 +152,46 @@ def baseline_policy(env: VectorLanderEnv) -> Policy:
     return BaselineController(env)
 
 
+def lcvx_policy(env: VectorLanderEnv) -> Policy:
+    from softland.control.lcvx import LcvxController
+
+    return LcvxController(env)
+
+
+CONTROLLERS = {"baseline": baseline_policy, "lcvx": lcvx_policy}
+
+
+def _require_optimal(needed: bool) -> None:
+    if needed:
+        try:
+            import clarabel  # noqa: F401
+            import cvxpy  # noqa: F401
+        except ImportError:
+            raise ValueError("the convex guidance needs the optimal extra: pip install 'softland[optimal]' (cvxpy, clarabel)") from None
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m softland.evaluate", description=__doc__.split("\n")[0])
     src = ap.add_mutually_exclusive_group(required=True)
-    src.add_argument("--controller", choices=["baseline"], help="a classical controller")
+    src.add_argument("--controller", choices=sorted(CONTROLLERS), help="a classical controller (lcvx needs the optimal extra)")
     src.add_argument("--policy", type=Path, help="a run directory or a policy file (.pt)")
     ap.add_argument("--episodes", type=int, default=100)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--scenario", type=Path, help="scenario YAML (default: the policy's own, else the paper's)")
-    ap.add_argument("--json", type=Path, help="write the report as JSON here")
+    ap.add_argument("--json", type=Path, help="write the report, and every lander under per_episode, as JSON here")
+    ap.add_argument("--fuel-bound", action="store_true",
+                    help="solve every lander's convex fuel optimum and report fuel used / bound (needs the optimal extra)")
     args = ap.parse_args(argv)
     if not 1 <= args.episodes <= 10**6:
         ap.error(f"--episodes must be in [1, 1000000], got {args.episodes}")
     if not 0 <= args.seed <= MAX_SEED:
         ap.error(f"--seed must be in [0, {MAX_SEED}], got {args.seed}")
     try:
+        if args.controller or args.fuel_bound:
+            _require_optimal(args.controller == "lcvx" or args.fuel_bound)
         if args.controller:
             scenario = load_scenario(args.scenario)
-            make_policy, title = baseline_policy, "controller: baseline"
+            make_policy, title = CONTROLLERS[args.controller], f"controller: {args.controller}"
         else:
             from softland.policy import load_policy
 
@@ -150,11 +202,16 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, OSError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    rep = summarize_landings(run_episodes(scenario, make_policy, args.episodes, args.seed))
+    results = run_episodes(scenario, make_policy, args.episodes, args.seed)
+    if args.fuel_bound:
+        from softland.optimal import fuel_bounds
+
+        results["fuel_bound"] = fuel_bounds(scenario, args.episodes, args.seed)
+    rep = summarize_landings(results)
     print(format_report(rep, f"{title}, {args.episodes} episodes, seed {args.seed}"))
     if args.json:
         try:
-            write_json(args.json, rep)
+            write_json(args.json, {**rep, "per_episode": per_episode(results)})
         except OSError as e:
             print(f"error: {e}", file=sys.stderr)
             return 1

@@ -1,0 +1,42 @@
+"""Turning a commanded thrust vector into six thruster commands: the attitude loop and the
+bounded allocation that every classical controller here shares."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from softland.env.vector import VectorLanderEnv
+from softland.sim.dynamics import MASS, QUAT, RATE, inertia
+from softland.sim.rotation import dcm_earth_to_body
+from softland.sim.thrusters import action_from_thrust
+
+
+class ThrustVectorControl:
+    """``control(force (N, 3)) -> action (N, 6)``: rotate the body z axis towards the commanded
+    force (a PD law on the attitude error, natural frequency ``bandwidth`` rad/s), then allocate:
+    the torque first, the axial force within the thrust range that is left."""
+
+    def __init__(self, env: VectorLanderEnv, bandwidth: float = 1.5, damping: float = 1.0):
+        self.env, self.bandwidth, self.damping = env, bandwidth, damping
+        lander = env.scenario.lander
+        self.t_min, self.t_max = lander.t_min, lander.t_max
+        self.cos_cant = np.cos(np.deg2rad(lander.cant_deg))
+        self.alloc = np.linalg.pinv(env.params.torque_matrix[:2])  # (6, 2): least-norm thrusts for (Mx, My)
+
+    def __call__(self, force: np.ndarray) -> np.ndarray:
+        env, s = self.env, self.env.state
+        m, q, w = s[:, MASS], s[:, QUAT], s[:, RATE]
+        direction = force / np.linalg.norm(force, axis=1, keepdims=True)
+        c_eb = dcm_earth_to_body(q)
+        z_body = c_eb[:, 2, :]  # body z axis in the surface frame
+        err_b = np.einsum("nij,nj->ni", c_eb, np.cross(z_body, direction))
+        wn, zeta = self.bandwidth, self.damping
+        torque = inertia(m, env.params) * (wn * wn * err_b - 2.0 * zeta * wn * w)
+        axial = np.maximum(np.einsum("ni,ni->n", force, z_body), 0.0)
+        delta = torque[:, :2] @ self.alloc.T
+        spread = delta.max(axis=1) - delta.min(axis=1)
+        shrink = np.minimum(1.0, (self.t_max - self.t_min) / np.maximum(spread, 1e-12))
+        delta *= shrink[:, None]
+        mean = np.clip(axial / (6.0 * self.cos_cant), self.t_min - delta.min(axis=1), self.t_max - delta.max(axis=1))
+        thrust = mean[:, None] + delta
+        return action_from_thrust(np.clip(thrust, self.t_min, self.t_max), env.scenario.lander)

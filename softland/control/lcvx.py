@@ -1,0 +1,93 @@
+"""The classical fuel-optimal controller: the convex descent plan of :mod:`softland.optimal`,
+re-solved from the current state every ``replan_s`` seconds (model-predictive), flown by the
+same thrust-vector control as the baseline. It is the strong classical row the learned
+policies are measured against (needs the ``optimal`` extra).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from softland.control.attitude import ThrustVectorControl
+from softland.env.vector import VectorLanderEnv
+from softland.optimal import FuelOptimalDescent, Plan, PointMassLander
+from softland.sim.dynamics import MASS, POS, VEL
+
+
+@dataclass(frozen=True)
+class LcvxSettings:
+    replan_s: float = 1.0  # seconds between re-solves
+    final_s: float = 2.0  # no re-solve with less time to go: the last plan is flown to the end
+    nodes: int = 30
+    max_tilt_deg: float = 15.0  # thrust pointing limit of the plan
+    upright_s: float = 3.0  # ... and over the last seconds, upright_tilt_deg: touchdown needs < 10 deg
+    upright_tilt_deg: float = 3.0
+    touchdown_speed: float = 1.0  # m/s, vertical, at the target
+    thrust_margin: float = 0.08  # the plan uses [rho1 (1 + margin), rho2 (1 - margin)]: room for attitude torque
+    position_gain: float = 0.3  # 1/s^2, tracking of the plan between re-solves
+    velocity_gain: float = 1.0  # 1/s
+    bandwidth: float = 2.0  # rad/s, attitude loop
+
+
+class LcvxController:
+    """Policy ``controller(obs) -> action (N, 6)`` for a :class:`VectorLanderEnv` (reads ``env.state``)."""
+
+    def __init__(self, env: VectorLanderEnv, settings: LcvxSettings | None = None):
+        self.env, self.cfg = env, settings or LcvxSettings()
+        c = self.cfg
+        full = PointMassLander.from_scenario(env.scenario)
+        self.model = dataclasses.replace(full, rho1=full.rho1 * (1 + c.thrust_margin), rho2=full.rho2 * (1 - c.thrust_margin))
+        self.problem = FuelOptimalDescent(self.model, c.nodes, c.max_tilt_deg, (0.0, 0.0, -c.touchdown_speed), 0.0,
+                                          upright_s=c.upright_s, upright_tilt_deg=c.upright_tilt_deg)
+        self.attitude = ThrustVectorControl(env, c.bandwidth)
+        n = env.num_envs
+        self.plans: list[Plan | None] = [None] * n
+        self.plan_time = np.zeros(n)  # env time at which each plan starts
+        self.last_time = np.full(n, np.inf)  # env time at the previous call
+        self.retired = np.zeros(n, dtype=bool)  # landers whose flights no longer matter: no more solves
+
+    def retire(self, mask: np.ndarray) -> None:
+        self.retired = mask.copy()
+
+    def _replan(self, i: int, t: float, fresh: bool) -> None:
+        """A new plan for lander i: over the final time for a new episode, else for the time left."""
+        s, old = self.env.state[i], self.plans[i]
+        if fresh or old is None:
+            self.plans[i], self.plan_time[i] = self.problem.solve_free_time(s[POS], s[VEL], s[MASS]), t
+            return
+        t_go = old.final_time - (t - self.plan_time[i])
+        if t_go < self.cfg.final_s:
+            return  # the last plan is flown to the end
+        plan = self.problem.solve(s[POS], s[VEL], s[MASS], t_go) or self.problem.solve_free_time(s[POS], s[VEL], s[MASS])
+        if plan is not None:
+            self.plans[i], self.plan_time[i] = plan, t
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        env, c = self.env, self.cfg
+        s, time = env.state, env.time
+        g = np.array([0.0, 0.0, env.params.gravity])
+        force = np.empty((env.num_envs, 3))
+        for i in range(env.num_envs):
+            fresh = time[i] < self.last_time[i]  # the env reset this lander: a new episode
+            if self.retired[i]:
+                self.plans[i] = None
+            elif fresh or time[i] - self.plan_time[i] >= c.replan_s - 1e-9:
+                self._replan(i, float(time[i]), fresh)
+            self.last_time[i] = time[i]
+            plan, m = self.plans[i], s[i, MASS]
+            if plan is None:  # no feasible plan: brake towards the touchdown speed straight down
+                force[i] = m * (g + c.velocity_gain * (np.array([0.0, 0.0, -c.touchdown_speed]) - s[i, VEL]))
+                continue
+            tau = time[i] - self.plan_time[i]
+            if tau >= plan.final_time:  # past the plan: descend at the touchdown speed
+                target_r, target_v, u = plan.position[-1], plan.velocity[-1], np.zeros(3)
+            else:
+                target_r = np.array([np.interp(tau, plan.t, plan.position[:, k]) for k in range(3)])
+                target_v = np.array([np.interp(tau, plan.t, plan.velocity[:, k]) for k in range(3)])
+                u = plan.thrust_at(tau) / m
+            fb = c.position_gain * (target_r - s[i, POS]) + c.velocity_gain * (target_v - s[i, VEL])
+            force[i] = m * (u + fb) if tau < plan.final_time else m * (g + fb)
+        return self.attitude(force)

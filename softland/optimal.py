@@ -1,0 +1,224 @@
+"""Fuel-optimal powered descent by lossless convexification: the bound every landing is measured
+against, and the plan the ``lcvx`` controller flies (needs the ``optimal`` extra: cvxpy, clarabel).
+
+The 3-DOF problem (Açıkmeşe & Ploen, JGCD 30(5), 2007; Blackmore, Açıkmeşe & Scharf, JGCD
+33(4), 2010): a point of mass m with net thrust T, ṙ = v, v̇ = T/m + g, ṁ = −α‖T‖, and
+ρ1 ≤ ‖T‖ ≤ ρ2, the thrust within ``max_tilt_deg`` of vertical, h ≥ 0, arrival at the target
+(the origin) with ‖v − v_target‖ ≤ v_tol, and m ≥ m_dry at the end. For the lander, six
+thrusters canted by φ give ρ1 = 6 T_min cos φ, ρ2 = 6 T_max cos φ and α = 1/(I_sp g0 cos φ):
+the cant costs 1/cos φ of propellant per newton of net thrust. Every 6-DOF trajectory of the
+simulator with the same end conditions is feasible for this relaxation (its attitude dynamics,
+wind and unequal throttles only add constraints or cost), so its optimum bounds the
+propellant of any landing from below, up to the discretisation error.
+
+Convexification: with z = ln m, u = T/m, σ = Γ/m, ‖u‖ ≤ σ relaxes ‖T‖ = Γ losslessly, and
+ρ1 e^{−z} ≤ σ ≤ ρ2 e^{−z} is replaced by its second- and first-order expansions about
+z_ref(t) = ln(m0 − α ρ2 t). Controls are first-order hold between N + 1 nodes, for which the
+double integrator's discretisation is exact. The final time is found by a one-dimensional
+search; the problem is built once (cvxpy's DPP) and re-solved with new parameters.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from softland.scenario import ScenarioConfig
+
+
+@dataclass(frozen=True)
+class PointMassLander:
+    """The 3-DOF view of a scenario's lander."""
+
+    rho1: float  # N, least net thrust
+    rho2: float  # N, most net thrust
+    alpha: float  # kg/s per N of net thrust
+    gravity: float  # m/s^2, along -z
+    dry_mass: float  # kg
+
+    @classmethod
+    def from_scenario(cls, scenario: ScenarioConfig) -> PointMassLander:
+        lander = scenario.lander
+        cos_cant = math.cos(math.radians(lander.cant_deg))
+        return cls(6 * lander.t_min * cos_cant, 6 * lander.t_max * cos_cant, 1.0 / (lander.isp * lander.g0 * cos_cant),
+                   scenario.world.gravity, lander.dry_mass)
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A solved descent: node times and states, thrust accelerations u = T/m, and its propellant."""
+
+    t: np.ndarray  # (N+1,) s
+    position: np.ndarray  # (N+1, 3)
+    velocity: np.ndarray  # (N+1, 3)
+    mass: np.ndarray  # (N+1,)
+    acceleration: np.ndarray  # (N+1, 3) thrust acceleration u, first-order hold between nodes
+    fuel: float  # kg
+
+    @property
+    def final_time(self) -> float:
+        return float(self.t[-1])
+
+    def thrust_at(self, t: float) -> np.ndarray:
+        """The net thrust vector (N) at time t (clamped to the plan): m u, interpolated."""
+        t = min(max(t, 0.0), self.final_time)
+        u = np.array([np.interp(t, self.t, self.acceleration[:, i]) for i in range(3)])
+        return float(np.interp(t, self.t, self.mass)) * u
+
+
+class FuelOptimalDescent:
+    """Minimum-propellant descent to the origin at a given final time, re-solvable for any start.
+
+    ``nodes``: N intervals. ``max_tilt_deg``: thrust pointing limit. ``v_target``, ``v_tol``:
+    the arrival velocity set ‖v(t_f) − v_target‖ ≤ v_tol. ``glide_slope_deg``: optional cone
+    ‖r_xy‖ tan(γ) ≤ h about the target. ``upright_s``, ``upright_tilt_deg``: a tighter pointing
+    limit over the last seconds, so that a controller with a finite attitude rate arrives upright.
+    """
+
+    def __init__(self, lander: PointMassLander, nodes: int = 40, max_tilt_deg: float = 30.0,
+                 v_target=(0.0, 0.0, 0.0), v_tol: float = 0.0, glide_slope_deg: float | None = None,
+                 upright_s: float = 0.0, upright_tilt_deg: float = 0.0):
+        import cvxpy as cp
+
+        self.lander, self.nodes = lander, nodes
+        self.cos_tilt = (math.cos(math.radians(max_tilt_deg)), math.cos(math.radians(upright_tilt_deg)))
+        self.upright_s = upright_s
+        n, L = nodes, lander
+        g = np.array([0.0, 0.0, -L.gravity])
+        self.r, self.v = cp.Variable((n + 1, 3)), cp.Variable((n + 1, 3))
+        self.u, self.sigma = cp.Variable((n + 1, 3)), cp.Variable(n + 1)
+        self.w = cp.Variable(n + 1)  # z - z_ref: the log-mass above its lowest possible value
+        self.r0, self.v0 = cp.Parameter(3), cp.Parameter(3)
+        self.dt, self.dt2 = cp.Parameter(nonneg=True), cp.Parameter(nonneg=True)
+        self.dz_ref = cp.Parameter(n)  # z_ref[k+1] - z_ref[k]
+        self.mu1, self.mu2 = cp.Parameter(n + 1, nonneg=True), cp.Parameter(n + 1, nonneg=True)  # rho e^{-z_ref}
+        self.w_max = cp.Parameter(n + 1, nonneg=True)  # ln(m0 - alpha rho1 t) - z_ref: the highest mass
+        self.w_dry = cp.Parameter()  # ln(m_dry) - z_ref[N]
+        self.cos_limit = cp.Parameter(n + 1, nonneg=True)  # cos of the pointing limit at each node
+        r, v, u, s, w = self.r, self.v, self.u, self.sigma, self.w
+        cons = [
+            r[0] == self.r0, v[0] == self.v0, w[0] == 0,
+            r[1:] == r[:-1] + self.dt * v[:-1] + self.dt2 * (u[:-1] / 3 + u[1:] / 6) + np.tile(g / 2, (n, 1)) * self.dt2,
+            v[1:] == v[:-1] + self.dt * (u[:-1] + u[1:]) / 2 + np.tile(g, (n, 1)) * self.dt,
+            w[1:] == w[:-1] - self.dz_ref - L.alpha * self.dt * (s[:-1] + s[1:]) / 2,
+            cp.norm(u, axis=1) <= s,
+            cp.multiply(self.mu1, 1 - w + cp.square(w) / 2) <= s,  # rho1 e^{-z}, second order
+            s <= cp.multiply(self.mu2, 1 - w),  # rho2 e^{-z}, first order
+            w >= 0, w <= self.w_max, w[n] >= self.w_dry,
+            u[:, 2] >= cp.multiply(self.cos_limit, s),
+            r[:, 2] >= 0, r[n] == 0,
+            cp.norm(v[n] - np.asarray(v_target, dtype=float)) <= v_tol,
+        ]
+        if glide_slope_deg is not None:
+            cons.append(cp.norm(r[:, :2], axis=1) * math.tan(math.radians(glide_slope_deg)) <= r[:, 2])
+        self.problem = cp.Problem(cp.Maximize(w[n]), cons)
+
+    def solve(self, position, velocity, mass: float, final_time: float) -> Plan | None:
+        """The optimum at ``final_time`` from this state, or None where it is infeasible."""
+        import cvxpy as cp
+
+        n, L = self.nodes, self.lander
+        t = np.linspace(0.0, final_time, n + 1)
+        low = mass - L.alpha * L.rho2 * t  # the lightest the lander can be at t
+        if low[-1] <= 0:
+            return None
+        z_ref = np.log(low)
+        self.r0.value, self.v0.value = np.asarray(position, float), np.asarray(velocity, float)
+        self.dt.value = final_time / n
+        self.dt2.value = self.dt.value ** 2
+        self.dz_ref.value = np.diff(z_ref)
+        self.mu1.value, self.mu2.value = L.rho1 * np.exp(-z_ref), L.rho2 * np.exp(-z_ref)
+        self.w_max.value = np.log(mass - L.alpha * L.rho1 * t) - z_ref
+        self.w_dry.value = math.log(L.dry_mass) - z_ref[-1]
+        self.cos_limit.value = np.where(t >= final_time - self.upright_s, *self.cos_tilt[::-1])
+        try:
+            with warnings.catch_warnings():  # "optimal_inaccurate" is judged below, not printed
+                warnings.simplefilter("ignore", UserWarning)
+                self.problem.solve(solver=cp.CLARABEL)
+        except cp.SolverError:
+            return None
+        if self.problem.status not in ("optimal", "optimal_inaccurate") or self.w.value is None:
+            return None
+        m = np.exp(self.w.value + z_ref)
+        return Plan(t, self.r.value.copy(), self.v.value.copy(), m, self.u.value.copy(), float(mass - m[-1]))
+
+    def solve_free_time(self, position, velocity, mass: float, t_range: tuple[float, float] = (2.0, 60.0),
+                        grid: int = 12, tol: float = 0.05) -> Plan | None:
+        """The optimum over the final time: a grid over ``t_range``, then a golden-section search
+        about the best grid point (the propellant is unimodal in t_f on its feasible interval)."""
+        times = np.linspace(*t_range, grid)
+        plans = [self.solve(position, velocity, mass, tf) for tf in times]
+        fuel = [p.fuel if p is not None else math.inf for p in plans]
+        best = int(np.argmin(fuel))
+        if not math.isfinite(fuel[best]):
+            return None
+        lo, hi = times[max(best - 1, 0)], times[min(best + 1, grid - 1)]
+        memo = {times[best]: plans[best]}
+
+        def plan_at(tf):
+            if tf not in memo:
+                memo[tf] = self.solve(position, velocity, mass, tf)
+            return memo[tf]
+
+        def cost(tf):
+            p = plan_at(tf)
+            return p.fuel if p is not None else math.inf
+
+        phi = (math.sqrt(5) - 1) / 2
+        a, b = lo + (1 - phi) * (hi - lo), lo + phi * (hi - lo)
+        while hi - lo > tol:
+            if cost(a) <= cost(b):
+                hi, b = b, a
+                a = lo + (1 - phi) * (hi - lo)
+            else:
+                lo, a = a, b
+                b = lo + phi * (hi - lo)
+        feasible = [p for p in memo.values() if p is not None]
+        return min(feasible, key=lambda p: p.fuel)
+
+
+def fuel_bound_problem(scenario: ScenarioConfig, nodes: int = 40) -> FuelOptimalDescent:
+    """The relaxation whose optimum bounds a soft pinpoint landing's propellant from below: the
+    thrust within the crash tilt, arrival at the target at any speed under v_lim."""
+    return FuelOptimalDescent(PointMassLander.from_scenario(scenario), nodes, scenario.limits.crash_attitude_deg,
+                              (0.0, 0.0, 0.0), scenario.limits.touchdown_speed)
+
+
+BOUND_NODES = 40  # converged to ~0.1% of the optimum (tests/test_optimal.py)
+
+
+def bound_cache_dir() -> Path:
+    """Where solved bounds are kept: $SOFTLAND_CACHE/bounds, default ~/.cache/softland/bounds."""
+    return Path(os.environ.get("SOFTLAND_CACHE", "~/.cache/softland")).expanduser() / "bounds"
+
+
+def fuel_bounds(scenario: ScenarioConfig, episodes: int, seed: int, cache_dir: Path | None = None) -> np.ndarray:
+    """The convex fuel bound (kg) of each lander that :func:`softland.evaluate.run_episodes` flies
+    for (scenario, episodes, seed); NaN where no landing is feasible. Cached per scenario and
+    seed: only what fixes the initial states and the bound enters the key."""
+    from softland.config import to_dict
+    from softland.env.vector import VectorLanderEnv
+    from softland.sim.dynamics import MASS, POS, VEL
+
+    relevant = {k: to_dict(getattr(scenario, k)) for k in ("lander", "world", "initial", "reference", "limits")}
+    key = hashlib.sha256(json.dumps([relevant, seed, episodes, BOUND_NODES], sort_keys=True).encode()).hexdigest()[:24]
+    path = (cache_dir or bound_cache_dir()) / f"{key}.json"
+    if path.is_file():
+        return np.array([np.nan if b is None else b for b in json.loads(path.read_text())["fuel_bound_kg"]], dtype=float)
+    env = VectorLanderEnv(episodes, scenario)
+    env.reset(seed=seed)
+    problem = fuel_bound_problem(scenario, BOUND_NODES)
+    plans = [problem.solve_free_time(s[POS], s[VEL], s[MASS], (2.0, scenario.sim.t_final)) for s in env.state]
+    bounds = np.array([p.fuel if p is not None else np.nan for p in plans])
+    from softland.checkpoint import write_json
+
+    write_json(path, {"seed": seed, "episodes": episodes, "scenario": relevant, "nodes": BOUND_NODES,
+                      "fuel_bound_kg": [None if np.isnan(b) else b for b in bounds]})
+    return bounds

@@ -1,0 +1,118 @@
+"""The convex fuel bound: validated against the 1-D bang-bang closed form, converged in the
+node count, never beaten by what the 6-DOF simulator flies; --fuel-bound and --controller lcvx."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("cvxpy")
+pytest.importorskip("clarabel")
+
+from softland import evaluate  # noqa: E402
+from softland.env.vector import VectorLanderEnv  # noqa: E402
+from softland.optimal import FuelOptimalDescent, PointMassLander, fuel_bound_problem, fuel_bounds  # noqa: E402
+from softland.scenario import load_scenario  # noqa: E402
+
+
+def _arc(h, v, m, thrust, tau, lander, vertical=1.0):
+    """Closed-form vertical flight for tau seconds at constant thrust, ``vertical`` of it upward
+    (the rocket equation)."""
+    k = lander.alpha * thrust / m
+    log = math.log(1.0 - k * tau)
+    v_end = v - lander.gravity * tau - vertical * log / lander.alpha
+    h_end = h + v * tau - lander.gravity * tau**2 / 2 + vertical * ((1 - k * tau) * log + k * tau) / (lander.alpha * k)
+    return h_end, v_end, m - lander.alpha * thrust * tau
+
+
+def _bisect(f, lo, hi, iters=200):
+    for _ in range(iters):
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if f(mid) > 0 else (lo, mid)
+    return (lo + hi) / 2
+
+
+def _brake(h0, v0, m0, lander, s, coast_vertical=1.0):
+    """Coast s seconds at the least thrust, then full thrust until at rest: (height then, braking time)."""
+    h, v, m = _arc(h0, v0, m0, lander.rho1, s, lander, coast_vertical)
+    tau = _bisect(lambda t: -_arc(h, v, m, lander.rho2, t, lander)[1], 0.0, 0.99 * m / (lander.alpha * lander.rho2))
+    return _arc(h, v, m, lander.rho2, tau, lander)[0], tau
+
+
+def _bang_bang(h0, v0, m0, lander, coast_vertical=1.0):
+    """Least-thrust coast (``coast_vertical`` of it upward), then full thrust to rest at h = 0:
+    the 1-D fuel optimum; (fuel, t_f)."""
+    s = _bisect(lambda s: _brake(h0, v0, m0, lander, s, coast_vertical)[0], 0.0, 30.0)
+    tau = _brake(h0, v0, m0, lander, s, coast_vertical)[1]
+    return lander.alpha * (lander.rho1 * s + lander.rho2 * tau), s + tau
+
+
+def test_the_vertical_case_matches_the_bang_bang_closed_form():
+    """Straight down with the thrust held vertical, the optimum coasts at the least thrust and
+    brakes at full thrust. (Allowed to tilt, the relaxation may also spend thrust off the vertical,
+    ‖u‖ < sigma, which a lander realises by rocking: its bound is then lower than this one.)"""
+    lander = PointMassLander.from_scenario(load_scenario())
+    cos_tilt = 1.0
+    fuel, t_f = _bang_bang(300.0, -20.0, 1700.0, lander, cos_tilt)
+    tilted = FuelOptimalDescent(lander, nodes=80, max_tilt_deg=30.0).solve_free_time((0.0, 0.0, 300.0), (0.0, 0.0, -20.0), 1700.0)
+    assert tilted.fuel < fuel
+    plan = FuelOptimalDescent(lander, nodes=80, max_tilt_deg=0.0).solve_free_time((0.0, 0.0, 300.0), (0.0, 0.0, -20.0), 1700.0)
+    assert plan.fuel == pytest.approx(fuel, rel=5e-3), (plan.fuel, fuel)
+    assert plan.final_time == pytest.approx(t_f, rel=2e-2)
+    np.testing.assert_allclose(plan.position[-1], 0.0, atol=1e-4)
+    np.testing.assert_allclose(plan.velocity[-1], 0.0, atol=1e-4)
+    thrust = plan.acceleration[:, 2] * plan.mass  # vertical thrust: least, then full
+    assert thrust[0] == pytest.approx(lander.rho1 * cos_tilt, rel=1e-3) and thrust[-1] == pytest.approx(lander.rho2, rel=1e-3)
+
+
+def test_the_bound_converges_as_the_node_count_grows():
+    scenario = load_scenario()
+    env = VectorLanderEnv(1, scenario)
+    env.reset(seed=3)
+    s = env.state[0]
+    fuel = [fuel_bound_problem(scenario, n).solve(s[0:3], s[3:6], s[13], 15.0).fuel for n in (10, 20, 40, 80)]
+    gap = np.abs(np.array(fuel[:3]) - fuel[3]) / fuel[3]  # against 80 nodes
+    assert gap[0] > gap[2] and gap[1] > gap[2] * 0.5, fuel
+    assert gap[2] < 2e-4, fuel  # 40 nodes (the bound's) are within 0.02% of 80
+
+
+def test_no_flown_landing_beats_its_bound(tmp_path):
+    scenario = load_scenario()
+    bounds = fuel_bounds(scenario, 6, 31337, cache_dir=tmp_path)
+    assert np.isfinite(bounds).all() and (50 < bounds).all() and (bounds < 90).all()
+    for make_policy in (evaluate.baseline_policy, evaluate.lcvx_policy):
+        res = evaluate.run_episodes(scenario, make_policy, 6, 31337)
+        landed = res["outcome"] == 1
+        assert landed.sum() >= 5
+        assert (res["fuel_used"][landed] >= bounds[landed] * 0.99).all(), (res["fuel_used"], bounds)
+
+
+def test_lcvx_lands_on_the_target_near_the_optimum(tmp_path):
+    scenario = load_scenario()
+    res = evaluate.run_episodes(scenario, evaluate.lcvx_policy, 4, 31337)
+    res["fuel_bound"] = fuel_bounds(scenario, 4, 31337, cache_dir=tmp_path)
+    rep = evaluate.summarize_landings(res)
+    assert rep["outcomes"]["landed"] == 4
+    assert rep["landing_error_m"]["median"] < 2.0
+    assert rep["fuel_ratio"]["median"] < 1.3  # the baseline's is ~2.3
+
+
+def test_evaluate_fuel_bound_writes_every_lander_and_reuses_the_cache(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("SOFTLAND_CACHE", str(tmp_path / "cache"))
+    out = tmp_path / "rep.json"
+    args = ["--controller", "baseline", "--episodes", "3", "--seed", "7", "--fuel-bound", "--json", str(out)]
+    assert evaluate.main(args) == 0
+    assert "fuel / bound" in capsys.readouterr().out
+    rep = json.loads(out.read_text())
+    assert len(rep["per_episode"]) == 3
+    keys = {"initial_position", "initial_velocity", "initial_mass", "outcome", "fuel_used_kg", "landing_error_m",
+            "touchdown_speed_mps", "fuel_bound_kg"}
+    assert keys <= set(rep["per_episode"][0])
+    ratios = [e["fuel_used_kg"] / e["fuel_bound_kg"] for e in rep["per_episode"]]
+    assert rep["fuel_ratio"]["median"] == pytest.approx(float(np.median(ratios)))
+    assert min(ratios) > 1.5  # the Eq. 31 baseline burns about twice the optimum
+    # a second report does not solve again
+    monkeypatch.setattr(FuelOptimalDescent, "solve", lambda *a, **k: pytest.fail("solved twice"))
+    assert evaluate.main(args) == 0
+    assert json.loads(out.read_text())["per_episode"] == rep["per_episode"]
