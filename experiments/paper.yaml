@@ -36,6 +36,10 @@ trials:                         # longest first, so parallel workers finish toge
                 env.observation.position=true, env.observation.mass=true,
                 env.sim.timeout=fail, env.reward.velocity=-1.0,
                 agent.exploration_noise=0.1, agent.actor_lr=3e-4, agent.critic_lr=3e-4]
+  # Precision rows (issue 18): each lander tracks its own fuel-optimal plan and is paid for landing
+  # on the target (experiments/scenarios/precision.yaml, docs/paper-notes.md).
+  - {name: sac-precision, config: sac-precision.yaml}
+  - {name: lcvx, controller: lcvx}   # the convex fuel-optimal controller, re-planned every second
 overrides: []                   # key=value applied to every trial, after its own
 quick:                          # --quick: the same pipeline on tiny budgets (a test runs it)
   seeds: [0]

@@ -3,6 +3,7 @@
     python -m softland.bench sim [--json OUT]            env-steps/s for N = 1, 64, 1024, 4096
     python -m softland.bench update [--algo ...] [--json OUT]   gradient updates/s, FLOPs, matmul fraction
     python -m softland.bench train [--steps N] [--json OUT]     end-to-end SAC env-steps/s vs Stable-Baselines3
+    python -m softland.bench bound [--landers N] [--json OUT]   convex fuel-bound solve times (median, p95)
 
 Each figure is the median of several repeats in one process, single thread.
 """
@@ -51,6 +52,36 @@ def bench_sim(sizes=(1, 64, 1024, 4096), steps_per_env: int = 20000, repeats: in
     return rows
 
 
+def bench_bound(landers: int = 50) -> dict:
+    """Solve times of the convex fuel bound (40 nodes): one fixed-final-time solve and the free
+    final-time search, over the initial states of ``landers`` validation landers."""
+    from softland.env.vector import VectorLanderEnv
+    from softland.optimal import fuel_bound_problem
+    from softland.scenario import load_scenario
+
+    scenario = load_scenario()
+    env = VectorLanderEnv(landers, scenario)
+    env.reset(seed=31337)
+    problem = fuel_bound_problem(scenario)
+    fixed, free, fuel = [], [], []
+    for s in env.state:
+        t0 = time.perf_counter()
+        problem.solve(s[0:3], s[3:6], s[13], 20.0)
+        t1 = time.perf_counter()
+        plan = problem.solve_free_time(s[0:3], s[3:6], s[13])
+        t2 = time.perf_counter()
+        fixed.append(t1 - t0)
+        free.append(t2 - t1)
+        fuel.append(plan.fuel)
+    out = {"landers": landers, "fixed_time_s": {"median": float(np.median(fixed)), "p95": float(np.percentile(fixed, 95))},
+           "free_time_s": {"median": float(np.median(free)), "p95": float(np.percentile(free, 95))},
+           "fuel_kg": {"median": float(np.median(fuel)), "p95": float(np.percentile(fuel, 95))}}
+    print(f"fixed final time: median {out['fixed_time_s']['median'] * 1e3:.1f} ms, p95 {out['fixed_time_s']['p95'] * 1e3:.1f} ms")
+    print(f"free final time:  median {out['free_time_s']['median']:.3f} s, p95 {out['free_time_s']['p95']:.3f} s")
+    print(f"bound: median {out['fuel_kg']['median']:.1f} kg, p95 {out['fuel_kg']['p95']:.1f} kg")
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m softland.bench", description="softland benchmarks")
     sub = ap.add_subparsers(dest="what", required=True)
@@ -63,6 +94,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--steps", type=int, default=3000)
     p.add_argument("--env", default="softland/Lander6DOF-v0")
     p.add_argument("--json", type=Path)
+    p = sub.add_parser("bound", help="convex fuel-bound solve times")
+    p.add_argument("--landers", type=int, default=50)
+    p.add_argument("--json", type=Path)
     args = ap.parse_args(argv)
 
     import torch
@@ -70,6 +104,8 @@ def main(argv: list[str] | None = None) -> int:
     torch.set_num_threads(1)
     if args.what == "sim":
         result = bench_sim()
+    elif args.what == "bound":
+        result = bench_bound(args.landers)
     elif args.what == "update":
         from softland.bench_agents import bench_update
 

@@ -10,6 +10,9 @@ each lander flies exactly one episode.
 from __future__ import annotations
 
 import argparse
+import hashlib
+import json
+import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -17,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from softland.checkpoint import write_json
+from softland.config import to_dict
 from softland.env.vector import OUTCOME_NAMES, Outcome, VectorLanderEnv
 from softland.env.wrappers import EpisodeStatistics
 from softland.runconfig import MAX_SEED
@@ -161,6 +165,35 @@ def lcvx_policy(env: VectorLanderEnv) -> Policy:
 CONTROLLERS = {"baseline": baseline_policy, "lcvx": lcvx_policy}
 
 
+BOUND_NODES = 40  # converged to ~0.1% of the optimum (tests/test_optimal.py)
+
+
+def bound_cache_dir() -> Path:
+    """Where solved bounds are kept: $SOFTLAND_CACHE/bounds, default ~/.cache/softland/bounds."""
+    return Path(os.environ.get("SOFTLAND_CACHE", "~/.cache/softland")).expanduser() / "bounds"
+
+
+def fuel_bounds(scenario: ScenarioConfig, episodes: int, seed: int, cache_dir: Path | None = None) -> np.ndarray:
+    """The convex fuel bound (kg) of each lander that :func:`run_episodes` flies
+    for (scenario, episodes, seed); NaN where no landing is feasible. Cached per scenario and
+    seed: only what fixes the initial states and the bound enters the key."""
+    from softland.optimal import fuel_bound_problem
+
+    relevant = {k: to_dict(getattr(scenario, k)) for k in ("lander", "world", "initial", "reference", "limits")}
+    key = hashlib.sha256(json.dumps([relevant, seed, episodes, BOUND_NODES], sort_keys=True).encode()).hexdigest()[:24]
+    path = (cache_dir or bound_cache_dir()) / f"{key}.json"
+    if path.is_file():
+        return np.array([np.nan if b is None else b for b in json.loads(path.read_text())["fuel_bound_kg"]], dtype=float)
+    env = VectorLanderEnv(episodes, scenario)
+    env.reset(seed=seed)
+    problem = fuel_bound_problem(scenario, BOUND_NODES)
+    plans = [problem.solve_free_time(s[POS], s[VEL], s[MASS], (2.0, scenario.sim.t_final)) for s in env.state]
+    bounds = np.array([p.fuel if p is not None else np.nan for p in plans])
+    write_json(path, {"seed": seed, "episodes": episodes, "scenario": relevant, "nodes": BOUND_NODES,
+                      "fuel_bound_kg": [None if np.isnan(b) else b for b in bounds]})
+    return bounds
+
+
 def _require_optimal(needed: bool) -> None:
     if needed:
         try:
@@ -204,8 +237,6 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     results = run_episodes(scenario, make_policy, args.episodes, args.seed)
     if args.fuel_bound:
-        from softland.optimal import fuel_bounds
-
         results["fuel_bound"] = fuel_bounds(scenario, args.episodes, args.seed)
     rep = summarize_landings(results)
     print(format_report(rep, f"{title}, {args.episodes} episodes, seed {args.seed}"))

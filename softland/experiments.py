@@ -47,7 +47,7 @@ class TrialEntry:
 
     def __post_init__(self):
         check((self.config is None) != (self.controller is None), "config", "give exactly one of config and controller")
-        check(self.controller in (None, "baseline"), "controller", "the only controller is 'baseline'")
+        check(self.controller in (None, "baseline", "lcvx"), "controller", f"baseline or lcvx, got {self.controller!r}")
 
 
 @dataclass(frozen=True)
@@ -210,7 +210,7 @@ def run_trial(spec: TrialSpec) -> TrialResult | Skipped:
 def _train_and_record(spec: TrialSpec, run_dir: Path) -> TrialResult:
     import torch
 
-    from softland.evaluate import baseline_policy
+    from softland.evaluate import CONTROLLERS
 
     torch.set_num_threads(1)
     if not (run_dir / "checkpoint.pt").exists():  # scratch of a trial killed before its first checkpoint
@@ -219,7 +219,7 @@ def _train_and_record(spec: TrialSpec, run_dir: Path) -> TrialResult:
                 shutil.rmtree(p) if p.is_dir() else p.unlink()
     train_info = None
     if spec.controller is not None:
-        make_policy = baseline_policy
+        make_policy = CONTROLLERS[spec.controller]
     else:
         from softland.policy import load_policy
         from softland.runconfig import from_mapping
@@ -247,9 +247,13 @@ def evaluate_trial(spec: TrialSpec, make_policy, train_info: TrainInfo | None = 
     scenario = from_dict(ScenarioConfig, spec.scenario)
     t_eval = time.perf_counter()
     res = run_episodes(scenario, make_policy, spec.eval_episodes, spec.eval_seed, record=True)
-    # Fig. 6 flies the trial's policy, so the tracking scenario takes the trial's observation layout
-    tracking_scenario = replace(load_scenario(spec.tracking_scenario), observation=scenario.observation)
-    tracking = run_episodes(tracking_scenario, make_policy, 1, spec.eval_seed, record=True)
+    # Fig. 6 flies the trial's policy, so the tracking scenario takes the trial's observation layout;
+    # a policy that tracks its own plan (reference.mode optimal) has no constant-v_ref test to fly
+    if scenario.reference.mode == "optimal":
+        tracking = {"trajectory_dv_body": np.full((1, 1, 3), np.nan)}
+    else:
+        tracking_scenario = replace(load_scenario(spec.tracking_scenario), observation=scenario.observation)
+        tracking = run_episodes(tracking_scenario, make_policy, 1, spec.eval_seed, record=True)
     arrays = {
         "position": res["trajectory_position"][:FIG7_LANDERS].astype(np.float32),
         "final_position": res["final_position"],

@@ -20,13 +20,9 @@ search; the problem is built once (cvxpy's DPP) and re-solved with new parameter
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
-import os
 import warnings
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
@@ -87,7 +83,7 @@ class FuelOptimalDescent:
                  upright_s: float = 0.0, upright_tilt_deg: float = 0.0):
         import cvxpy as cp
 
-        self.lander, self.nodes = lander, nodes
+        self.lander, self.nodes, self.v_target = lander, nodes, tuple(float(x) for x in v_target)
         self.cos_tilt = (math.cos(math.radians(max_tilt_deg)), math.cos(math.radians(upright_tilt_deg)))
         self.upright_s = upright_s
         n, L = nodes, lander
@@ -184,41 +180,30 @@ class FuelOptimalDescent:
         return min(feasible, key=lambda p: p.fuel)
 
 
+@dataclass(frozen=True)
+class PlanSettings:
+    """A plan meant to be flown: margins the 3-DOF optimum leaves for the attitude dynamics."""
+
+    nodes: int = 30
+    max_tilt_deg: float = 15.0  # thrust pointing limit
+    upright_s: float = 2.0  # over the last seconds the thrust stays within upright_tilt_deg: touchdown needs < 10 deg
+    upright_tilt_deg: float = 3.0
+    touchdown_speed: float = 1.3  # m/s, straight down at the target
+    thrust_margin: float = 0.12  # the plan uses [rho1 (1 + margin), rho2 (1 - margin)]: room for attitude torque
+
+
+def flight_plan_problem(scenario: ScenarioConfig, settings: PlanSettings = PlanSettings()) -> FuelOptimalDescent:
+    """The descent that the ``lcvx`` controller and the precision task's reference fly."""
+    full = PointMassLander.from_scenario(scenario)
+    m = settings.thrust_margin
+    model = PointMassLander(full.rho1 * (1 + m), full.rho2 * (1 - m), full.alpha, full.gravity, full.dry_mass)
+    return FuelOptimalDescent(model, settings.nodes, settings.max_tilt_deg, (0.0, 0.0, -settings.touchdown_speed), 0.0,
+                              upright_s=settings.upright_s, upright_tilt_deg=settings.upright_tilt_deg)
+
+
 def fuel_bound_problem(scenario: ScenarioConfig, nodes: int = 40) -> FuelOptimalDescent:
     """The relaxation whose optimum bounds a soft pinpoint landing's propellant from below: the
     thrust within the crash tilt, arrival at the target at any speed under v_lim."""
     return FuelOptimalDescent(PointMassLander.from_scenario(scenario), nodes, scenario.limits.crash_attitude_deg,
                               (0.0, 0.0, 0.0), scenario.limits.touchdown_speed)
 
-
-BOUND_NODES = 40  # converged to ~0.1% of the optimum (tests/test_optimal.py)
-
-
-def bound_cache_dir() -> Path:
-    """Where solved bounds are kept: $SOFTLAND_CACHE/bounds, default ~/.cache/softland/bounds."""
-    return Path(os.environ.get("SOFTLAND_CACHE", "~/.cache/softland")).expanduser() / "bounds"
-
-
-def fuel_bounds(scenario: ScenarioConfig, episodes: int, seed: int, cache_dir: Path | None = None) -> np.ndarray:
-    """The convex fuel bound (kg) of each lander that :func:`softland.evaluate.run_episodes` flies
-    for (scenario, episodes, seed); NaN where no landing is feasible. Cached per scenario and
-    seed: only what fixes the initial states and the bound enters the key."""
-    from softland.config import to_dict
-    from softland.env.vector import VectorLanderEnv
-    from softland.sim.dynamics import MASS, POS, VEL
-
-    relevant = {k: to_dict(getattr(scenario, k)) for k in ("lander", "world", "initial", "reference", "limits")}
-    key = hashlib.sha256(json.dumps([relevant, seed, episodes, BOUND_NODES], sort_keys=True).encode()).hexdigest()[:24]
-    path = (cache_dir or bound_cache_dir()) / f"{key}.json"
-    if path.is_file():
-        return np.array([np.nan if b is None else b for b in json.loads(path.read_text())["fuel_bound_kg"]], dtype=float)
-    env = VectorLanderEnv(episodes, scenario)
-    env.reset(seed=seed)
-    problem = fuel_bound_problem(scenario, BOUND_NODES)
-    plans = [problem.solve_free_time(s[POS], s[VEL], s[MASS], (2.0, scenario.sim.t_final)) for s in env.state]
-    bounds = np.array([p.fuel if p is not None else np.nan for p in plans])
-    from softland.checkpoint import write_json
-
-    write_json(path, {"seed": seed, "episodes": episodes, "scenario": relevant, "nodes": BOUND_NODES,
-                      "fuel_bound_kg": [None if np.isnan(b) else b for b in bounds]})
-    return bounds

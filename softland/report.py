@@ -61,6 +61,34 @@ def _load(record: Path) -> dict:
     return dict(np.load(record / "eval_trajectories.npz"))
 
 
+def _fuel_and_precision(groups: dict, data: dict, study, out: Path) -> list[str]:
+    """The "Fuel and precision" table: every row's landings against each lander's convex fuel optimum."""
+    from softland.config import from_dict
+    from softland.evaluate import fuel_bounds, summarize_landings
+    from softland.scenario import ScenarioConfig
+
+    lines = ["## Fuel and precision", "",
+             "Each Table 5 lander's propellant against its own convex fuel optimum (`softland.optimal`: 3-DOF, lossless "
+             "convexification, the thrust within the crash tilt, arrival at the target under v_lim), solved once and "
+             "cached in `bounds/`. Ratios, errors and speeds are over touchdowns (landed or hard).", "",
+             "| trial | success | landing error m (median, p95) | touchdown speed m/s (median, p95) | fuel kg (median) "
+             "| fuel / bound (median, p95) | flight s (median) |", "|---|---|---|---|---|---|---|"]
+    for name, rows in groups.items():
+        try:
+            bound = fuel_bounds(from_dict(ScenarioConfig, rows[0].scenario), study.eval_episodes, study.eval_seed, out / "bounds")
+        except ImportError:
+            return ["## Fuel and precision", "", "Not drawn: the fuel bounds need the optimal extra (cvxpy, clarabel).", ""]
+        pooled = pooled_landings(data[name])
+        pooled["fuel_bound"] = np.concatenate([bound] * len(rows))
+        rep = summarize_landings(pooled)
+        err, spd, ratio = rep["landing_error_m"], rep["touchdown_speed_mps"], rep["fuel_ratio"]
+        lines.append(f"| {name} | {rep['success_rate']:.1%} | {_fmt(err['median'])}, {_fmt(err['p95'])} | {_fmt(spd['median'])}, "
+                     f"{_fmt(spd['p95'])} | {_fmt(rep['fuel_used_kg']['median'])} | {_fmt(ratio['median'])}, {_fmt(ratio['p95'])} "
+                     f"| {_fmt(rep['flight_time_s']['median'])} |")
+    lines += ["", f"Median fuel bound of the {study.eval_episodes} landers: {_fmt(float(np.nanmedian(bound)))} kg.", ""]
+    return lines
+
+
 def pooled_landings(arrays: list[dict]) -> dict:
     """The landings of several records as one :func:`~softland.evaluate.run_episodes` result."""
     keys = ("outcome", "landing_error", "touchdown_speed", "fuel_used", "flight_time", "episode_return")
@@ -113,6 +141,7 @@ def write_report(study, base: Path, results: list, missing: list = ()) -> Path:
             f"| {_fmt(flight['median'])} | {int(np.mean(steps)) if steps else '–'} | {_fmt(np.mean(wall) if wall else None)} |"
         )
     lines += ["", "Landing error and touchdown speed are over touchdowns (landed or hard); fuel and flight time over all episodes.", ""]
+    lines += _fuel_and_precision(groups, data, study, out)
     lines += ["## Trials", "", "| trial | config | overrides (deviations from it) |", "|---|---|---|"]
     for t in study.trials:
         what = f"controller `{t.controller}`" if t.controller else f"`{t.config}`"

@@ -96,9 +96,12 @@ class WindConfig:
 
 @dataclass(frozen=True)
 class ReferenceConfig:
-    """Reference velocity. ``guidance``: Eq. (31); ``constant``: v_ref = ``velocity`` (Fig. 6)."""
+    """Reference velocity. ``guidance``: Eq. (31); ``constant``: v_ref = ``velocity`` (Fig. 6);
+    ``optimal``: each lander tracks its own fuel-optimal plan, solved at reset from its initial
+    state (the precision task; needs the ``optimal`` extra). The initial velocities are drawn
+    about Eq. (31)'s field in every mode."""
 
-    mode: Literal["guidance", "constant"] = "guidance"
+    mode: Literal["guidance", "constant", "optimal"] = "guidance"
     k_v1: float = 20.0
     k_v2: float = 20.0
     h1: float = 50.0
@@ -122,13 +125,18 @@ class RewardConfig:
     crash: float = -100.0  # eta, Eq. (33); also charged for a hard landing or running out of fuel
     fuel: float = -0.1  # alpha, per kg/s of mass flow, Eq. (34)
     constant: float = 1.5  # kappa, Eq. (35)
+    position: float = 0.0  # per m of |r - r_ref| (optimal reference only): the precision task's tracking
+    landing_error: float = 0.0  # per m of horizontal distance from the target, charged at touchdown
 
     def __post_init__(self):
         check(self.goal >= 0, "goal", "lambda is a bonus: must be >= 0")
         check(self.velocity <= 0, "velocity", "beta is a penalty: must be <= 0")
         check(self.crash <= 0, "crash", "eta is a penalty: must be <= 0")
         check(self.fuel <= 0, "fuel", "alpha is a penalty: must be <= 0")
-        check_bounds(self, goal=(0.0, 1e6), velocity=(-1e6, 0.0), crash=(-1e6, 0.0), fuel=(-1e6, 0.0), constant=(-1e6, 1e6))
+        check(self.position <= 0, "position", "a penalty: must be <= 0")
+        check(self.landing_error <= 0, "landing_error", "a penalty: must be <= 0")
+        check_bounds(self, goal=(0.0, 1e6), velocity=(-1e6, 0.0), crash=(-1e6, 0.0), fuel=(-1e6, 0.0), constant=(-1e6, 1e6),
+                     position=(-1e6, 0.0), landing_error=(-1e6, 0.0))
 
 
 @dataclass(frozen=True)
@@ -140,6 +148,7 @@ class ObservationConfig:
     position: bool = False  # append r / position_scale (x, y, h)
     position_scale: float = 100.0  # m
     mass: bool = False  # append the fuel fraction left, (m - m_dry) / m_fuel
+    plan: bool = False  # optimal reference: append (r - r_ref) / position_scale and C_e^b u_ref / g
 
     def __post_init__(self):
         check(self.position_scale > 0, "position_scale", f"must be > 0, got {self.position_scale}")
@@ -210,6 +219,8 @@ class ScenarioConfig:
 
     def __post_init__(self):
         lander, g, dt = self.lander, self.world.gravity, self.sim.dt
+        check(not self.observation.plan or self.reference.mode == "optimal", "observation.plan", "needs reference.mode: optimal")
+        check(self.reward.position == 0 or self.reference.mode == "optimal", "reward.position", "needs reference.mode: optimal")
         lift = 6 * lander.t_max * math.cos(math.radians(lander.cant_deg))
         weight = lander.wet_mass * g
         check(lift > weight, "lander.t_max",

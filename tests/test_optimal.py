@@ -12,7 +12,8 @@ pytest.importorskip("clarabel")
 
 from softland import evaluate  # noqa: E402
 from softland.env.vector import VectorLanderEnv  # noqa: E402
-from softland.optimal import FuelOptimalDescent, PointMassLander, fuel_bound_problem, fuel_bounds  # noqa: E402
+from softland.evaluate import fuel_bounds  # noqa: E402
+from softland.optimal import FuelOptimalDescent, PointMassLander, fuel_bound_problem  # noqa: E402
 from softland.scenario import load_scenario  # noqa: E402
 
 

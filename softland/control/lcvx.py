@@ -6,30 +6,25 @@ policies are measured against (needs the ``optimal`` extra).
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
 
 from softland.control.attitude import ThrustVectorControl
 from softland.env.vector import VectorLanderEnv
-from softland.optimal import FuelOptimalDescent, Plan, PointMassLander
+from softland.optimal import Plan, PlanSettings, flight_plan_problem
 from softland.sim.dynamics import MASS, POS, VEL
 
 
 @dataclass(frozen=True)
 class LcvxSettings:
+    plan: PlanSettings = PlanSettings()
     replan_s: float = 1.0  # seconds between re-solves
+    terminal_s: float = 0.0  # with less time to go than this, re-solve at every control period
     final_s: float = 2.0  # no re-solve with less time to go: the last plan is flown to the end
-    nodes: int = 30
-    max_tilt_deg: float = 15.0  # thrust pointing limit of the plan
-    upright_s: float = 3.0  # ... and over the last seconds, upright_tilt_deg: touchdown needs < 10 deg
-    upright_tilt_deg: float = 3.0
-    touchdown_speed: float = 1.0  # m/s, vertical, at the target
-    thrust_margin: float = 0.08  # the plan uses [rho1 (1 + margin), rho2 (1 - margin)]: room for attitude torque
     position_gain: float = 0.3  # 1/s^2, tracking of the plan between re-solves
     velocity_gain: float = 1.0  # 1/s
-    bandwidth: float = 2.0  # rad/s, attitude loop
+    bandwidth: float = 3.0  # rad/s, attitude loop
 
 
 class LcvxController:
@@ -38,10 +33,7 @@ class LcvxController:
     def __init__(self, env: VectorLanderEnv, settings: LcvxSettings | None = None):
         self.env, self.cfg = env, settings or LcvxSettings()
         c = self.cfg
-        full = PointMassLander.from_scenario(env.scenario)
-        self.model = dataclasses.replace(full, rho1=full.rho1 * (1 + c.thrust_margin), rho2=full.rho2 * (1 - c.thrust_margin))
-        self.problem = FuelOptimalDescent(self.model, c.nodes, c.max_tilt_deg, (0.0, 0.0, -c.touchdown_speed), 0.0,
-                                          upright_s=c.upright_s, upright_tilt_deg=c.upright_tilt_deg)
+        self.problem = flight_plan_problem(env.scenario, c.plan)
         self.attitude = ThrustVectorControl(env, c.bandwidth)
         n = env.num_envs
         self.plans: list[Plan | None] = [None] * n
@@ -65,6 +57,11 @@ class LcvxController:
         if plan is not None:
             self.plans[i], self.plan_time[i] = plan, t
 
+    def _period(self, i: int, t: float) -> float:
+        plan = self.plans[i]
+        t_go = plan.final_time - (t - self.plan_time[i]) if plan is not None else 0.0
+        return self.env.scenario.sim.dt if t_go < self.cfg.terminal_s else self.cfg.replan_s
+
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         env, c = self.env, self.cfg
         s, time = env.state, env.time
@@ -74,12 +71,12 @@ class LcvxController:
             fresh = time[i] < self.last_time[i]  # the env reset this lander: a new episode
             if self.retired[i]:
                 self.plans[i] = None
-            elif fresh or time[i] - self.plan_time[i] >= c.replan_s - 1e-9:
+            elif fresh or time[i] - self.plan_time[i] >= self._period(i, time[i]) - 1e-9:
                 self._replan(i, float(time[i]), fresh)
             self.last_time[i] = time[i]
             plan, m = self.plans[i], s[i, MASS]
             if plan is None:  # no feasible plan: brake towards the touchdown speed straight down
-                force[i] = m * (g + c.velocity_gain * (np.array([0.0, 0.0, -c.touchdown_speed]) - s[i, VEL]))
+                force[i] = m * (g + c.velocity_gain * (np.array([0.0, 0.0, -c.plan.touchdown_speed]) - s[i, VEL]))
                 continue
             tau = time[i] - self.plan_time[i]
             if tau >= plan.final_time:  # past the plan: descend at the touchdown speed

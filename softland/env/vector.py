@@ -13,9 +13,10 @@ from typing import NamedTuple
 
 import numpy as np
 
-from softland.env.reference import reference_velocity
+from softland.env.reference import PlanReference, plan_reference, reference_velocity
 from softland.env.reward import REWARD_TERMS, reward_terms
 from softland.env.wind import WindParams, wind_force, wind_from_uniforms, wind_uniforms
+from softland.optimal import flight_plan_problem
 from softland.scenario import ScenarioConfig, load_scenario
 from softland.sim.dynamics import MASS, POS, QUAT, RATE, STATE_DIM, VEL, fuel_limited_thrust, make_params, rk4_step
 from softland.sim.rotation import dcm_earth_to_body, euler_trig_from_dcm, quat_from_euler
@@ -28,15 +29,17 @@ ACT_DIM = 6
 def observation_dim(scenario: ScenarioConfig) -> int:
     """Length of the observation vector for ``scenario``: Eq. (38) plus the configured extras."""
     o = scenario.observation
-    return OBS_DIM + 3 * o.position + o.mass
+    return OBS_DIM + 3 * o.position + o.mass + 6 * o.plan
 
 
 def observation_bound(scenario: ScenarioConfig) -> np.ndarray:
-    """|obs_i| <= bound_i for the layout of :func:`observation_dim`: dv_b, (p, q, r) and the position
-    are unbounded; sines, cosines, the quaternion and the fuel fraction lie in [-1, 1]."""
+    """|obs_i| <= bound_i for the layout of :func:`observation_dim`: dv_b, (p, q, r), the position
+    and the plan's terms are unbounded; sines, cosines, the quaternion and the fuel fraction lie in [-1, 1]."""
+    o = scenario.observation
     bound = np.full(observation_dim(scenario), np.inf, dtype=np.float32)
     bound[3:9] = bound[12:OBS_DIM] = 1.0
-    bound[OBS_DIM + 3 * scenario.observation.position :] = 1.0
+    if o.mass:
+        bound[OBS_DIM + 3 * o.position] = 1.0
     return bound
 
 
@@ -54,11 +57,13 @@ class Outcome(enum.IntEnum):
 OUTCOME_NAMES = {o: o.name.lower() for o in Outcome if o is not Outcome.RUNNING}
 
 
-def observe(s: np.ndarray, c_eb: np.ndarray, scenario: ScenarioConfig):
-    """Eq. (38) for states ``s`` (N, 14) with C_e^b ``c_eb``, and what the rest of
-    the step reuses: (obs (N, obs_dim) float32, cos of the Euler angles (N, 3), v - v_ref (N, 3))."""
+def observe(s: np.ndarray, c_eb: np.ndarray, scenario: ScenarioConfig, ref=None):
+    """Eq. (38) for states ``s`` (N, 14) with C_e^b ``c_eb``, and what the rest of the step
+    reuses: (obs (N, obs_dim) float32, cos of the Euler angles (N, 3), v - v_ref (N, 3)).
+    ``ref``: (r_ref, v_ref, u_ref) of an optimal reference; None: v_ref of Eq. (31) or constant."""
     sin, cos = euler_trig_from_dcm(c_eb)
-    v_err = s[:, VEL] - reference_velocity(s[:, POS], scenario.reference)
+    v_ref = reference_velocity(s[:, POS], scenario.reference) if ref is None else ref[1]
+    v_err = s[:, VEL] - v_ref
     obs = np.empty((s.shape[0], observation_dim(scenario)), dtype=np.float32)
     obs[:, 0:3] = np.einsum("nij,nj->ni", c_eb, v_err)  # dv_b, Eq. (37)
     obs[:, 3:9:2] = sin
@@ -72,6 +77,10 @@ def observe(s: np.ndarray, c_eb: np.ndarray, scenario: ScenarioConfig):
     if o.mass:
         lander = scenario.lander
         obs[:, extra] = (s[:, MASS] - lander.dry_mass) / lander.fuel_mass
+        extra += 1
+    if o.plan:
+        obs[:, extra : extra + 3] = (s[:, POS] - ref[0]) / o.position_scale
+        obs[:, extra + 3 : extra + 6] = np.einsum("nij,nj->ni", c_eb, ref[2]) / scenario.world.gravity
     return obs, cos, v_err
 
 
@@ -141,6 +150,8 @@ class VectorLanderEnv:
         self.time = np.zeros(self.num_envs)
         self.wind: WindParams | None = None
         self._rngs: list[np.random.Generator] | None = None
+        self.plan: PlanReference | None = None  # reference.mode optimal: each lander's plan
+        self._planner = flight_plan_problem(self.scenario) if self.scenario.reference.mode == "optimal" else None
 
     # ------------------------------------------------------------------ resets
     def reset(self, seed: int | None = None) -> tuple[np.ndarray, dict]:
@@ -182,6 +193,29 @@ class VectorLanderEnv:
         for full, part in zip(self.wind, wind):
             full[idx] = part
         self.time[idx] = 0.0
+        if self._planner is not None:
+            self._plan_where(idx)
+
+    def _plan_where(self, idx: np.ndarray) -> None:
+        """Solve the fuel-optimal plan of each lander in ``idx`` from its initial state."""
+        k = self._planner.nodes + 1
+        if self.plan is None:
+            self.plan = PlanReference(np.zeros(self.num_envs), *(np.zeros((self.num_envs, k, 3)) for _ in range(3)))
+        for i in idx:
+            s = self.state[i]
+            p = self._planner.solve_free_time(s[POS], s[VEL], s[MASS], (2.0, self.scenario.sim.t_final))
+            if p is None:  # no feasible plan: the reference is the straight descent past a plan's end
+                self.plan.final_time[i] = 0.0
+                continue
+            self.plan.final_time[i] = p.final_time
+            self.plan.position[i], self.plan.velocity[i], self.plan.acceleration[i] = p.position, p.velocity, p.acceleration
+
+    def reference(self, idx=slice(None)):
+        """(r_ref, v_ref, u_ref) of an optimal reference for landers ``idx`` now; None for the other modes."""
+        if self.plan is None:
+            return None
+        plan = PlanReference(*(a[idx] for a in self.plan))
+        return plan_reference(plan, self.time[idx], -self._planner.v_target[2], self.params.gravity)
 
     def state_dict(self) -> dict:
         """Everything needed to continue bit for bit: states, clocks, wind, generators."""
@@ -190,6 +224,7 @@ class VectorLanderEnv:
             "time": self.time.copy(),
             "wind": [a.copy() for a in self.wind] if self.wind is not None else None,
             "rngs": [g.bit_generator.state for g in self._rngs] if self._rngs is not None else None,
+            "plan": [a.copy() for a in self.plan] if self.plan is not None else None,
         }
 
     def load_state_dict(self, d: dict) -> None:
@@ -202,11 +237,12 @@ class VectorLanderEnv:
             self._rngs = [np.random.default_rng() for _ in d["rngs"]]
             for g, st in zip(self._rngs, d["rngs"]):
                 g.bit_generator.state = st
+        self.plan = PlanReference(*(a.copy() for a in d["plan"])) if d.get("plan") is not None else None
 
     # ------------------------------------------------------------ observation
     def observe(self) -> np.ndarray:
         """Eq. (38) for the current states."""
-        return observe(self.state, dcm_earth_to_body(self.state[:, QUAT]), self.scenario)[0]
+        return observe(self.state, dcm_earth_to_body(self.state[:, QUAT]), self.scenario, self.reference())[0]
 
     # ------------------------------------------------------------------- step
     def check_action(self, action) -> np.ndarray:
@@ -230,10 +266,14 @@ class VectorLanderEnv:
         ext = wind_force(self.wind, self.time) if cfg.wind.enabled else np.zeros((self.num_envs, 3))
         s = self.state = rk4_step(self.state, thrust, ext, self.params, dt, cfg.sim.substeps)
         self.time = self.time + dt
-        obs, cos_euler, v_err = observe(s, dcm_earth_to_body(s[:, QUAT]), cfg)
+        ref = self.reference()
+        obs, cos_euler, v_err = observe(s, dcm_earth_to_body(s[:, QUAT]), cfg, ref)
         end = classify(s, cos_euler, exhausted, self.time, cfg)
         mass_rate = thrust @ np.full(ACT_DIM, 1.0 / self.params.exhaust_velocity)
-        terms = reward_terms(np.sqrt(np.einsum("ni,ni->n", v_err, v_err)), mass_rate, end.landed, end.failed, cfg.reward)
+        r_err = 0.0 if ref is None else np.linalg.norm(s[:, POS] - ref[0], axis=1)
+        touchdown = np.where(end.outcome == Outcome.LANDED, 1.0, 0.0) + np.where(end.outcome == Outcome.HARD_LANDING, 1.0, 0.0)
+        terms = reward_terms(np.sqrt(np.einsum("ni,ni->n", v_err, v_err)), mass_rate, end.landed, end.failed, cfg.reward,
+                             r_err, touchdown * np.hypot(s[:, 0], s[:, 1]))
         reward = sum(terms[k] for k in REWARD_TERMS)
         info = {"reward_terms": terms, "outcome": end.outcome, "mass_rate": mass_rate}
         done = end.terminated | end.truncated
@@ -253,5 +293,5 @@ class VectorLanderEnv:
         """Same-step autoreset: fresh landers where ``done``, their first observation in ``obs``."""
         self._reset_where(done)
         fresh = self.state[done]
-        obs[done] = observe(fresh, dcm_earth_to_body(fresh[:, QUAT]), self.scenario)[0]
+        obs[done] = observe(fresh, dcm_earth_to_body(fresh[:, QUAT]), self.scenario, self.reference(done))[0]
         return obs
