@@ -149,7 +149,11 @@ class FuelOptimalDescent:
                         grid: int = 12, tol: float = 0.05) -> Plan | None:
         """The optimum over the final time: a grid over ``t_range``, then a golden-section search
         about the best grid point (the propellant is unimodal in t_f on its feasible interval)."""
-        times = np.linspace(*t_range, grid)
+        # the grid starts at the free-fall time to the ground, which no landing can beat
+        h, vz = float(position[2]), float(velocity[2])
+        g = self.lander.gravity
+        t_fall = (vz + math.sqrt(vz * vz + 2 * g * max(h, 0.0))) / g if g > 0 else t_range[0]
+        times = np.linspace(max(t_range[0], t_fall), max(t_range[1], t_fall + 1.0), grid)
         plans = [self.solve(position, velocity, mass, tf) for tf in times]
         fuel = [p.fuel if p is not None else math.inf for p in plans]
         best = int(np.argmin(fuel))

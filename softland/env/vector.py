@@ -203,7 +203,7 @@ class VectorLanderEnv:
             self.plan = PlanReference(np.zeros(self.num_envs), *(np.zeros((self.num_envs, k, 3)) for _ in range(3)))
         for i in idx:
             s = self.state[i]
-            p = self._planner.solve_free_time(s[POS], s[VEL], s[MASS], (2.0, self.scenario.sim.t_final))
+            p = self._planner.solve_free_time(s[POS], s[VEL], s[MASS], (2.0, self.scenario.sim.t_final), grid=8, tol=0.2)
             if p is None:  # no feasible plan: the reference is the straight descent past a plan's end
                 self.plan.final_time[i] = 0.0
                 continue
