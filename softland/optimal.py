@@ -81,7 +81,10 @@ class FuelOptimalDescent:
     def __init__(self, lander: PointMassLander, nodes: int = 40, max_tilt_deg: float = 30.0,
                  v_target=(0.0, 0.0, 0.0), v_tol: float = 0.0, glide_slope_deg: float | None = None,
                  upright_s: float = 0.0, upright_tilt_deg: float = 0.0):
-        import cvxpy as cp
+        try:
+            import cvxpy as cp
+        except ImportError:
+            raise ImportError("the convex guidance needs the optimal extra: pip install 'softland[optimal]' (cvxpy, clarabel)") from None
 
         self.lander, self.nodes, self.v_target = lander, nodes, tuple(float(x) for x in v_target)
         self.cos_tilt = (math.cos(math.radians(max_tilt_deg)), math.cos(math.radians(upright_tilt_deg)))
