@@ -18,7 +18,7 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff check softland tests
 
 test: lint
-	$(PY) -m pytest
+	$(PY) -m pytest -n 2 --dist loadscope  # two workers: one per core, one torch thread each
 
 train: $(STAMP)
 	$(PY) -m softland.train --algo sac

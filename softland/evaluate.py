@@ -100,9 +100,9 @@ def summarize_landings(results: dict) -> dict:
         "flight_time_s": summarize(results["flight_time"]),
         "episode_return": summarize(results["episode_return"]),
     }
-    if "fuel_bound" in results:  # propellant against each lander's convex optimum, over touchdowns
+    if "fuel_bound" in results:  # propellant against each lander's convex optimum, over soft landings
         rep["fuel_bound_kg"] = summarize(results["fuel_bound"])
-        rep["fuel_ratio"] = summarize((results["fuel_used"] / results["fuel_bound"])[touched])
+        rep["fuel_ratio"] = summarize((results["fuel_used"] / results["fuel_bound"])[landed])
     return rep
 
 
@@ -138,7 +138,7 @@ def format_report(rep: dict, title: str = "") -> str:
         ("flight_time_s", "flight time (s)"),
         ("episode_return", "episode return"),
         ("fuel_bound_kg", "convex fuel bound (kg)"),
-        ("fuel_ratio", "fuel / bound (touchdowns)"),
+        ("fuel_ratio", "fuel / bound (landed)"),
     ):
         if key not in rep:
             continue

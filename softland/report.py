@@ -61,8 +61,9 @@ def _load(record: Path) -> dict:
     return dict(np.load(record / "eval_trajectories.npz"))
 
 
-def _fuel_and_precision(groups: dict, data: dict, study, out: Path) -> list[str]:
-    """The "Fuel and precision" table: every row's landings against each lander's convex fuel optimum."""
+def _fuel_and_precision(groups: dict, data: dict, study, out: Path) -> tuple[list[str], dict]:
+    """The "Fuel and precision" table: every row's landings against each lander's convex fuel
+    optimum; (report lines, {row: bounds of its landers})."""
     from softland.config import from_dict
     from softland.evaluate import fuel_bounds, summarize_landings
     from softland.scenario import ScenarioConfig
@@ -70,14 +71,16 @@ def _fuel_and_precision(groups: dict, data: dict, study, out: Path) -> list[str]
     lines = ["## Fuel and precision", "",
              "Each Table 5 lander's propellant against its own convex fuel optimum (`softland.optimal`: 3-DOF, lossless "
              "convexification, the thrust within the crash tilt, arrival at the target under v_lim), solved once and "
-             "cached in `bounds/`. Ratios, errors and speeds are over touchdowns (landed or hard).", "",
+             "cached in `bounds/`. Fuel ratios are over soft landings, errors and speeds over touchdowns (landed or hard).", "",
              "| trial | success | landing error m (median, p95) | touchdown speed m/s (median, p95) | fuel kg (median) "
              "| fuel / bound (median, p95) | flight s (median) |", "|---|---|---|---|---|---|---|"]
+    bounds = {}
     for name, rows in groups.items():
         try:
             bound = fuel_bounds(from_dict(ScenarioConfig, rows[0].scenario), study.eval_episodes, study.eval_seed, out / "bounds")
         except ImportError:
-            return ["## Fuel and precision", "", "Not drawn: the fuel bounds need the optimal extra (cvxpy, clarabel).", ""]
+            return ["## Fuel and precision", "", "Not drawn: the fuel bounds need the optimal extra (cvxpy, clarabel).", ""], {}
+        bounds[name] = bound
         pooled = pooled_landings(data[name])
         pooled["fuel_bound"] = np.concatenate([bound] * len(rows))
         rep = summarize_landings(pooled)
@@ -86,7 +89,7 @@ def _fuel_and_precision(groups: dict, data: dict, study, out: Path) -> list[str]
                      f"{_fmt(spd['p95'])} | {_fmt(rep['fuel_used_kg']['median'])} | {_fmt(ratio['median'])}, {_fmt(ratio['p95'])} "
                      f"| {_fmt(rep['flight_time_s']['median'])} |")
     lines += ["", f"Median fuel bound of the {study.eval_episodes} landers: {_fmt(float(np.nanmedian(bound)))} kg.", ""]
-    return lines
+    return lines, bounds
 
 
 def pooled_landings(arrays: list[dict]) -> dict:
@@ -141,7 +144,8 @@ def write_report(study, base: Path, results: list, missing: list = ()) -> Path:
             f"| {_fmt(flight['median'])} | {int(np.mean(steps)) if steps else '–'} | {_fmt(np.mean(wall) if wall else None)} |"
         )
     lines += ["", "Landing error and touchdown speed are over touchdowns (landed or hard); fuel and flight time over all episodes.", ""]
-    lines += _fuel_and_precision(groups, data, study, out)
+    fuel_lines, bounds = _fuel_and_precision(groups, data, study, out)
+    lines += fuel_lines
     lines += ["## Trials", "", "| trial | config | overrides (deviations from it) |", "|---|---|---|"]
     for t in study.trials:
         what = f"controller `{t.controller}`" if t.controller else f"`{t.config}`"
@@ -149,7 +153,7 @@ def write_report(study, base: Path, results: list, missing: list = ()) -> Path:
     lines.append("")
     lines += ["## Tables 2–4: hyper-parameters used", ""] + _tables_2_4(groups)
 
-    figs = _figures(groups, data, records, out)
+    figs = _figures(groups, data, records, out, bounds, study)
     for title, fname, note in figs:
         lines += [f"## {title}", "", f"![{title}]({fname})", "", *([note, ""] if note else [])]
     lines += ["## Re-measure", "", "```", "python -m softland.experiments experiments/paper.yaml   # skips finished trials",
@@ -192,8 +196,8 @@ def _smooth(x: np.ndarray, window: int) -> np.ndarray:
     return (c[window:] - c[:-window]) / window
 
 
-def _figures(groups: dict, data: dict, records: Path, out: Path) -> list[tuple[str, str, str | None]]:
-    """Draw and save Figs. 5-8; (title, file, note) of each for the report."""
+def _figures(groups: dict, data: dict, records: Path, out: Path, bounds: dict, study) -> list[tuple[str, str, str | None]]:
+    """Draw and save Figs. 5-8 and the fuel figures; (title, file, note) of each for the report."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -211,6 +215,11 @@ def _figures(groups: dict, data: dict, records: Path, out: Path) -> list[tuple[s
         (fig7_trajectories(data), "Fig. 7: landing trajectories (30 landers, first seed)", "fig7_trajectories.png", None),
         (fig8_landing_points(data), "Fig. 8: landing points, all seeds", "fig8_landing_points.png", None),
     ]
+    if bounds:
+        drawn.append((fuel_against_bound(data, bounds), "Fuel used against each lander's convex optimum (soft landings, all seeds)",
+                      "fuel_vs_bound.png", None))
+        drawn.append((trajectories_against_optimum(data, study), "Trajectories beside the fuel-optimal ones (first seed, three landers)",
+                      "trajectories_vs_optimal.png", "Dashed: the convex optimum from the same initial state (`softland.optimal`)."))
     for fig, _, fname, _ in drawn:
         fig.tight_layout()
         fig.savefig(out / fname, dpi=110)
@@ -284,4 +293,51 @@ def fig8_landing_points(data: dict):
             ax.scatter(final[m, 0], final[m, 1], s=8, color=color, label=f"{OUTCOME_NAMES[o]} ({int(m.sum())})")
         ax.set(title=name, xlabel="x (m)", ylabel="y (m)", aspect="equal")
         ax.legend(fontsize=7)
+    return fig
+
+
+def fuel_against_bound(data: dict, bounds: dict):
+    """Each soft landing's propellant against its lander's bound, one colour per row, with fuel = bound."""
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.5, 5))
+    lo, hi = np.inf, 0.0
+    for name, arrays in data.items():
+        fuel = np.concatenate([a["fuel_used"] for a in arrays])
+        outcome = np.concatenate([a["outcome"] for a in arrays])
+        bound = np.concatenate([bounds[name]] * len(arrays))
+        landed = outcome == Outcome.LANDED
+        ax.scatter(bound[landed], fuel[landed], s=9, label=name)
+        if landed.any():
+            lo, hi = min(lo, np.nanmin(bound[landed])), max(hi, np.nanmax(fuel[landed]))
+    if np.isfinite(lo):
+        ax.plot([lo, hi], [lo, hi], "k--", lw=1, label="fuel = bound")
+    ax.set(xlabel="convex fuel bound (kg)", ylabel="fuel used (kg)")
+    ax.legend(fontsize=7, ncol=2)
+    return fig
+
+
+def trajectories_against_optimum(data: dict, study, landers: int = 3):
+    """Ground track (x) and altitude of a few landers of each row beside the convex optimum."""
+    import matplotlib.pyplot as plt
+
+    from softland.env.vector import VectorLanderEnv
+    from softland.optimal import fuel_bound_problem
+    from softland.scenario import load_scenario
+
+    scenario = load_scenario()
+    env = VectorLanderEnv(study.eval_episodes, scenario)
+    env.reset(seed=study.eval_seed)
+    problem = fuel_bound_problem(scenario)
+    fig, axes = plt.subplots(1, landers, figsize=(5 * landers, 4), squeeze=False)
+    for j, ax in enumerate(axes[0]):
+        s = env.state[j]
+        plan = problem.solve_free_time(s[0:3], s[3:6], s[13])
+        for name, arrays in data.items():
+            pos = arrays[0]["position"][j]
+            ax.plot(np.hypot(pos[:, 0], pos[:, 1]), pos[:, 2], lw=1, label=name)
+        if plan is not None:
+            ax.plot(np.hypot(plan.position[:, 0], plan.position[:, 1]), plan.position[:, 2], "k--", lw=1.5, label="optimum")
+        ax.set(title=f"lander {j}", xlabel="distance from the target (m)", ylabel="h (m)")
+        ax.legend(fontsize=6)
     return fig

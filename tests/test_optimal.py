@@ -104,7 +104,7 @@ def test_evaluate_fuel_bound_writes_every_lander_and_reuses_the_cache(tmp_path, 
     out = tmp_path / "rep.json"
     args = ["--controller", "baseline", "--episodes", "3", "--seed", "7", "--fuel-bound", "--json", str(out)]
     assert evaluate.main(args) == 0
-    assert "fuel / bound" in capsys.readouterr().out
+    assert "fuel / bound (landed)" in capsys.readouterr().out
     rep = json.loads(out.read_text())
     assert len(rep["per_episode"]) == 3
     keys = {"initial_position", "initial_velocity", "initial_mass", "outcome", "fuel_used_kg", "landing_error_m",
