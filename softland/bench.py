@@ -72,10 +72,10 @@ def bench_bound(landers: int = 50) -> dict:
         t2 = time.perf_counter()
         fixed.append(t1 - t0)
         free.append(t2 - t1)
-        fuel.append(plan.fuel)
+        fuel.append(plan.fuel if plan is not None else np.nan)
     out = {"landers": landers, "fixed_time_s": {"median": float(np.median(fixed)), "p95": float(np.percentile(fixed, 95))},
            "free_time_s": {"median": float(np.median(free)), "p95": float(np.percentile(free, 95))},
-           "fuel_kg": {"median": float(np.median(fuel)), "p95": float(np.percentile(fuel, 95))}}
+           "fuel_kg": {"median": float(np.nanmedian(fuel)), "p95": float(np.nanpercentile(fuel, 95))}}
     print(f"fixed final time: median {out['fixed_time_s']['median'] * 1e3:.1f} ms, p95 {out['fixed_time_s']['p95'] * 1e3:.1f} ms")
     print(f"free final time:  median {out['free_time_s']['median']:.3f} s, p95 {out['free_time_s']['p95']:.3f} s")
     print(f"bound: median {out['fuel_kg']['median']:.1f} kg, p95 {out['fuel_kg']['p95']:.1f} kg")

@@ -64,7 +64,7 @@ def decode(obj):
     return obj
 
 
-def _write_bytes_atomic(path: Path, chunks: list[bytes]) -> None:
+def write_bytes_atomic(path: Path, chunks: list[bytes]) -> None:
     """Write to a temporary file next to ``path``, fsync, then rename over it; on failure the
     temporary file is removed and ``path`` keeps what it held."""
     tmp = path.with_name(path.name + ".tmp")
@@ -93,7 +93,7 @@ def save_file(path: str | Path, kind: str, payload: dict) -> None:
     data = buf.getvalue()
     header = {"format": kind, "version": VERSION, "bytes": len(data), "sha256": hashlib.sha256(data).hexdigest()}
     line = json.dumps(header, separators=(",", ":"), sort_keys=True).encode() + b"\n"
-    _write_bytes_atomic(Path(path), [MAGIC, line, data])
+    write_bytes_atomic(Path(path), [MAGIC, line, data])
 
 
 def load_file(path: str | Path, kind: str) -> dict:
@@ -134,9 +134,12 @@ def load_file(path: str | Path, kind: str) -> dict:
         raise CheckpointError(f"{path} holds something other than tensors and plain data; refusing to load it ({first})") from None
     if not isinstance(obj, dict):
         raise CheckpointError(f"{path} is not a softland {kind} file")
-    return decode(obj)
+    try:
+        return decode(obj)
+    except (AttributeError, TypeError) as e:
+        raise CheckpointError(f"{path} is not a softland {kind} file ({e})") from None
 
 
 def write_json(path: str | Path, obj) -> None:
     """Write ``obj`` as indented JSON through a temporary file, so a reader never sees half a file."""
-    _write_bytes_atomic(Path(path), [(json.dumps(obj, indent=2) + "\n").encode()])
+    write_bytes_atomic(Path(path), [(json.dumps(obj, indent=2) + "\n").encode()])

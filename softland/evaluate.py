@@ -10,6 +10,7 @@ each lander flies exactly one episode.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import hashlib
 import json
 import os
@@ -73,6 +74,7 @@ def run_episodes(
             out["outcome"][done] = info["outcome"][done]
             out["final_position"][done] = info["final_position"][done]
             finished |= done
+            lander.retire(finished)
             if hasattr(policy, "retire"):
                 policy.retire(finished)
     if record:
@@ -180,11 +182,17 @@ def fuel_bounds(scenario: ScenarioConfig, episodes: int, seed: int, cache_dir: P
     from softland.optimal import fuel_bound_problem
 
     relevant = {k: to_dict(getattr(scenario, k)) for k in ("lander", "world", "initial", "reference", "limits")}
+    relevant["t_final"] = scenario.sim.t_final
     key = hashlib.sha256(json.dumps([relevant, seed, episodes, BOUND_NODES], sort_keys=True).encode()).hexdigest()[:24]
     path = (cache_dir or bound_cache_dir()) / f"{key}.json"
-    if path.is_file():
+    try:
         return np.array([np.nan if b is None else b for b in json.loads(path.read_text())["fuel_bound_kg"]], dtype=float)
-    env = VectorLanderEnv(episodes, scenario)
+    except (OSError, ValueError, KeyError, TypeError):  # no cache yet, or an unreadable one: solve again
+        pass
+    # the initial states, drawn about Eq. (31)'s field in every reference mode, without any plan solved
+    draw = ScenarioConfig(lander=scenario.lander, world=scenario.world, sim=scenario.sim, wind=scenario.wind,
+                          reference=dataclasses.replace(scenario.reference, mode="guidance"), initial=scenario.initial)
+    env = VectorLanderEnv(episodes, draw)
     env.reset(seed=seed)
     problem = fuel_bound_problem(scenario, BOUND_NODES)
     plans = [problem.solve_free_time(s[POS], s[VEL], s[MASS], (2.0, scenario.sim.t_final)) for s in env.state]
@@ -237,7 +245,11 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     results = run_episodes(scenario, make_policy, args.episodes, args.seed)
     if args.fuel_bound:
-        results["fuel_bound"] = fuel_bounds(scenario, args.episodes, args.seed)
+        try:
+            results["fuel_bound"] = fuel_bounds(scenario, args.episodes, args.seed)
+        except OSError as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 1
     rep = summarize_landings(results)
     print(format_report(rep, f"{title}, {args.episodes} episodes, seed {args.seed}"))
     if args.json:

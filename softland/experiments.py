@@ -42,7 +42,7 @@ class TrialEntry:
 
     name: str
     config: str | None = None  # run config YAML relative to the study file
-    controller: str | None = None  # "baseline": the classical controller, evaluated once
+    controller: str | None = None  # "baseline" or "lcvx": a classical controller, evaluated once
     overrides: tuple[str, ...] = ()
 
     def __post_init__(self):
@@ -102,7 +102,7 @@ class TrialSpec:
     record_dir: str  # results/trials/NAME-seedK: committed
     policy_path: str  # results/policies/NAME_seedK.pt
     config: dict | None  # the resolved run config; None for a classical controller
-    controller: str | None  # "baseline", or None for a learning trial
+    controller: str | None  # "baseline", "lcvx", or None for a learning trial
     scenario: dict  # the scenario its policy is evaluated on
     tracking_scenario: str  # Fig. 6
     eval_episodes: int

@@ -18,6 +18,7 @@ The built-in hooks write the run directory's logs; a user's hooks come after the
 from __future__ import annotations
 
 import csv
+import io
 import shutil
 import time
 from collections import deque
@@ -26,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from softland.checkpoint import WriteError, write_json
+from softland.checkpoint import CheckpointError, WriteError, write_bytes_atomic, write_json
 from softland.config import to_dict
 
 EVAL_FIELDS = ["step", "success_rate", "return_mean", "landing_error_median"]
@@ -84,7 +85,9 @@ def truncate_csv(path: Path, step: int) -> None:
     rows = list(csv.reader(lines))
     width = len(rows[0]) if rows else 0
     keep = rows[:1] + [r for r in rows[1:] if len(r) == width and r[0].isdigit() and int(r[0]) <= step]
-    write_rows(path, keep, "w")
+    text = io.StringIO()
+    csv.writer(text).writerows(keep)
+    write_bytes_atomic(path, [text.getvalue().encode()])  # a kill now leaves the old file, never half of it
 
 
 class CsvLog(Hook):
@@ -120,8 +123,9 @@ class CsvLog(Hook):
 
 
 class RecentEpisodes(Hook):
-    """The mean return, length and success of the latest 100 learning episodes (warm-up excluded),
-    as Stable-Baselines3's ``rollout/ep_rew_mean``, ``ep_len_mean`` and ``success_rate``; and the
+    """The mean return, length and success of the latest 100 learning episodes, logged under
+    Stable-Baselines3's names ``rollout/ep_rew_mean``, ``ep_len_mean`` and ``success_rate`` (the
+    warm-up's random episodes are left out, which SB3 does not do); and the
     logging clock: ``due`` after a step that crosses a multiple of ``train.log_every``, with
     ``fps``, the env steps per second since the last such step."""
 
@@ -290,7 +294,10 @@ class FreshSelection(Hook):
         from softland.policy import load_policy
 
         rows, best = [], None
-        for path in sorted(self.dir.glob("step*.pt")):
+        candidates = sorted(self.dir.glob("step*.pt"))
+        if not candidates:
+            raise CheckpointError(f"{self.dir} holds no candidate policies to choose from")
+        for path in candidates:
             if trainer.stop_requested:
                 return None
             step = int(path.stem[4:])

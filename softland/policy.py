@@ -68,6 +68,9 @@ def load_policy(path: str | Path) -> LoadedPolicy:
         path = path / "policy.pt"
     data = load_file(path, POLICY_FORMAT)
     algo = data.get("algo")
+    dims = (data.get("obs_dim"), data.get("act_dim"))
+    if not all(isinstance(d, int) and 1 <= d <= 100_000 for d in dims):
+        raise CheckpointError(f"{path}: implausible observation and action sizes {dims}")
     if not isinstance(algo, str) or algo not in ALGORITHMS:
         raise CheckpointError(f"{path}: unknown algorithm {algo!r}")
     try:

@@ -62,7 +62,7 @@ class TrainConfig:
         check(self.warmup_steps >= 0, "warmup_steps", "must be >= 0")
         check(self.updates_per_step > 0, "updates_per_step", "must be > 0")
         check(self.n_step >= 1, "n_step", f"must be >= 1, got {self.n_step}")
-        check(self.buffer_size >= 1, "buffer_size", "must be >= 1")
+        check(self.buffer_size >= self.num_envs, "buffer_size", f"must hold one step of every env (num_envs {self.num_envs}), got {self.buffer_size}")
         check(self.eval_every >= 0, "eval_every", "must be >= 0")
         check(self.eval_episodes >= 1, "eval_episodes", "must be >= 1")
         check(self.selection.mode == "last" or 0 < self.eval_every <= self.total_steps, "selection.mode",

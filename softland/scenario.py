@@ -7,6 +7,7 @@ paper leaves unstated is documented in ``docs/paper-notes.md``.
 
 from __future__ import annotations
 
+import importlib.util
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -220,6 +221,8 @@ class ScenarioConfig:
     def __post_init__(self):
         lander, g, dt = self.lander, self.world.gravity, self.sim.dt
         check(not self.observation.plan or self.reference.mode == "optimal", "observation.plan", "needs reference.mode: optimal")
+        check(self.reference.mode != "optimal" or all(importlib.util.find_spec(m) for m in ("cvxpy", "clarabel")), "reference.mode",
+              "optimal needs the optimal extra: pip install 'softland[optimal]' (cvxpy, clarabel)")
         check(self.reward.position == 0 or self.reference.mode == "optimal", "reward.position", "needs reference.mode: optimal")
         lift = 6 * lander.t_max * math.cos(math.radians(lander.cant_deg))
         weight = lander.wet_mass * g

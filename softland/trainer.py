@@ -28,7 +28,7 @@ import yaml
 from softland.agents import make_agent
 from softland.agents.base import deterministic_actions
 from softland.buffers import ReplayBuffer
-from softland.checkpoint import CheckpointError, WriteError, load_file, save_file, write_json
+from softland.checkpoint import CheckpointError, load_file, save_file, write_bytes_atomic, write_json
 from softland.config import ConfigError, to_dict
 from softland.hooks import BestEvaluation, CsvLog, Episode, FreshSelection, Hook, Progress, RecentEpisodes, Tensorboard, deliver, write_rows
 from softland.runconfig import RunConfig, from_mapping
@@ -52,11 +52,17 @@ class Trainer:
     def __init__(self, cfg: RunConfig, run_dir: str | Path, resume: bool = False, progress: bool = True,
                  env=None, agent=None, hooks: tuple[Hook, ...] | list[Hook] = ()):
         self.cfg, self.run_dir, self.resumed = cfg, Path(run_dir), resume
-        tc = cfg.train
         self.lock = DirectoryLock(self.run_dir).acquire()  # refuses a directory another live process trains in
-        held = [name for name in RUN_FILES if (self.run_dir / name).exists()]
-        if held and not resume:
+        try:
+            self._build(progress, env, agent, hooks)
+        except BaseException:
             self.lock.release()
+            raise
+
+    def _build(self, progress: bool, env, agent, hooks) -> None:
+        cfg, tc = self.cfg, self.cfg.train
+        held = [name for name in RUN_FILES if (self.run_dir / name).exists()]
+        if held and not self.resumed:
             raise CheckpointError(f"{self.run_dir} already holds {', '.join(held)}: continue it with "
                                   f"python -m softland.train --resume {self.run_dir}, or train into another directory")
         torch.set_num_threads(tc.torch_threads)
@@ -77,7 +83,7 @@ class Trainer:
         self.hooks: list[Hook] = [CsvLog(self.run_dir, self.task.episode_fields), recent, Tensorboard(self.run_dir, recent),
                                   Progress(self.run_dir, recent, progress), *([self.selection] if self.selection else []), *hooks]
         self.recent = recent
-        if resume:
+        if self.resumed:
             self._load_checkpoint()
         else:
             self.obs, _ = self.env.reset(seed=tc.seed)
@@ -177,11 +183,12 @@ class Trainer:
             self._emit("on_start")
             yield
         finally:
-            for hook in self.hooks:
-                hook.close()
-            if old_handler is not None:
-                signal.signal(signal.SIGINT, old_handler)
-            self.lock.release()
+            with contextlib.ExitStack() as stack:  # every one of these runs, whatever raises
+                stack.callback(self.lock.release)
+                if old_handler is not None:
+                    stack.callback(signal.signal, signal.SIGINT, old_handler)
+                for hook in self.hooks:
+                    stack.callback(hook.close)
 
     def _emit(self, event: str, *args) -> None:
         for hook in self.hooks:
@@ -196,11 +203,7 @@ class Trainer:
                     meta["scenario"], meta["gym_env"], path)
 
     def _write_config(self) -> None:
-        path = self.run_dir / "config.yaml"
-        try:
-            path.write_text(yaml.safe_dump(to_dict(self.cfg), sort_keys=False))
-        except OSError as e:
-            raise WriteError(f"cannot write {path}: {e.strerror}") from None
+        write_bytes_atomic(self.run_dir / "config.yaml", [yaml.safe_dump(to_dict(self.cfg), sort_keys=False).encode()])
 
     def save_checkpoint(self) -> None:
         self.wall_s = self._clock[1] + time.perf_counter() - self._clock[0]
@@ -227,8 +230,10 @@ class Trainer:
         if ck["env"]["env"] is not None:
             self.env.load_state_dict(ck["env"])
             self.obs = t["obs"]
-        else:  # a Gymnasium env cannot be restored: episodes in flight restart
+        else:  # a Gymnasium env cannot be restored: episodes in flight restart, so no n-step window runs on past them
             self.obs, _ = self.env.reset(seed=self.cfg.train.seed + self.step)
+            if len(self.buffer):
+                self.buffer.end[(self.buffer.ptr - 1 - np.arange(self.num_envs)) % self.buffer.capacity] = True
         for hook in self.hooks:
             if hook.name in ck["hooks"]:
                 hook.load_state_dict(ck["hooks"][hook.name])

@@ -20,7 +20,6 @@ from softland.sim.dynamics import MASS, POS, VEL
 class LcvxSettings:
     plan: PlanSettings = PlanSettings()
     replan_s: float = 1.0  # seconds between re-solves
-    terminal_s: float = 0.0  # with less time to go than this, re-solve at every control period
     final_s: float = 2.0  # no re-solve with less time to go: the last plan is flown to the end
     position_gain: float = 0.3  # 1/s^2, tracking of the plan between re-solves
     velocity_gain: float = 1.0  # 1/s
@@ -57,11 +56,6 @@ class LcvxController:
         if plan is not None:
             self.plans[i], self.plan_time[i] = plan, t
 
-    def _period(self, i: int, t: float) -> float:
-        plan = self.plans[i]
-        t_go = plan.final_time - (t - self.plan_time[i]) if plan is not None else 0.0
-        return self.env.scenario.sim.dt if t_go < self.cfg.terminal_s else self.cfg.replan_s
-
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         env, c = self.env, self.cfg
         s, time = env.state, env.time
@@ -71,7 +65,7 @@ class LcvxController:
             fresh = time[i] < self.last_time[i]  # the env reset this lander: a new episode
             if self.retired[i]:
                 self.plans[i] = None
-            elif fresh or time[i] - self.plan_time[i] >= self._period(i, time[i]) - 1e-9:
+            elif fresh or time[i] - self.plan_time[i] >= c.replan_s - 1e-9:
                 self._replan(i, float(time[i]), fresh)
             self.last_time[i] = time[i]
             plan, m = self.plans[i], s[i, MASS]

@@ -43,7 +43,7 @@ def plan_reference(plan: PlanReference, t: np.ndarray, touchdown_speed: float, g
     f = (x - i)[:, None]
     rows = np.arange(n)
     out = [a[rows, i] * (1 - f) + a[rows, i + 1] * f for a in (plan.position, plan.velocity, plan.acceleration)]
-    past = t > plan.final_time
+    past = (t > plan.final_time) | (plan.final_time <= 0)  # a lander without a feasible plan descends at once
     if past.any():
         out[0][past] = np.stack([np.zeros(past.sum()), np.zeros(past.sum()), -touchdown_speed * (t[past] - plan.final_time[past])], 1)
         out[1][past] = (0.0, 0.0, -touchdown_speed)

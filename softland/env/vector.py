@@ -152,6 +152,12 @@ class VectorLanderEnv:
         self._rngs: list[np.random.Generator] | None = None
         self.plan: PlanReference | None = None  # reference.mode optimal: each lander's plan
         self._planner = flight_plan_problem(self.scenario) if self.scenario.reference.mode == "optimal" else None
+        self.retired = np.zeros(self.num_envs, dtype=bool)  # landers whose next episodes no longer matter
+
+    def retire(self, mask: np.ndarray) -> None:
+        """Landers whose later episodes nobody records (an evaluation's finished ones): their resets
+        skip the optimal reference's solve and fly the straight descent instead."""
+        self.retired = np.asarray(mask, dtype=bool).copy()
 
     # ------------------------------------------------------------------ resets
     def reset(self, seed: int | None = None) -> tuple[np.ndarray, dict]:
@@ -203,7 +209,7 @@ class VectorLanderEnv:
             self.plan = PlanReference(np.zeros(self.num_envs), *(np.zeros((self.num_envs, k, 3)) for _ in range(3)))
         for i in idx:
             s = self.state[i]
-            p = self._planner.solve_free_time(s[POS], s[VEL], s[MASS], (2.0, self.scenario.sim.t_final), grid=8, tol=0.2)
+            p = None if self.retired[i] else self._planner.solve_free_time(s[POS], s[VEL], s[MASS], (2.0, self.scenario.sim.t_final), grid=8, tol=0.2)
             if p is None:  # no feasible plan: the reference is the straight descent past a plan's end
                 self.plan.final_time[i] = 0.0
                 continue
@@ -271,9 +277,9 @@ class VectorLanderEnv:
         end = classify(s, cos_euler, exhausted, self.time, cfg)
         mass_rate = thrust @ np.full(ACT_DIM, 1.0 / self.params.exhaust_velocity)
         r_err = 0.0 if ref is None else np.linalg.norm(s[:, POS] - ref[0], axis=1)
-        touchdown = np.where(end.outcome == Outcome.LANDED, 1.0, 0.0) + np.where(end.outcome == Outcome.HARD_LANDING, 1.0, 0.0)
+        touchdown = (end.outcome == Outcome.LANDED) | (end.outcome == Outcome.HARD_LANDING)
         terms = reward_terms(np.sqrt(np.einsum("ni,ni->n", v_err, v_err)), mass_rate, end.landed, end.failed, cfg.reward,
-                             r_err, touchdown * np.hypot(s[:, 0], s[:, 1]))
+                             r_err, np.where(touchdown, np.hypot(s[:, 0], s[:, 1]), 0.0))
         reward = sum(terms[k] for k in REWARD_TERMS)
         info = {"reward_terms": terms, "outcome": end.outcome, "mass_rate": mass_rate}
         done = end.terminated | end.truncated
