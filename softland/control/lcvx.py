@@ -18,7 +18,7 @@ from softland.sim.dynamics import MASS, POS, VEL
 
 @dataclass(frozen=True)
 class LcvxSettings:
-    plan: PlanSettings = PlanSettings()
+    plan: PlanSettings = PlanSettings(touchdown_speed=1.0)  # slower than the precision task's 1.3 m/s: 39/40 against 37/40
     replan_s: float = 1.0  # seconds between re-solves
     final_s: float = 2.0  # no re-solve with less time to go: the last plan is flown to the end
     position_gain: float = 0.3  # 1/s^2, tracking of the plan between re-solves
