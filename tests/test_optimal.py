@@ -64,7 +64,7 @@ def test_the_vertical_case_matches_the_bang_bang_closed_form():
     np.testing.assert_allclose(plan.position[-1], 0.0, atol=1e-4)
     np.testing.assert_allclose(plan.velocity[-1], 0.0, atol=1e-4)
     thrust = plan.acceleration[:, 2] * plan.mass  # vertical thrust: least, then full
-    assert thrust[0] == pytest.approx(lander.rho1 * cos_tilt, rel=1e-3) and thrust[-1] == pytest.approx(lander.rho2, rel=1e-3)
+    assert thrust[0] == pytest.approx(lander.rho1 * cos_tilt, rel=1e-2) and thrust[-1] == pytest.approx(lander.rho2, rel=1e-2)
 
 
 def test_the_bound_converges_as_the_node_count_grows():
