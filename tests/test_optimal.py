@@ -117,3 +117,15 @@ def test_evaluate_fuel_bound_writes_every_lander_and_reuses_the_cache(tmp_path, 
     monkeypatch.setattr(FuelOptimalDescent, "solve", lambda *a, **k: pytest.fail("solved twice"))
     assert evaluate.main(args) == 0
     assert json.loads(out.read_text())["per_episode"] == rep["per_episode"]
+
+
+def test_a_glide_slope_keeps_the_plan_in_its_cone_and_costs_fuel():
+    lander = PointMassLander.from_scenario(load_scenario())
+    start = ((90.0, -40.0, 280.0), (-3.0, 1.0, -20.0), 1700.0)
+    free = FuelOptimalDescent(lander, nodes=30).solve(*start, 16.0)
+    cone = FuelOptimalDescent(lander, nodes=30, glide_slope_deg=70.0).solve(*start, 16.0)
+    r = cone.position
+    assert (np.hypot(r[:, 0], r[:, 1]) * math.tan(math.radians(70.0)) <= r[:, 2] + 1e-5).all()
+    r = free.position
+    assert not (np.hypot(r[:, 0], r[:, 1]) * math.tan(math.radians(70.0)) <= r[:, 2] + 1e-5).all()  # the cone binds
+    assert cone.fuel >= free.fuel - 1e-6
