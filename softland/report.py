@@ -301,7 +301,7 @@ def fuel_against_bound(data: dict, bounds: dict):
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6.5, 5))
-    lo, hi = np.inf, 0.0
+    lo, hi, right = np.inf, 0.0, 0.0
     for name, arrays in data.items():
         fuel = np.concatenate([a["fuel_used"] for a in arrays])
         outcome = np.concatenate([a["outcome"] for a in arrays])
@@ -310,8 +310,10 @@ def fuel_against_bound(data: dict, bounds: dict):
         ax.scatter(bound[landed], fuel[landed], s=9, label=name)
         if landed.any():
             lo, hi = min(lo, np.nanmin(bound[landed])), max(hi, np.nanmax(fuel[landed]))
+            right = max(right, np.nanmax(bound[landed]))
     if np.isfinite(lo):
         ax.plot([lo, hi], [lo, hi], "k--", lw=1, label="fuel = bound")
+        ax.set_xlim(lo - 2, right + 2)
     ax.set(xlabel="convex fuel bound (kg)", ylabel="fuel used (kg)")
     ax.legend(fontsize=7, ncol=2)
     return fig
