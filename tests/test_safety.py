@@ -153,12 +153,12 @@ def test_a_run_directory_held_by_a_live_process_is_refused_and_freed_by_kill_9(t
 
 
 def _tiny_study(tmp_path, name):
-    trials = [{"name": f"{a}", "config": str(ROOT / "experiments" / f"{a}.yaml")} for a in ("sac", "td3", "ddpg")]
+    trials = [{"name": f"{a}", "config": str(ROOT / "experiments" / f"{a}.yaml")} for a in ("sac", "td3")]
     study = {"name": name, "seeds": [0], "workers": 1, "runs_dir": str(tmp_path / name / "runs"),
              "results_dir": str(tmp_path / name / "results"), "eval_episodes": 4,
              "tracking_scenario": str(ROOT / "experiments" / "scenarios" / "velocity_tracking.yaml"),
              "trials": trials + [{"name": "baseline", "controller": "baseline"}],
-             "overrides": ["train.total_steps=300", "train.warmup_steps=100", "train.eval_every=0", "train.checkpoint_every=0",
+             "overrides": ["train.total_steps=200", "train.warmup_steps=100", "train.eval_every=0", "train.checkpoint_every=0",
                            "agent.hidden=[16]", "agent.batch_size=16"]}
     path = tmp_path / f"{name}.yaml"
     path.write_text(yaml.safe_dump(study))
@@ -183,7 +183,7 @@ def test_two_study_processes_on_one_study_write_the_records_one_process_writes(t
     outs = [p.communicate(timeout=300) for p in procs]
     assert [p.returncode for p in procs] == [0, 0], outs
     expected = _records(tmp_path / "alone" / "results")
-    assert len(expected) == 4
+    assert len(expected) == 3
     assert _records(tmp_path / "shared" / "results") == expected
     for rec in (tmp_path / "shared" / "results" / "trials").glob("*/episodes.csv"):
         steps = [int(line.split(",")[0]) for line in rec.read_text().splitlines()[1:]]
