@@ -18,7 +18,7 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff check softland tests
 
 test: lint
-	$(PY) -m pytest -n 2 --dist loadscope  # two workers: one per core, one torch thread each
+	$(PY) -m pytest -n 2 --dist loadgroup  # two workers, one per core; the quick study stays on one
 
 train: $(STAMP)
 	$(PY) -m softland.train --algo sac

@@ -67,7 +67,7 @@ def decode(obj):
 def write_bytes_atomic(path: Path, chunks: list[bytes]) -> None:
     """Write to a temporary file next to ``path``, fsync, then rename over it; on failure the
     temporary file is removed and ``path`` keeps what it held."""
-    tmp = path.with_name(path.name + ".tmp")
+    tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")  # one per process: two writers never share a temporary
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         with open(tmp, "wb") as f:

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from softland.checkpoint import write_json
+from softland.checkpoint import write_bytes_atomic, write_json
 from softland.env.vector import OUTCOME_NAMES, Outcome
 
 PAPER_SUCCESS = {"ddpg": 0.74, "td3": 0.92, "sac": 0.96}  # Table 5
@@ -160,7 +160,7 @@ def write_report(study, base: Path, results: list, missing: list = ()) -> Path:
               "python -m softland.evaluate --policy results/policies/sac_seed0.pt --episodes 100 --seed "
               f"{study.eval_seed}", "```", ""]
     path = out / "report.md"
-    path.write_text("\n".join(lines))
+    write_bytes_atomic(path, ["\n".join(lines).encode()])
     _write_table5_json(study, results, out)
     return path
 

@@ -14,6 +14,7 @@ from softland.env.vector import Outcome
 from softland.evaluate import main as evaluate_main
 
 ROOT = Path(__file__).resolve().parent.parent
+pytestmark = pytest.mark.xdist_group("quick")  # one worker runs the module-scoped quick study once
 
 
 @pytest.fixture(scope="module")

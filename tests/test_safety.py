@@ -329,12 +329,13 @@ def test_a_full_disk_gives_one_line_and_loses_nothing(tmp_path, capsys):
     run = tmp_path / "run"
     assert train.main(["--algo", "sac", "--steps", "300", "--run-dir", str(run), *TINY]) == 0
     before = (run / "checkpoint.pt").read_bytes()
-    (run / "checkpoint.pt.tmp").symlink_to("/dev/full")  # the kernel answers every write with ENOSPC
+    tmp = run / f"checkpoint.pt.{os.getpid()}.tmp"  # the temporary file this process writes first
+    tmp.symlink_to("/dev/full")  # the kernel answers every write with ENOSPC
     capsys.readouterr()
     assert train.main(["--resume", str(run), "--steps", "400", "--no-progress"]) == 1
     _one_line_error(capsys, "cannot write", "checkpoint.pt", "No space left on device")
     assert (run / "checkpoint.pt").read_bytes() == before
-    assert not (run / "checkpoint.pt.tmp").exists()
+    assert not tmp.exists() and not tmp.is_symlink()
     assert load_file(run / "checkpoint.pt", "softland-checkpoint")["trainer"]["step"] == 300
 
 
