@@ -422,6 +422,8 @@ def main(argv: list[str] | None = None) -> int:
             check_resumable(chosen)
             run_study(study, chosen, args.workers, not args.no_progress)
         results, missing = finished_results(specs)
+        if not results:
+            raise OSError(f"no trial of {args.study} has a record in {(Path(base) / study.results_dir).resolve()} yet: run the study first")
     except (StaleRecordError, ConfigError, CheckpointError, OSError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

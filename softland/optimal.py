@@ -196,14 +196,14 @@ class PlanSettings:
     upright_s: float = 2.0  # over the last seconds the thrust stays within upright_tilt_deg: touchdown needs < 10 deg
     upright_tilt_deg: float = 3.0
     touchdown_speed: float = 1.3  # m/s, straight down at the target
-    thrust_margin: float = 0.12  # the plan uses [rho1 (1 + margin), rho2 (1 - margin)]: room for attitude torque
+    thrust_margin: tuple[float, float] = (0.12, 0.12)  # the plan uses [rho1 (1 + lower), rho2 (1 - upper)]: room for attitude torque
 
 
 def flight_plan_problem(scenario: ScenarioConfig, settings: PlanSettings = PlanSettings()) -> FuelOptimalDescent:
     """The descent that the ``lcvx`` controller and the precision task's reference fly."""
     full = PointMassLander.from_scenario(scenario)
-    m = settings.thrust_margin
-    model = PointMassLander(full.rho1 * (1 + m), full.rho2 * (1 - m), full.alpha, full.gravity, full.dry_mass)
+    lower, upper = settings.thrust_margin
+    model = PointMassLander(full.rho1 * (1 + lower), full.rho2 * (1 - upper), full.alpha, full.gravity, full.dry_mass)
     return FuelOptimalDescent(model, settings.nodes, settings.max_tilt_deg, (0.0, 0.0, -settings.touchdown_speed), 0.0,
                               upright_s=settings.upright_s, upright_tilt_deg=settings.upright_tilt_deg)
 

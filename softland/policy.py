@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from softland.agents import ALGORITHMS, make_agent
+from softland.agents import ALGORITHMS
 from softland.agents.base import deterministic_actions
 from softland.checkpoint import CheckpointError, load_file, save_file
 from softland.config import ConfigError, from_dict, to_dict
@@ -76,9 +76,10 @@ def load_policy(path: str | Path) -> LoadedPolicy:
     try:
         cfg = from_dict(ALGORITHMS[algo].config, data["agent"], "agent")
         scenario = from_dict(ScenarioConfig, data["scenario"], "scenario") if data["scenario"] is not None else None
-        agent = make_agent(algo, data["obs_dim"], data["act_dim"], cfg, seed=0)
-        agent.actor.load_state_dict(data["actor"])
+        # a generator of its own: loading a policy leaves torch's global RNG as it was
+        actor = ALGORITHMS[algo].agent.actor_network(data["obs_dim"], data["act_dim"], cfg, torch.Generator().manual_seed(0))
+        actor.load_state_dict(data["actor"])
     except (ConfigError, KeyError, RuntimeError, TypeError, ValueError) as e:
         raise CheckpointError(f"{path}: cannot rebuild the policy ({e})") from None
-    agent.actor.eval()
-    return LoadedPolicy(agent.actor, algo, scenario, data.get("gym_env"), data["obs_dim"], data["act_dim"], path)
+    actor.eval()
+    return LoadedPolicy(actor, algo, scenario, data.get("gym_env"), data["obs_dim"], data["act_dim"], path)

@@ -88,6 +88,8 @@ def _fuel_and_precision(groups: dict, data: dict, study, out: Path) -> tuple[lis
         lines.append(f"| {name} | {rep['success_rate']:.1%} | {_fmt(err['median'])}, {_fmt(err['p95'])} | {_fmt(spd['median'])}, "
                      f"{_fmt(spd['p95'])} | {_fmt(rep['fuel_used_kg']['median'])} | {_fmt(ratio['median'])}, {_fmt(ratio['p95'])} "
                      f"| {_fmt(rep['flight_time_s']['median'])} |")
+    if not bounds:
+        return [], {}
     lines += ["", f"Median fuel bound of the {study.eval_episodes} landers: {_fmt(float(np.nanmedian(bound)))} kg.", ""]
     return lines, bounds
 

@@ -109,8 +109,11 @@ class ReferenceConfig:
     r1: Vec3 = (0.0, 0.0, -50.0)
     r2: Vec3 = (0.0, 0.0, -30.0)
     velocity: Vec3 = (0.0, 0.0, 0.0)
+    plan_thrust_margin: tuple[float, float] = (0.12, 0.12)  # optimal: the plan's net thrust stays in [rho1 (1 + lower), rho2 (1 - upper)]
 
     def __post_init__(self):
+        check(len(self.plan_thrust_margin) == 2 and all(0 <= m < 0.5 for m in self.plan_thrust_margin), "plan_thrust_margin",
+              f"must be [lower, upper], each in [0, 0.5), got {list(self.plan_thrust_margin)}")
         check(self.k_v1 > 0, "k_v1", f"must be > 0, got {self.k_v1}")
         check(self.k_v2 > 0, "k_v2", f"must be > 0, got {self.k_v2}")
         check(self.h1 >= 0, "h1", f"must be >= 0, got {self.h1}")

@@ -265,7 +265,7 @@ def test_each_algorithm_learns_the_double_integrator(algo, tmp_path):
     zero = mean_return(lambda o: np.zeros((len(o), 1), dtype=np.float32))
     learned = []
     steps = {"sac": 3000, "td3": 4000, "ddpg": 5000}[algo]  # where all of seeds 0-4 had learned (below)
-    for seed in (0, 1, 2):
+    for seed in (0, 1):
         cfg = from_mapping(
             {
                 "algo": algo,
@@ -280,9 +280,9 @@ def test_each_algorithm_learns_the_double_integrator(algo, tmp_path):
     # Doing nothing scores about -14, a tuned PD law about -3.0, and an update that does not learn
     # (a wrong sign, a detached loss) scores -14 or far worse. Seeds 0-4 on the 2-core machine
     # (2026-12-16): SAC at 3000 steps -3.3 to -4.0, TD3 at 4000 -3.0 to -4.0, DDPG at 5000 -3.1
-    # to -5.4; so the median of three seeds must beat -6, well clear of both noise and failure.
+    # to -5.4; so each of two seeds must beat -6, well clear of both noise and failure.
     assert zero < -12.0
-    assert np.median(learned) > -6.0, (algo, zero, learned)
+    assert min(learned) > -6.0, (algo, zero, learned)
 
 
 def test_same_seed_same_results(tmp_path):

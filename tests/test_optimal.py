@@ -129,3 +129,22 @@ def test_a_glide_slope_keeps_the_plan_in_its_cone_and_costs_fuel():
     r = free.position
     assert not (np.hypot(r[:, 0], r[:, 1]) * math.tan(math.radians(70.0)) <= r[:, 2] + 1e-5).all()  # the cone binds
     assert cone.fuel >= free.fuel - 1e-6
+
+
+def test_the_precision_plan_keeps_its_thrust_margins_and_a_bad_margin_is_refused():
+    from softland.config import ConfigError, from_dict
+    from softland.optimal import PlanSettings, flight_plan_problem
+    from softland.scenario import ScenarioConfig
+
+    scenario = load_scenario()
+    full = PointMassLander.from_scenario(scenario)
+    start = ((60.0, -30.0, 300.0), (2.0, 1.0, -25.0), 1700.0)
+    thrust = {}
+    for upper in (0.12, 0.3):
+        plan = flight_plan_problem(scenario, PlanSettings(thrust_margin=(0.12, upper))).solve_free_time(*start, (2.0, 50.0))
+        thrust[upper] = np.linalg.norm(plan.acceleration, axis=1) * plan.mass
+        assert thrust[upper].max() <= full.rho2 * (1 - upper) * (1 + 1e-4)
+        assert thrust[upper].min() >= full.rho1 * 1.12 * (1 - 1e-4)
+    assert thrust[0.12].max() > full.rho2 * 0.7 * 1.01  # the wider margin binds
+    with pytest.raises(ConfigError, match="plan_thrust_margin"):
+        from_dict(ScenarioConfig, {"reference": {"plan_thrust_margin": [0.1, 0.6]}})

@@ -6,6 +6,7 @@ import io
 import json
 import os
 import pickle
+import shutil
 import signal
 import subprocess
 import sys
@@ -349,3 +350,14 @@ def test_busy_directory_error_names_the_owner(tmp_path):
     finally:
         holder.kill()
         holder.wait()
+
+
+def test_a_report_of_a_study_with_no_records_is_one_line_and_writes_nothing(tmp_path, capsys):
+    study = yaml.safe_load((ROOT / "experiments" / "paper.yaml").read_text())
+    study["results_dir"] = str(tmp_path / "results")
+    exp = tmp_path / "experiments"
+    shutil.copytree(ROOT / "experiments", exp)
+    (exp / "paper.yaml").write_text(yaml.safe_dump(study))
+    assert experiments.main([str(exp / "paper.yaml"), "--report-only"]) == 2
+    _one_line_error(capsys, str(tmp_path / "results"))
+    assert not (tmp_path / "results" / "report.md").exists()

@@ -106,6 +106,11 @@ class Agent(ABC):
         with torch.no_grad():
             return self.explore(torch.as_tensor(obs, dtype=torch.float32)).numpy()
 
+    @staticmethod
+    @abstractmethod
+    def actor_network(obs_dim: int, act_dim: int, cfg, generator=None) -> nn.Module:
+        """The actor alone, as a policy file rebuilds it (no critics, no optimisers)."""
+
     @abstractmethod
     def explore(self, obs: torch.Tensor) -> torch.Tensor:
         """Exploratory actions in [-1, 1]."""

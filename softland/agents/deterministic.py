@@ -15,11 +15,15 @@ from softland.agents.networks import Critics, DeterministicActor
 class DeterministicAgent(Agent):
     n_critics: int
 
+    @staticmethod
+    def actor_network(obs_dim: int, act_dim: int, cfg: OffPolicyConfig, generator=None) -> DeterministicActor:
+        return DeterministicActor(obs_dim, act_dim, cfg.hidden, generator)
+
     def __init__(self, obs_dim: int, act_dim: int, cfg: OffPolicyConfig, seed: int = 0):
         super().__init__(seed)
         self.cfg = cfg
         init = torch.Generator().manual_seed(seed + 1)  # actor first, then the critics
-        self.actor = DeterministicActor(obs_dim, act_dim, cfg.hidden, init)
+        self.actor = self.actor_network(obs_dim, act_dim, cfg, init)
         self.critic = Critics(obs_dim, act_dim, cfg.hidden, n=self.n_critics, generator=init)
         self.actor_targ = copy.deepcopy(self.actor).requires_grad_(False)
         self.critic_targ = copy.deepcopy(self.critic).requires_grad_(False)

@@ -40,11 +40,15 @@ class SACConfig(OffPolicyConfig):
 class SAC(Agent):
     name = "sac"
 
+    @staticmethod
+    def actor_network(obs_dim: int, act_dim: int, cfg: SACConfig, generator=None) -> GaussianActor:
+        return GaussianActor(obs_dim, act_dim, cfg.hidden, cfg.log_std_min, cfg.log_std_max, generator=generator)
+
     def __init__(self, obs_dim: int, act_dim: int, cfg: SACConfig, seed: int = 0):
         super().__init__(seed)
         self.cfg = cfg
         init = torch.Generator().manual_seed(seed + 1)
-        self.actor = GaussianActor(obs_dim, act_dim, cfg.hidden, cfg.log_std_min, cfg.log_std_max, generator=init)
+        self.actor = self.actor_network(obs_dim, act_dim, cfg, init)
         self.critic = Critics(obs_dim, act_dim, cfg.hidden, n=2, generator=init)  # Q1, Q2
         self.critic_targ = copy.deepcopy(self.critic).requires_grad_(False)
         self.actor_opt = adam(self.actor.parameters(), cfg.actor_lr)

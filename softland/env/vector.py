@@ -16,7 +16,7 @@ import numpy as np
 from softland.env.reference import PlanReference, plan_reference, reference_velocity
 from softland.env.reward import REWARD_TERMS, reward_terms
 from softland.env.wind import WindParams, wind_force, wind_from_uniforms, wind_uniforms
-from softland.optimal import flight_plan_problem
+from softland.optimal import PlanSettings, flight_plan_problem
 from softland.scenario import ScenarioConfig, load_scenario
 from softland.sim.dynamics import MASS, POS, QUAT, RATE, STATE_DIM, VEL, fuel_limited_thrust, make_params, rk4_step
 from softland.sim.rotation import dcm_earth_to_body, euler_trig_from_dcm, quat_from_euler
@@ -151,7 +151,8 @@ class VectorLanderEnv:
         self.wind: WindParams | None = None
         self._rngs: list[np.random.Generator] | None = None
         self.plan: PlanReference | None = None  # reference.mode optimal: each lander's plan
-        self._planner = flight_plan_problem(self.scenario) if self.scenario.reference.mode == "optimal" else None
+        ref = self.scenario.reference
+        self._planner = flight_plan_problem(self.scenario, PlanSettings(thrust_margin=ref.plan_thrust_margin)) if ref.mode == "optimal" else None
         self.retired = np.zeros(self.num_envs, dtype=bool)  # landers whose next episodes no longer matter
 
     def retire(self, mask: np.ndarray) -> None:
