@@ -17,10 +17,12 @@ def _register_gymnasium() -> None:
     except ImportError:
         return
     if "softland/Lander6DOF-v0" not in gymnasium.registry:
+        _paper = load_scenario().sim
         gymnasium.register(
             id="softland/Lander6DOF-v0",
             entry_point="softland.env.gym:LanderEnv",
             vector_entry_point="softland.env.gym:LanderVectorEnv",
+            max_episode_steps=round(_paper.t_final / _paper.dt),  # the env itself ends every episode at T_f
         )
 
 

@@ -26,7 +26,8 @@ def test_single_env_episode_reports_outcome():
         assert "reward_velocity" in info
         if terminated or truncated:
             break
-    assert info["outcome"] in {"landed", "hard_landing", "attitude_crash", "out_of_fuel", "timeout"}
+    assert info["outcome"] in set(softland.Outcome) - {softland.Outcome.RUNNING}
+    assert info["is_success"] == (info["outcome"] == softland.Outcome.LANDED)
     with pytest.raises(ValueError, match="shape"):
         env.step(np.zeros(5, dtype=np.float32))
 
@@ -61,3 +62,60 @@ def test_observation_extras_widen_the_space_and_pass_check_env():
     assert env.observation_space.shape == (20,)
     assert env.observation_space.high[19] == 1.0 and env.observation_space.high[16] == np.inf
     check_env(env.unwrapped, skip_render_check=True)
+
+
+def test_both_envs_report_one_outcome_code_and_is_success_at_every_episode_end():
+    from softland.env.vector import Outcome
+
+    single = gym.make("softland/Lander6DOF-v0")
+    venv = gym.make_vec("softland/Lander6DOF-v0", num_envs=3)
+    single.reset(seed=5)
+    venv.reset(seed=5)  # lander 0 of the batch is the single env's lander
+    ends, hover = [], np.full(6, -0.3, dtype=np.float32)  # a little below hover: some land, some fall hard
+    for _ in range(250):
+        _, _, term, trunc, info = single.step(hover)
+        _, _, vterm, vtrunc, vinfo = venv.step(np.tile(hover, (3, 1)))
+        done = vterm | vtrunc
+        assert vinfo["outcome"].dtype.kind == "i"
+        if done.any():
+            assert vinfo["_is_success"].tolist() == done.tolist()
+            assert (vinfo["is_success"][done] == (vinfo["outcome"][done] == Outcome.LANDED)).all()
+            ends += [int(o) for o in vinfo["outcome"][done]]
+        if term or trunc:
+            assert isinstance(info["outcome"], Outcome) and info["outcome"] == vinfo["outcome"][0]
+            break
+    assert term or trunc
+    assert ends and all(o != Outcome.RUNNING for o in ends)
+
+
+def test_the_spec_has_the_scenarios_horizon_and_a_longer_scenario_says_so():
+    import dataclasses
+
+    from softland.scenario import load_scenario
+
+    assert gym.spec("softland/Lander6DOF-v0").max_episode_steps == 250  # T_f / dt of Table 1
+    paper = load_scenario()
+    longer = dataclasses.replace(paper, sim=dataclasses.replace(paper.sim, t_final=100.0))
+    with pytest.raises(ValueError, match="max_episode_steps=500"):
+        gym.make_vec("softland/Lander6DOF-v0", num_envs=2, scenario=longer)
+    assert gym.make_vec("softland/Lander6DOF-v0", num_envs=2, scenario=longer, max_episode_steps=500).num_envs == 2
+    env = gym.make("softland/Lander6DOF-v0", scenario=longer, max_episode_steps=500)
+    env.reset(seed=0)
+    steps, terminated, truncated = 0, False, False
+    while not (terminated or truncated):
+        *_, terminated, truncated, info = env.step(np.full(6, 0.2, dtype=np.float32))  # above hover: climbs for a while
+        steps += 1
+    assert steps > 250 and info["outcome"] != softland.Outcome.TIMEOUT  # no TimeLimit cut it at the paper's 250
+
+
+def test_stable_baselines3_sac_logs_a_success_rate_through_eval_callback(tmp_path):
+    sb3 = pytest.importorskip("stable_baselines3")
+    from stable_baselines3.common.callbacks import EvalCallback
+
+    env = gym.make("softland/Lander6DOF-v0")
+    callback = EvalCallback(gym.make("softland/Lander6DOF-v0"), n_eval_episodes=2, eval_freq=300, log_path=str(tmp_path), verbose=0)
+    model = sb3.SAC("MlpPolicy", env, learning_starts=100, batch_size=32, policy_kwargs={"net_arch": [32, 32]}, seed=0, verbose=0)
+    model.learn(total_timesteps=300, callback=callback)
+    logged = np.load(tmp_path / "evaluations.npz")
+    assert logged["successes"].shape == (1, 2)  # one evaluation of two episodes, each with is_success
+    assert callback.evaluations_successes and len(callback.evaluations_successes[0]) == 2

@@ -15,7 +15,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
-from softland.env.vector import ACT_DIM, OUTCOME_NAMES, VectorLanderEnv, observation_bound
+from softland.env.vector import ACT_DIM, Outcome, VectorLanderEnv, observation_bound
 from softland.env.wrappers import EpisodeStatistics
 from softland.scenario import ScenarioConfig, load_scenario
 
@@ -33,9 +33,19 @@ def _spaces(core: VectorLanderEnv) -> tuple[gym.spaces.Box, gym.spaces.Box]:
     return obs, act
 
 
+def horizon(scenario: ScenarioConfig) -> int:
+    """Control periods in an episode: the env itself ends every episode at T_f."""
+    return int(round(scenario.sim.t_final / scenario.sim.dt))
+
+
 class LanderEnv(gym.Env):
-    """One lander (``num_envs=1`` of the batched env). ``info`` carries each reward term
-    and, at an episode end, ``outcome`` (landed, hard_landing, attitude_crash, out_of_fuel, timeout)."""
+    """One lander (``num_envs=1`` of the batched env). ``info`` carries each reward term and,
+    at an episode end, ``outcome`` (an :class:`Outcome`, as the vector env's integer codes) and
+    ``is_success`` (a soft landing), as Stable-Baselines3's success rate reads it.
+
+    The registered spec's ``max_episode_steps`` is the paper's T_f / dt = 250; ``gymnasium.make``
+    wraps the env in a ``TimeLimit`` of that many steps, which the env cannot see: for a scenario
+    with a longer T_f pass ``max_episode_steps=horizon(scenario)`` as well."""
 
     metadata = {"render_modes": []}
 
@@ -57,7 +67,8 @@ class LanderEnv(gym.Env):
         out = {f"reward_{k}": float(v[0]) for k, v in info["reward_terms"].items()}
         if done:
             obs = info["final_obs"]
-            out["outcome"] = OUTCOME_NAMES[int(info["outcome"][0])]
+            out["outcome"] = Outcome(int(info["outcome"][0]))
+            out["is_success"] = out["outcome"] is Outcome.LANDED
             for k in ("landing_error", "touchdown_speed", "fuel_used", "flight_time"):
                 out[k] = float(info[k][0])
         return obs[0], float(reward[0]), bool(terminated[0]), bool(truncated[0]), out
@@ -68,10 +79,15 @@ class LanderVectorEnv(gym.vector.VectorEnv):
 
     metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
 
-    def __init__(self, num_envs: int = 1, scenario: ScenarioConfig | str | Path | None = None, **kwargs):
+    def __init__(self, num_envs: int = 1, scenario: ScenarioConfig | str | Path | None = None, max_episode_steps: int | None = None,
+                 **kwargs):
         if kwargs:
             raise TypeError(f"unexpected arguments: {sorted(kwargs)}")
-        self.core = EpisodeStatistics(VectorLanderEnv(num_envs, _scenario(scenario)))
+        scenario = _scenario(scenario)
+        if max_episode_steps is not None and max_episode_steps != horizon(scenario):
+            raise ValueError(f"max_episode_steps={max_episode_steps}, but this scenario's episodes last T_f / dt = {horizon(scenario)} "
+                             f"steps: pass max_episode_steps={horizon(scenario)} (the env ends every episode at T_f itself)")
+        self.core = EpisodeStatistics(VectorLanderEnv(num_envs, scenario))
         self.num_envs = num_envs
         self.single_observation_space, self.single_action_space = _spaces(self.core.env)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
@@ -89,6 +105,7 @@ class LanderVectorEnv(gym.vector.VectorEnv):
         if done.any():
             infos["final_obs"] = info["final_obs"]
             infos["_final_obs"] = done
+            infos["is_success"], infos["_is_success"] = info["outcome"] == Outcome.LANDED, done
             for k in ("episode_return", "episode_length", "landing_error", "fuel_used"):
                 infos[k] = info[k]
         return obs, reward, terminated, truncated, infos

@@ -1,0 +1,130 @@
+"""Export a policy's deterministic actor for use outside PyTorch.
+
+    python -m softland.export POLICY --format onnx --out actor.onnx   # needs the export extra
+    python -m softland.export POLICY --format npz --out actor.npz     # NumPy only
+
+ONNX: input ``obs`` (batch, obs_dim) float32, output ``action`` (batch, act_dim) in [-1, 1], the
+batch axis dynamic; the export is checked against onnxruntime on 1,000 random observations.
+NPZ: the layers ``w0, b0, w1, b1, ...`` of the action path (ReLU between them, tanh after the
+last) and ``meta``, a JSON string (algorithm, sizes, the scenario); :func:`numpy_actions` is the
+whole forward pass, and ``docs/export.md`` shows it standalone.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from softland.agents.networks import DeterministicActor, GaussianActor
+from softland.checkpoint import CheckpointError, WriteError, write_bytes_atomic
+from softland.policy import LoadedPolicy, load_policy
+
+CHECK_OBSERVATIONS = 1000
+TOLERANCE = 1e-5  # max |onnxruntime - torch| over the check
+
+
+def action_layers(actor: torch.nn.Module) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(W (in, out), b (out,)) of each layer from observation to pre-tanh action."""
+    if isinstance(actor, DeterministicActor):
+        nets = [(actor.net, 0)]
+    elif isinstance(actor, GaussianActor):  # the mean path mu(s): member 0 of the heads
+        nets = ([(actor.trunk, 0)] if actor.trunk is not None else []) + [(actor.heads, 0)]
+    else:
+        raise TypeError(f"cannot export an actor of type {type(actor).__name__}")
+    return [(w[k].detach().numpy().copy(), b[k, 0].detach().numpy().copy())
+            for net, k in nets for w, b in zip(net.weights, net.biases)]
+
+
+def numpy_actions(obs: np.ndarray, layers) -> np.ndarray:
+    """The actor's forward pass in NumPy: obs (N, obs_dim) -> actions (N, act_dim) in [-1, 1]."""
+    x = np.asarray(obs, dtype=np.float32)
+    for i, (w, b) in enumerate(layers):
+        x = x @ w + b
+        if i < len(layers) - 1:
+            x = np.maximum(x, 0.0)
+    return np.tanh(x)
+
+
+def load_npz(path: str | Path) -> tuple[list[tuple[np.ndarray, np.ndarray]], dict]:
+    """(layers, meta) of an exported ``.npz`` (no pickle: plain arrays and one JSON string)."""
+    with np.load(path, allow_pickle=False) as f:
+        n = sum(1 for k in f.files if k.startswith("w"))
+        return [(f[f"w{i}"], f[f"b{i}"]) for i in range(n)], json.loads(str(f["meta"]))
+
+
+def _meta(policy: LoadedPolicy) -> dict:
+    from softland.config import to_dict
+
+    return {"algo": policy.algo, "obs_dim": policy.obs_dim, "act_dim": policy.act_dim, "gym_env": policy.gym_env,
+            "scenario": to_dict(policy.scenario) if policy.scenario is not None else None}
+
+
+def export_npz(policy: LoadedPolicy, out: Path) -> None:
+    import io
+
+    arrays = {f"{k}{i}": a for i, layer in enumerate(action_layers(policy.actor)) for k, a in zip("wb", layer)}
+    buf = io.BytesIO()
+    np.savez(buf, meta=np.array(json.dumps(_meta(policy))), **arrays)
+    write_bytes_atomic(out, [buf.getvalue()])
+
+
+def export_onnx(policy: LoadedPolicy, out: Path) -> float:
+    """Write the ONNX actor and return its max |difference| from torch on the check observations."""
+    import logging
+    import warnings
+
+    import onnxruntime
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FutureWarning)  # torch's own exporter internals
+        logging.getLogger("torch.onnx").setLevel(logging.ERROR)  # "torchvision is not installed" is not ours to say
+        program = torch.onnx.export(policy.actor, (torch.zeros(2, policy.obs_dim),), input_names=["obs"], output_names=["action"],
+                                    dynamic_shapes=({0: torch.export.Dim("batch")},), dynamo=True, verbose=False)
+    data = program.model_proto.SerializeToString()
+    session = onnxruntime.InferenceSession(data, providers=["CPUExecutionProvider"])
+    obs = np.random.default_rng(0).standard_normal((CHECK_OBSERVATIONS, policy.obs_dim)).astype(np.float32)
+    diff = float(np.abs(session.run(None, {"obs": obs})[0] - policy(obs)).max())
+    if not diff <= TOLERANCE:
+        raise RuntimeError(f"the ONNX actor differs from torch by {diff:.2e} > {TOLERANCE:g}; nothing written")
+    write_bytes_atomic(out, [data])
+    return diff
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m softland.export", description=__doc__.split("\n\n")[0])
+    ap.add_argument("policy", type=Path, help="a policy file, or a run directory (its policy.pt)")
+    ap.add_argument("--format", choices=("onnx", "npz"), required=True)
+    ap.add_argument("--out", type=Path, required=True)
+    args = ap.parse_args(argv)
+    if args.format == "onnx":
+        try:
+            import onnxruntime  # noqa: F401
+            import onnxscript  # noqa: F401
+        except ImportError as e:
+            print(f"error: --format onnx needs the export extra (pip install 'softland[export]'): {e}", file=sys.stderr)
+            return 2
+    try:
+        policy = load_policy(args.policy)
+    except (CheckpointError, OSError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    try:
+        if args.format == "npz":
+            export_npz(policy, args.out)
+            print(f"wrote {args.out}: {len(action_layers(policy.actor))} layers, {policy.obs_dim} observations -> {policy.act_dim} actions")
+        else:
+            diff = export_onnx(policy, args.out)
+            print(f"wrote {args.out}: max |onnxruntime - torch| = {diff:.1e} on {CHECK_OBSERVATIONS} random observations")
+    except (WriteError, RuntimeError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
