@@ -15,27 +15,9 @@ trials:                         # longest first, so parallel workers finish toge
   # Tuned rows: documented deviations from Tables 2-4 and from the paper scenario's unstated
   # choices (docs/paper-notes.md); how each was found, and what else was tried, is in
   # docs/experiments-log.md.
-  - name: sac-tuned
-    config: sac.yaml
-    overrides: [train.total_steps=100000, agent.batch_size=128,
-                train.eval_every=2000, train.eval_episodes=50, train.selection.mode=fresh, train.selection.episodes=2000, train.n_step=3,
-                env.observation.position=true, env.observation.mass=true,
-                env.sim.timeout=fail, env.reward.velocity=-1.0,
-                agent.actor_lr=3e-4, agent.critic_lr=3e-4]
-  - name: td3-tuned
-    config: td3.yaml
-    overrides: [train.total_steps=100000, agent.batch_size=128,
-                train.selection.mode=best_eval, train.eval_every=5000, train.eval_episodes=50,
-                env.observation.position=true, env.observation.mass=true,
-                env.sim.timeout=fail, env.reward.velocity=-1.0,
-                agent.exploration_noise=0.1, agent.policy_noise=0.02, agent.noise_clip=0.02, agent.actor_lr=1e-4, agent.critic_lr=1e-4]
-  - name: ddpg-tuned
-    config: ddpg.yaml
-    overrides: [train.total_steps=100000, agent.batch_size=128,
-                train.eval_every=2000, train.eval_episodes=50, train.selection.mode=fresh, train.selection.episodes=2000, train.n_step=3,
-                env.observation.position=true, env.observation.mass=true,
-                env.sim.timeout=fail, env.reward.velocity=-1.0,
-                agent.exploration_noise=0.1, agent.actor_lr=3e-4, agent.critic_lr=3e-4]
+  - {name: sac-tuned, config: sac-tuned.yaml}
+  - {name: td3-tuned, config: td3-tuned.yaml}
+  - {name: ddpg-tuned, config: ddpg-tuned.yaml}
   # Precision rows (issue 18): each lander tracks its own fuel-optimal plan and is paid for landing
   # on the target (experiments/scenarios/precision.yaml, docs/paper-notes.md).
   - {name: sac-precision, config: sac-precision.yaml}

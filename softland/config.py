@@ -22,6 +22,16 @@ import yaml
 T = TypeVar("T")
 
 
+def _experiments_dir() -> Path:
+    """The committed run configs, studies and scenarios: ``experiments/`` of a source tree, which an
+    installed wheel carries as ``softland/configs`` (pyproject.toml maps the one onto the other)."""
+    installed = Path(__file__).resolve().parent / "configs"
+    return installed if installed.is_dir() else Path(__file__).resolve().parent.parent / "experiments"
+
+
+EXPERIMENTS_DIR = _experiments_dir()
+
+
 class ConfigError(ValueError):
     """A configuration value is missing, unknown, mistyped or out of range.
 

@@ -17,10 +17,9 @@ from pathlib import Path
 from typing import Any, Literal
 
 from softland.agents import ALGORITHMS
-from softland.config import ConfigError, apply_overrides, check, check_bounds, from_dict, read_yaml
+from softland.config import EXPERIMENTS_DIR, ConfigError, apply_overrides, check, check_bounds, from_dict, read_yaml
 from softland.scenario import ScenarioConfig
 
-EXPERIMENTS_DIR = Path(__file__).resolve().parent.parent / "experiments"
 MAX_SEED = 2**32 - 1  # what every generator accepts, with room for the offsets seed + k of the trainer
 
 
@@ -47,7 +46,7 @@ class TrainConfig:
     updates_per_step: float = 1.0  # gradient updates per env step
     n_step: int = 1  # n-step returns in the critics' targets (1: Eqs. 15, 16, 25 as printed)
     buffer_size: int = 1_000_000  # D, Tables 2-4
-    eval_every: int = 10_000  # env steps between deterministic evaluations (0: never)
+    eval_every: int = 10_000  # env steps between deterministic evaluations, and one at the last step (0: none)
     eval_episodes: int = 20
     eval_seed: int = 1_000_003  # evaluation landers, disjoint from training seeds
     selection: SelectionConfig = field(default_factory=SelectionConfig)
@@ -65,9 +64,8 @@ class TrainConfig:
         check(self.buffer_size >= self.num_envs, "buffer_size", f"must hold one step of every env (num_envs {self.num_envs}), got {self.buffer_size}")
         check(self.eval_every >= 0, "eval_every", "must be >= 0")
         check(self.eval_episodes >= 1, "eval_episodes", "must be >= 1")
-        check(self.selection.mode == "last" or 0 < self.eval_every <= self.total_steps, "selection.mode",
-              f"{self.selection.mode} needs an evaluation before the last step: "
-              f"eval_every ({self.eval_every}) must be in [1, total_steps ({self.total_steps})]")
+        check(self.selection.mode == "last" or self.eval_every > 0, "selection.mode",
+              f"{self.selection.mode} chooses among evaluated policies: eval_every must be >= 1, got {self.eval_every}")
         check(self.checkpoint_every >= 0, "checkpoint_every", "must be >= 0")
         check(self.log_every >= 1, "log_every", "must be >= 1")
         check(self.torch_threads >= 1, "torch_threads", "must be >= 1")
@@ -138,12 +136,18 @@ def from_mapping(data: dict) -> RunConfig:
     )
 
 
-def load_run_config(path: str | Path | None = None, overrides: list[str] = (), algo: str | None = None) -> RunConfig:
-    """Load ``path`` (default ``experiments/{algo}.yaml``), apply ``key=value`` overrides."""
+def default_config(algo: str, paper: bool = False) -> Path:
+    """``experiments/{algo}-tuned.yaml``, the config of the algorithm's tuned row, or with ``paper``
+    ``experiments/{algo}.yaml``, Tables 2-4 as printed."""
+    return EXPERIMENTS_DIR / (f"{algo}.yaml" if paper else f"{algo}-tuned.yaml")
+
+
+def load_run_config(path: str | Path | None = None, overrides: list[str] = (), algo: str | None = None, paper: bool = False) -> RunConfig:
+    """Load ``path`` (default :func:`default_config`), apply ``key=value`` overrides."""
     if path is None:
         if algo is None:
             raise ConfigError("algo", "give a config file or an algorithm")
-        path = EXPERIMENTS_DIR / f"{algo}.yaml"
+        path = default_config(algo, paper)
     path = Path(path)
     data = resolve(read_yaml(path), path.parent)
     if algo is not None:

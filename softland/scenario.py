@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
-from softland.config import check, check_bounds, from_dict, read_yaml
+from softland.config import EXPERIMENTS_DIR, check, check_bounds, from_dict, read_yaml
 
 Vec3 = tuple[float, float, float]
 
@@ -236,7 +236,7 @@ class ScenarioConfig:
               f"{lander.fuel_mass:g} kg of fuel runs out in the first control period at full thrust (which burns {burn:.6g} kg)")
 
 
-SCENARIO_DIR = Path(__file__).resolve().parent.parent / "experiments" / "scenarios"
+SCENARIO_DIR = EXPERIMENTS_DIR / "scenarios"
 
 
 def load_scenario(path: str | Path | None = None) -> ScenarioConfig:

@@ -1,9 +1,10 @@
 """Train DDPG, TD3 or SAC.
 
-    python -m softland.train --algo sac                       # experiments/sac.yaml on the paper scenario
+    python -m softland.train --algo sac                       # experiments/sac-tuned.yaml: the SAC that lands
+    python -m softland.train --algo sac --paper               # experiments/sac.yaml: Table 4 as printed
     python -m softland.train --algo td3 --steps 50000 --seed 1 --set agent.batch_size=128
     python -m softland.train --resume runs/sac-seed0          # continue exactly where it stopped
-    python -m softland.train --algo sac --env Pendulum-v1     # any Gymnasium env with Box spaces
+    python -m softland.train --algo sac --env Pendulum-v1     # any Gymnasium env with Box spaces (Table 4's agent)
 
 Torch uses one thread per process by default (fastest for these small networks on
 a 2-core machine); ``--set train.torch_threads=2`` changes it.
@@ -25,7 +26,8 @@ from softland.rundir import DirectoryBusy
 def parse_args(argv):
     ap = argparse.ArgumentParser(prog="python -m softland.train", description="Train DDPG, TD3 or SAC on the soft-landing task.")
     ap.add_argument("--algo", choices=sorted(ALGORITHMS))
-    ap.add_argument("--config", type=Path, help="run config YAML (default experiments/{algo}.yaml)")
+    ap.add_argument("--config", type=Path, help="run config YAML (default experiments/{algo}-tuned.yaml)")
+    ap.add_argument("--paper", action="store_true", help="the paper's agent and scenario as printed: experiments/{algo}.yaml")
     ap.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help="override a config key (repeatable)")
     ap.add_argument("--steps", type=int, help="total env steps (train.total_steps)")
     ap.add_argument("--seed", type=int, help="train.seed")
@@ -37,6 +39,8 @@ def parse_args(argv):
     args = ap.parse_args(argv)
     if not args.resume and not args.algo and not args.config:
         ap.error("give --algo, --config or --resume")
+    if args.paper and (args.config or args.resume):
+        ap.error("--paper picks experiments/{algo}.yaml: give it with --algo, not with --config or --resume")
     return args
 
 
@@ -55,7 +59,8 @@ def main(argv: list[str] | None = None) -> int:
                 raise CheckpointError(f"{run_dir} holds no checkpoint.pt to resume")
             cfg = from_mapping(apply_overrides(read_yaml(run_dir / "config.yaml"), overrides))
         else:
-            cfg = load_run_config(args.config, overrides, args.algo)
+            # the tuned configs are tuned for the lander: another env starts from Tables 2-4 as printed
+            cfg = load_run_config(args.config, overrides, args.algo, paper=args.paper or bool(args.env))
             run_dir = args.run_dir or Path("runs") / f"{cfg.algo}-seed{cfg.train.seed}"
         from softland.trainer import Trainer
 

@@ -99,8 +99,8 @@ class Trainer:
                 self.collect()
                 self.learn()
                 self._emit("on_step")
-                if tc.eval_every and _crossed(prev, self.step, tc.eval_every):
-                    self.evaluate()
+                if tc.eval_every and (_crossed(prev, self.step, tc.eval_every) or self.step >= tc.total_steps):
+                    self.evaluate()  # every eval_every steps, and the policy it delivers
                 if tc.checkpoint_every and _crossed(prev, self.step, tc.checkpoint_every):
                     self.save_checkpoint()
             self.save_checkpoint()

@@ -27,7 +27,7 @@ from softland.rundir import DirectoryBusy, DirectoryLock
 from softland.trainer import Trainer
 
 ROOT = Path(__file__).resolve().parent.parent
-TINY = ["--set", "agent.hidden=[16]", "--set", "agent.batch_size=16", "--set", "train.warmup_steps=100",
+TINY = ["--paper", "--set", "agent.hidden=[16]", "--set", "agent.batch_size=16", "--set", "train.warmup_steps=100",
         "--set", "train.eval_every=0", "--set", "train.checkpoint_every=0", "--no-progress"]
 
 
@@ -206,7 +206,7 @@ def test_two_study_processes_on_one_study_write_the_records_one_process_writes(t
         (["--set", "agent.hidden=[100000000]"], "agent.hidden"),
         (["--seed", "-1"], "train.seed"),
         (["--set", "train.eval_seed=-5"], "train.eval_seed"),
-        (["--set", "train.selection.mode=best_eval", "--set", "train.eval_every=10000", "--steps", "500"], "train.selection.mode"),
+        (["--set", "train.selection={mode: best_eval, episodes: 0}", "--set", "train.eval_every=0"], "train.selection.mode"),
         (["--set", "train.selection.mode=fresh", "--set", "train.selection.episodes=10", "--set", "train.eval_every=0"], "train.selection.mode"),
         (["--env", "Nonexistent-v0"], "gym_env"),
     ],

@@ -141,8 +141,8 @@ def test_resume_refuses_a_different_agent(tmp_path):
         Trainer(other, tmp_path, resume=True, progress=False)
 
 
-def test_default_configs_load_with_the_paper_tables():
-    ddpg, td3, sac = (load_run_config(algo=a) for a in ("ddpg", "td3", "sac"))
+def test_paper_configs_load_with_the_paper_tables():
+    ddpg, td3, sac = (load_run_config(algo=a, paper=True) for a in ("ddpg", "td3", "sac"))
     assert (ddpg.agent.exploration_noise, ddpg.agent.polyak, ddpg.agent.actor_lr, ddpg.agent.critic_lr) == (0.02, 0.998, 1e-3, 5e-4)
     assert (td3.agent.exploration_noise, td3.agent.policy_noise, td3.agent.noise_clip, td3.agent.polyak) == (0.02, 0.02, 0.02, 0.995)
     assert (td3.agent.actor_lr, td3.agent.critic_lr) == (1e-3, 1e-3)
@@ -150,6 +150,19 @@ def test_default_configs_load_with_the_paper_tables():
     assert ddpg.train.buffer_size == td3.train.buffer_size == sac.train.buffer_size == 1_000_000
     assert sac.agent.hidden == (200, 200, 200)
     assert sac.env.lander.wet_mass == 1700.0
+
+
+def test_the_default_configs_are_the_tuned_rows_of_the_study():
+    from softland import experiments
+    from softland.config import EXPERIMENTS_DIR
+
+    study, base = experiments.load_study(EXPERIMENTS_DIR / "paper.yaml")
+    rows = {s.name: s for s in experiments.plan_trials(study, base) if s.seed == 0}
+    for algo in ("ddpg", "td3", "sac"):
+        default = load_run_config(algo=algo)
+        assert default == from_mapping(rows[f"{algo}-tuned"].config)  # the study trains exactly this file
+        assert default.env.observation.position and default.agent.batch_size == 128
+        assert train.parse_args(["--algo", algo, "--paper"]).paper
 
 
 def test_overrides_reach_every_section():
@@ -174,7 +187,7 @@ def test_cli_rejects_bad_input_without_training(tmp_path, capsys):
 
 
 def test_cli_trains_and_refuses_to_overwrite(tmp_path, capsys):
-    args = ["--algo", "td3", "--steps", "300", "--set", "agent.hidden=[16]", "--set", "train.warmup_steps=100",
+    args = ["--algo", "td3", "--paper", "--steps", "300", "--set", "agent.hidden=[16]", "--set", "train.warmup_steps=100",
             "--set", "train.eval_every=0", "--run-dir", str(tmp_path), "--no-progress"]
     assert train.main(args) == 0
     out = capsys.readouterr().out
@@ -202,7 +215,7 @@ def test_sigint_saves_a_checkpoint_that_resumes(tmp_path):
     import time
 
     run = tmp_path / "run"
-    cmd = [sys.executable, "-m", "softland.train", "--algo", "sac", "--steps", "100000", "--run-dir", str(run), "--no-progress",
+    cmd = [sys.executable, "-m", "softland.train", "--algo", "sac", "--paper", "--steps", "100000", "--run-dir", str(run), "--no-progress",
            "--set", "agent.hidden=[16]", "--set", "agent.batch_size=16", "--set", "train.warmup_steps=200",
            "--set", "train.log_every=100", "--set", "train.eval_every=0", "--set", "train.checkpoint_every=0"]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)

@@ -1,0 +1,38 @@
+"""A plain (not editable) install carries its run configs: train works from any directory."""
+
+import subprocess
+import sys
+import sysconfig
+import venv
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.mark.skipif(not (ROOT / "pyproject.toml").exists(), reason="needs the source tree")
+def test_a_wheel_in_a_fresh_venv_trains_the_default_config_from_another_directory(tmp_path):
+    wheels = tmp_path / "wheels"
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "--no-build-isolation", "-w", str(wheels), str(ROOT)],
+                   check=True, capture_output=True)
+    (wheel,) = wheels.glob("softland-*.whl")
+    fresh = tmp_path / "venv"
+    venv.create(fresh, with_pip=True)
+    py = fresh / "bin" / "python"
+    subprocess.run([str(py), "-m", "pip", "install", "-q", "--no-deps", "--no-index", str(wheel)], check=True, capture_output=True)
+    # torch, numpy, ... come from this venv's site-packages, listed after the fresh venv's own (which
+    # holds the installed softland); a .pth line only adds a path, so no editable hook of ours runs
+    site = subprocess.run([str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+                          check=True, capture_output=True, text=True).stdout.strip()
+    Path(site, "deps.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    where = subprocess.run([str(py), "-c", "import softland.config as c; print(c.__file__); print(c.EXPERIMENTS_DIR)"],
+                           cwd=elsewhere, check=True, capture_output=True, text=True).stdout.split()
+    assert where[0].startswith(str(fresh)) and where[1].startswith(str(fresh)) and where[1].endswith("configs"), where
+    run = subprocess.run([str(py), "-m", "softland.train", "--algo", "sac", "--steps", "300", "--run-dir", "run", "--no-progress"],
+                         cwd=elsewhere, capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    assert (elsewhere / "run" / "policy.pt").exists()
+    assert "n_step: 3" in (elsewhere / "run" / "config.yaml").read_text()  # the tuned config, from inside the wheel
