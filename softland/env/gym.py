@@ -47,24 +47,48 @@ class LanderEnv(gym.Env):
     wraps the env in a ``TimeLimit`` of that many steps, which the env cannot see: for a scenario
     with a longer T_f pass ``max_episode_steps=horizon(scenario)`` as well."""
 
-    metadata = {"render_modes": []}
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 5}  # one frame per control period of 0.2 s
 
-    def __init__(self, scenario: ScenarioConfig | str | Path | None = None):
+    def __init__(self, scenario: ScenarioConfig | str | Path | None = None, render_mode: str | None = None):
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
         self.core = VectorLanderEnv(1, _scenario(scenario))
         self.observation_space, self.action_space = _spaces(self.core)
+        self.render_mode = render_mode
+        self._renderer = self._window = None
+        self._trail: list[np.ndarray] = []
+        self._thrust, self._ended = np.zeros(ACT_DIM), False
+        self._shown = None  # (state, time) of the frame to draw: an episode's last state, not its successor's first
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         obs, _ = self.core.reset(seed=seed)
+        self._trail, self._thrust, self._ended = [self.core.state[0, :3].copy()], np.zeros(ACT_DIM), False
+        self._shown = (self.core.state[0].copy(), 0.0)
+        if self.render_mode == "human":
+            self.render()
         return obs[0], {}
 
     def step(self, action):
         a = np.asarray(action)
         if a.shape != (ACT_DIM,):
             raise ValueError(f"action must have shape ({ACT_DIM},), got {a.shape}")
+        if self._ended:  # stepping on past an episode's end flies the core's fresh lander: a new trail
+            self._trail, self._ended = [self.core.state[0, :3].copy()], False
+        time = float(self.core.time[0])
         obs, reward, terminated, truncated, info = self.core.step(a[None, :])
         done = bool(terminated[0] or truncated[0])
         out = {f"reward_{k}": float(v[0]) for k, v in info["reward_terms"].items()}
+        self._thrust = info["thrust"][0].copy()
+        if done:  # the core has already reset this lander: show where the episode ended
+            self._shown = (info["final_state"][0].copy(), float(info["flight_time"][0]))
+            self._trail.append(info["final_position"][0].copy())
+            self._ended = True
+        else:
+            self._shown = (self.core.state[0].copy(), time + self.core.scenario.sim.dt)
+            self._trail.append(self.core.state[0, :3].copy())
+        if self.render_mode == "human":
+            self.render()
         if done:
             obs = info["final_obs"]
             out["outcome"] = Outcome(int(info["outcome"][0]))
@@ -72,6 +96,38 @@ class LanderEnv(gym.Env):
             for k in ("landing_error", "touchdown_speed", "fuel_used", "flight_time"):
                 out[k] = float(info[k][0])
         return obs[0], float(reward[0]), bool(terminated[0]), bool(truncated[0]), out
+
+    def render(self):
+        """``rgb_array``: the frame (480, 720, 3) uint8 of the lander now; ``human``: shown in a window."""
+        if self.render_mode is None:
+            gym.logger.warn("render() without a render_mode: pass render_mode='rgb_array' or 'human' to gymnasium.make")
+            return None
+        if self._shown is None:
+            raise RuntimeError("call reset() before render()")
+        if self._renderer is None:
+            from softland.env.render import FrameRenderer
+
+            self._renderer = FrameRenderer(self.core.scenario)
+        state, time = self._shown
+        frame = self._renderer.draw(state, self._thrust, np.array(self._trail), time)
+        if self.render_mode == "rgb_array":
+            return frame
+        import matplotlib.pyplot as plt
+
+        if self._window is None:
+            plt.ion()
+            self._window = plt.figure("softland").add_subplot().imshow(frame)
+            self._window.axes.set_axis_off()
+        self._window.set_data(frame)
+        plt.pause(1.0 / self.metadata["render_fps"])
+        return None
+
+    def close(self):
+        if self._window is not None:
+            import matplotlib.pyplot as plt
+
+            plt.close(self._window.figure)
+            self._window = None
 
 
 class LanderVectorEnv(gym.vector.VectorEnv):

@@ -282,13 +282,14 @@ class VectorLanderEnv:
         terms = reward_terms(np.sqrt(np.einsum("ni,ni->n", v_err, v_err)), mass_rate, end.landed, end.failed, cfg.reward,
                              r_err, np.where(touchdown, np.hypot(s[:, 0], s[:, 1]), 0.0))
         reward = sum(terms[k] for k in REWARD_TERMS)
-        info = {"reward_terms": terms, "outcome": end.outcome, "mass_rate": mass_rate}
+        info = {"reward_terms": terms, "outcome": end.outcome, "mass_rate": mass_rate, "thrust": thrust}
         done = end.terminated | end.truncated
         if done.any():
             info.update(
                 final_obs=obs.copy(),
                 landing_error=np.hypot(s[:, 0], s[:, 1]),  # x, y
                 final_position=s[:, POS].copy(),
+                final_state=s.copy(),  # the state at the end, before the autoreset replaces it
                 touchdown_speed=end.speed,
                 fuel_used=cfg.lander.wet_mass - s[:, MASS],
                 flight_time=self.time.copy(),
