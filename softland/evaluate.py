@@ -211,6 +211,19 @@ def _require_optimal(needed: bool) -> None:
             raise ValueError("the convex guidance needs the optimal extra: pip install 'softland[optimal]' (cvxpy, clarabel)") from None
 
 
+def _evaluate_gym_policy(loaded, args) -> int:
+    """A policy trained on a Gymnasium env: its returns on that env, with the env's action scaling."""
+    from softland.tasks import GymTask
+
+    evaluation = GymTask(loaded.gym_env).evaluate(loaded, args.episodes, args.seed)
+    ret = evaluation.report["episode_return"]
+    print(f"policy: {args.policy} on {loaded.gym_env}, {args.episodes} episodes, seed {args.seed}\n"
+          f"  episode return: mean {ret['mean']:.2f}, median {ret['median']:.2f}")
+    if args.json:
+        write_json(args.json, {"gym_env": loaded.gym_env, "seed": args.seed, **evaluation.report})
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m softland.evaluate", description=__doc__.split("\n")[0])
     src = ap.add_mutually_exclusive_group(required=True)
@@ -220,6 +233,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--scenario", type=Path, help="scenario YAML (default: the policy's own, else the paper's)")
     ap.add_argument("--json", type=Path, help="write the report, and every lander under per_episode, as JSON here")
+    ap.add_argument("--device", default="cpu", help="where the policy network runs: cpu (default), cuda or auto")
     ap.add_argument("--fuel-bound", action="store_true",
                     help="solve every lander's convex fuel optimum and report fuel used / bound (needs the optimal extra)")
     args = ap.parse_args(argv)
@@ -234,9 +248,16 @@ def main(argv: list[str] | None = None) -> int:
             scenario = load_scenario(args.scenario)
             make_policy, title = CONTROLLERS[args.controller], f"controller: {args.controller}"
         else:
+            from softland.agents import resolve_device
             from softland.policy import load_policy
 
             loaded = load_policy(args.policy)
+            loaded.actor.to(resolve_device(args.device))
+            if loaded.gym_env is not None:
+                if args.scenario or args.fuel_bound:
+                    raise ValueError(f"{args.policy} was trained on the Gymnasium env {loaded.gym_env}: "
+                                     "--scenario and --fuel-bound are for lander policies")
+                return _evaluate_gym_policy(loaded, args)
             scenario = load_scenario(args.scenario) if args.scenario else (loaded.scenario or load_scenario())
             loaded.check_scenario(scenario)
             make_policy, title = (lambda env: loaded), f"policy: {args.policy}"

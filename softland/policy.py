@@ -32,7 +32,7 @@ def save_policy(actor: torch.nn.Module, algo: str, agent_cfg, obs_dim: int, act_
             "act_dim": act_dim,
             "scenario": to_dict(scenario) if scenario is not None else None,
             "gym_env": gym_env,
-            "actor": actor.state_dict(),
+            "actor": {k: v.cpu() for k, v in actor.state_dict().items()},  # a policy file loads anywhere
         },
     )
 

@@ -35,6 +35,7 @@ def parse_args(argv):
     ap.add_argument("--env", help="a Gymnasium id to train on instead of the lander, e.g. Pendulum-v1")
     ap.add_argument("--run-dir", type=Path, help="where to write (default runs/{algo}-seed{seed})")
     ap.add_argument("--resume", type=Path, metavar="RUN_DIR", help="continue the run in RUN_DIR from its checkpoint")
+    ap.add_argument("--device", default="cpu", help="cpu (default), cuda, or auto (cuda where torch sees a GPU)")
     ap.add_argument("--no-progress", action="store_true", help="no tqdm bar")
     args = ap.parse_args(argv)
     if not args.resume and not args.algo and not args.config:
@@ -64,7 +65,7 @@ def main(argv: list[str] | None = None) -> int:
             run_dir = args.run_dir or Path("runs") / f"{cfg.algo}-seed{cfg.train.seed}"
         from softland.trainer import Trainer
 
-        trainer = Trainer(cfg, run_dir, resume=bool(args.resume), progress=not args.no_progress)
+        trainer = Trainer(cfg, run_dir, resume=bool(args.resume), progress=not args.no_progress, device=args.device)
     except (ConfigError, CheckpointError, DirectoryBusy, OSError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

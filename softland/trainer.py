@@ -25,7 +25,7 @@ import numpy as np
 import torch
 import yaml
 
-from softland.agents import make_agent
+from softland.agents import make_agent, resolve_device
 from softland.agents.base import deterministic_actions
 from softland.buffers import ReplayBuffer
 from softland.checkpoint import CheckpointError, load_file, save_file, write_bytes_atomic, write_json
@@ -47,11 +47,14 @@ class Trainer:
     ``step(action)``; ``state_dict`` for exact resumes) instead of the configured one; it is
     evaluated on copies of itself. ``agent``: an agent object instead of ``cfg.algo``'s.
     ``hooks``: extra :class:`~softland.hooks.Hook` objects, called after the built-in ones.
+    ``device``: where the networks learn (``cpu``, ``cuda``, ``auto``); not part of the config, since
+    a run may resume on another device.
     """
 
     def __init__(self, cfg: RunConfig, run_dir: str | Path, resume: bool = False, progress: bool = True,
-                 env=None, agent=None, hooks: tuple[Hook, ...] | list[Hook] = ()):
+                 env=None, agent=None, hooks: tuple[Hook, ...] | list[Hook] = (), device: str = "cpu"):
         self.cfg, self.run_dir, self.resumed = cfg, Path(run_dir), resume
+        self.device = resolve_device(device)  # before the lock: a bad device costs nothing
         self.lock = DirectoryLock(self.run_dir).acquire()  # refuses a directory another live process trains in
         try:
             self._build(progress, env, agent, hooks)
@@ -70,7 +73,8 @@ class Trainer:
         self.env = self.task.make_env(tc.num_envs)
         self.num_envs, obs_dim, act_dim = self.env.num_envs, self.env.obs_dim, self.env.act_dim
         _check_buffer_memory(tc, obs_dim, act_dim)
-        self.agent = agent if agent is not None else make_agent(cfg.algo, obs_dim, act_dim, cfg.agent, seed=tc.seed)
+        self.agent = agent if agent is not None else make_agent(cfg.algo, obs_dim, act_dim, cfg.agent, seed=tc.seed, device=self.device)
+        self._batch_device = getattr(self.agent, "device", torch.device("cpu"))  # an injected agent may live anywhere
         self.buffer = ReplayBuffer(obs_dim, act_dim, tc.buffer_size, seed=tc.seed + 2, n_step=tc.n_step, gamma=cfg.agent.gamma,
                                    num_envs=self.num_envs)
         self.rng = np.random.default_rng(tc.seed + 3)  # warm-up actions
@@ -132,7 +136,7 @@ class Trainer:
         self.update_credit += self.num_envs * tc.updates_per_step
         metrics = None
         while self.update_credit >= 1.0:
-            metrics = self.agent.update(self.buffer.sample(self.cfg.agent.batch_size))
+            metrics = self.agent.update(self.buffer.sample(self.cfg.agent.batch_size).to(self._batch_device))
             self.update_credit -= 1.0
         if metrics is not None:
             self._emit("on_update", metrics)

@@ -2,6 +2,7 @@
 
 import dataclasses
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,6 +14,8 @@ from softland.config import ConfigError
 from softland.policy import load_policy
 from softland.runconfig import from_mapping, load_run_config
 from softland.trainer import Trainer
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def _cfg(algo="sac", steps=2000, **train_kw):
@@ -202,9 +205,53 @@ def test_gymnasium_env_trains(tmp_path):
         {"algo": "sac", "agent": {"hidden": [16], "batch_size": 16}, "gym_env": "Pendulum-v1",
          "train": {"total_steps": 300, "warmup_steps": 100, "eval_every": 300, "eval_episodes": 1, "checkpoint_every": 0}}
     )
-    summary = Trainer(cfg, tmp_path, progress=False).run()
+    summary = Trainer(cfg, tmp_path / "run", progress=False, device="auto").run()
     assert summary["finished"] and summary["episodes"] == 1  # Pendulum episodes are 200 steps
-    assert load_policy(tmp_path).gym_env == "Pendulum-v1"
+    policy = load_policy(tmp_path / "run")
+    assert policy.gym_env == "Pendulum-v1"
+
+
+def test_evaluate_flies_a_gymnasium_policy_on_its_env_with_its_action_scaling(tmp_path, capsys):
+    gym = pytest.importorskip("gymnasium")
+    from softland import evaluate
+
+    cfg = from_mapping(
+        {"algo": "sac", "agent": {"hidden": [16], "batch_size": 16}, "gym_env": "Pendulum-v1",
+         "train": {"total_steps": 300, "warmup_steps": 100, "eval_every": 0, "checkpoint_every": 0}}
+    )
+    Trainer(cfg, tmp_path / "run", progress=False).run()
+    assert evaluate.main(["--policy", str(tmp_path / "run"), "--episodes", "3", "--seed", "7", "--json", str(tmp_path / "e.json")]) == 0
+    assert "episode return: mean" in capsys.readouterr().out
+    reported = json.loads((tmp_path / "e.json").read_text())["episode_return"]["mean"]
+    policy, env, returns = load_policy(tmp_path / "run"), gym.make("Pendulum-v1"), []
+    low, high = env.action_space.low, env.action_space.high
+    for k in range(3):  # by hand: Pendulum's torque is [-2, 2], the policy's action [-1, 1]
+        obs, _ = env.reset(seed=7 + k)
+        total, done = 0.0, False
+        while not done:
+            a = policy(obs[None].astype(np.float32))[0]
+            obs, r, terminated, truncated, _ = env.step(low + (a + 1) / 2 * (high - low))
+            total, done = total + r, terminated or truncated
+        returns.append(total)
+    assert reported == pytest.approx(np.mean(returns), rel=1e-5)
+    for args in (["--scenario", "x.yaml"], ["--fuel-bound"]):
+        assert evaluate.main(["--policy", str(tmp_path / "run"), *args]) == 2
+        assert "Gymnasium env Pendulum-v1" in capsys.readouterr().err
+
+
+def test_a_device_torch_cannot_see_is_refused_in_one_line(tmp_path, capsys):
+    import torch
+
+    from softland import evaluate
+
+    if torch.cuda.is_available():
+        pytest.skip("this machine has a GPU: --device cuda is valid here")
+    assert train.main(["--algo", "sac", "--device", "cuda", "--run-dir", str(tmp_path / "r")]) == 2
+    assert "--device cuda" in capsys.readouterr().err and not (tmp_path / "r").exists()
+    policy = ROOT / "results" / "policies" / "sac-tuned_seed0.pt"
+    assert evaluate.main(["--policy", str(policy), "--device", "cuda", "--episodes", "2"]) == 2
+    assert "--device cuda" in capsys.readouterr().err
+    assert evaluate.main(["--policy", str(policy), "--device", "auto", "--episodes", "2"]) == 0
 
 
 def test_sigint_saves_a_checkpoint_that_resumes(tmp_path):

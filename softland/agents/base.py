@@ -26,6 +26,9 @@ class Batch(NamedTuple):
     done: torch.Tensor
     discount: torch.Tensor | None = None
 
+    def to(self, device: torch.device) -> Batch:
+        return Batch(*(None if t is None else t.to(device, non_blocking=True) for t in self))
+
 
 @dataclass(frozen=True)
 class OffPolicyConfig:
@@ -53,7 +56,7 @@ class OffPolicyConfig:
 
 def gaussian_exploration(action: torch.Tensor, sigma: float, generator: torch.Generator) -> torch.Tensor:
     """a + sigma * eps, eps ~ N(0, I), clipped to [-1, 1] (DDPG's sigma, TD3's sigma1)."""
-    return (action + sigma * torch.randn(action.shape, generator=generator)).clamp(-1.0, 1.0)
+    return (action + sigma * torch.randn(action.shape, generator=generator).to(action.device)).clamp(-1.0, 1.0)
 
 
 def adam(params, lr: float) -> torch.optim.Adam:
@@ -74,7 +77,8 @@ def optimize(opt: torch.optim.Optimizer, loss: torch.Tensor) -> None:
 @torch.no_grad()
 def deterministic_actions(actor: nn.Module, obs: np.ndarray) -> np.ndarray:
     """actor(obs) for a NumPy batch (N, obs_dim): actions (N, act_dim) in [-1, 1]."""
-    return actor(torch.as_tensor(obs, dtype=torch.float32)).numpy()
+    device = next(actor.parameters()).device
+    return actor(torch.as_tensor(obs, dtype=torch.float32, device=device)).cpu().numpy()
 
 
 def bootstrap_discount(batch: Batch, gamma: float):
@@ -94,9 +98,11 @@ class Agent(ABC):
     name: str
     actor: nn.Module  # actor(obs) -> deterministic action in [-1, 1]
 
-    def __init__(self, seed: int):
-        # The agent's own generator: exploration noise never touches torch's global RNG.
+    def __init__(self, seed: int, device: str | torch.device = "cpu"):
+        # The agent's own generator: exploration noise never touches torch's global RNG. It stays on
+        # the CPU, so a seed draws the same noise on every device.
         self.generator = torch.Generator().manual_seed(seed)
+        self.device = torch.device(device)
         self.updates = 0
 
     def act(self, obs: np.ndarray, deterministic: bool = False) -> np.ndarray:
@@ -104,7 +110,7 @@ class Agent(ABC):
         if deterministic:
             return deterministic_actions(self.actor, obs)
         with torch.no_grad():
-            return self.explore(torch.as_tensor(obs, dtype=torch.float32)).numpy()
+            return self.explore(torch.as_tensor(obs, dtype=torch.float32, device=self.device)).cpu().numpy()
 
     @staticmethod
     @abstractmethod

@@ -103,7 +103,7 @@ class GaussianActor(nn.Module):
     def sample(self, obs: torch.Tensor, generator: torch.Generator | None = None):
         """Reparameterised sample (Eq. 27) and its log-probability log pi(a|s), tanh-corrected."""
         mu, log_std = self.distribution(obs)
-        xi = torch.randn(mu.shape, generator=generator)
+        xi = torch.randn(mu.shape, generator=generator).to(mu.device)
         u = mu + log_std.exp() * xi
         logp_u = (-0.5 * xi.pow(2) - log_std - LOG_SQRT_2PI).sum(-1)
         # log(1 - tanh(u)^2) = 2 (log 2 - u - softplus(-2u)), stable for large |u|

@@ -44,16 +44,16 @@ class SAC(Agent):
     def actor_network(obs_dim: int, act_dim: int, cfg: SACConfig, generator=None) -> GaussianActor:
         return GaussianActor(obs_dim, act_dim, cfg.hidden, cfg.log_std_min, cfg.log_std_max, generator=generator)
 
-    def __init__(self, obs_dim: int, act_dim: int, cfg: SACConfig, seed: int = 0):
-        super().__init__(seed)
+    def __init__(self, obs_dim: int, act_dim: int, cfg: SACConfig, seed: int = 0, device: str | torch.device = "cpu"):
+        super().__init__(seed, device)
         self.cfg = cfg
-        init = torch.Generator().manual_seed(seed + 1)
-        self.actor = self.actor_network(obs_dim, act_dim, cfg, init)
-        self.critic = Critics(obs_dim, act_dim, cfg.hidden, n=2, generator=init)  # Q1, Q2
+        init = torch.Generator().manual_seed(seed + 1)  # on the CPU: every device starts alike
+        self.actor = self.actor_network(obs_dim, act_dim, cfg, init).to(self.device)
+        self.critic = Critics(obs_dim, act_dim, cfg.hidden, n=2, generator=init).to(self.device)  # Q1, Q2
         self.critic_targ = copy.deepcopy(self.critic).requires_grad_(False)
         self.actor_opt = adam(self.actor.parameters(), cfg.actor_lr)
         self.critic_opt = adam(self.critic.parameters(), cfg.critic_lr)
-        self.log_alpha = torch.tensor(float(cfg.alpha)).log()
+        self.log_alpha = torch.tensor(float(cfg.alpha), device=self.device).log()
         self.target_entropy = -float(act_dim) if cfg.target_entropy is None else cfg.target_entropy
         if cfg.autotune:
             self.log_alpha.requires_grad_(True)

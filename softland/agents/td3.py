@@ -44,7 +44,7 @@ class TD3(DeterministicAgent):
     def target_action(self, next_obs: torch.Tensor) -> torch.Tensor:
         """a~' of Eq. (17)."""
         a = self.actor_targ(next_obs)
-        eps = self.cfg.policy_noise * torch.randn(a.shape, generator=self.generator)
+        eps = self.cfg.policy_noise * torch.randn(a.shape, generator=self.generator).to(a.device)
         c = self.cfg.noise_clip
         return (a + eps.clamp(-c, c)).clamp(-1.0, 1.0)
 
