@@ -23,7 +23,7 @@ import numpy as np
 from softland.checkpoint import write_json
 from softland.config import to_dict
 from softland.env.vector import OUTCOME_NAMES, Outcome, VectorLanderEnv
-from softland.env.wrappers import EpisodeStatistics
+from softland.env.wrappers import EpisodeStatistics, GymnasiumVectorEnv
 from softland.runconfig import MAX_SEED
 from softland.scenario import ScenarioConfig, load_scenario
 from softland.sim.dynamics import MASS, POS, VEL
@@ -211,16 +211,33 @@ def _require_optimal(needed: bool) -> None:
             raise ValueError("the convex guidance needs the optimal extra: pip install 'softland[optimal]' (cvxpy, clarabel)") from None
 
 
+def rollout_returns(env, policy: Policy, episodes: int, seed: int) -> list[float]:
+    """Returns of the first ``episodes`` episodes that a batched env's envs finish from reset(seed)."""
+    env = EpisodeStatistics(env)
+    obs, _ = env.reset(seed=seed)
+    returns: list[float] = []
+    while len(returns) < episodes:
+        obs, _, terminated, truncated, info = env.step(policy(obs))
+        returns += [float(info["episode_return"][i]) for i in np.flatnonzero(terminated | truncated)]
+    return returns[:episodes]
+
+
+def gym_returns(env_id: str, policy: Policy, episodes: int, seed: int) -> list[float]:
+    """Returns of ``episodes`` episodes of a Gymnasium env, episode k from reset(seed + k), with
+    the policy's actions in [-1, 1] scaled to the env's action box."""
+    env = GymnasiumVectorEnv(env_id, 1)
+    return [rollout_returns(env, policy, 1, seed + k)[0] for k in range(episodes)]
+
+
 def _evaluate_gym_policy(loaded, args) -> int:
     """A policy trained on a Gymnasium env: its returns on that env, with the env's action scaling."""
-    from softland.tasks import GymTask
-
-    evaluation = GymTask(loaded.gym_env).evaluate(loaded, args.episodes, args.seed)
-    ret = evaluation.report["episode_return"]
+    returns = gym_returns(loaded.gym_env, loaded, args.episodes, args.seed)
+    ret = {"mean": float(np.mean(returns)), "median": float(np.median(returns))}
     print(f"policy: {args.policy} on {loaded.gym_env}, {args.episodes} episodes, seed {args.seed}\n"
           f"  episode return: mean {ret['mean']:.2f}, median {ret['median']:.2f}")
     if args.json:
-        write_json(args.json, {"gym_env": loaded.gym_env, "seed": args.seed, **evaluation.report})
+        write_json(args.json, {"gym_env": loaded.gym_env, "seed": args.seed, "episodes": args.episodes, "episode_return": ret,
+                               "per_episode_return": returns})
     return 0
 
 

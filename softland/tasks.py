@@ -16,7 +16,8 @@ import numpy as np
 
 from softland.env.reward import REWARD_TERMS
 from softland.env.vector import Outcome, VectorLanderEnv
-from softland.env.wrappers import EpisodeStatistics
+from softland.env.wrappers import EpisodeStatistics, GymnasiumVectorEnv
+from softland.evaluate import gym_returns, rollout_returns
 from softland.scenario import ScenarioConfig
 
 Policy = Callable[[np.ndarray], np.ndarray]
@@ -92,17 +93,6 @@ class LanderTask(Task):
         return {"scenario": self.scenario, "gym_env": None}
 
 
-def _rollout_returns(env, policy: Policy, episodes: int, seed: int) -> list[float]:
-    """Returns of the first ``episodes`` episodes that a batched env's envs finish from reset(seed)."""
-    env = EpisodeStatistics(env)
-    obs, _ = env.reset(seed=seed)
-    returns: list[float] = []
-    while len(returns) < episodes:
-        obs, _, terminated, truncated, info = env.step(policy(obs))
-        returns += [float(info["episode_return"][i]) for i in np.flatnonzero(terminated | truncated)]
-    return returns[:episodes]
-
-
 class GymTask(Task):
     """Any Gymnasium env with Box spaces (``env_id``); an evaluation flies one env per seed."""
 
@@ -113,8 +103,7 @@ class GymTask(Task):
         return EpisodeStatistics(GymnasiumVectorEnv(self.name, num_envs))
 
     def evaluate(self, policy: Policy, episodes: int, seed: int) -> Evaluation:
-        env = GymnasiumVectorEnv(self.name, 1)
-        returns = [_rollout_returns(env, policy, 1, seed + i)[0] for i in range(episodes)]
+        returns = gym_returns(self.name, policy, episodes, seed)
         return Evaluation(episodes, float(np.mean(returns)),
                           report={"episodes": episodes, "episode_return": {"mean": float(np.mean(returns)), "median": float(np.median(returns))}})
 
@@ -135,7 +124,7 @@ class EnvTask(Task):
         return EpisodeStatistics(self.env)
 
     def evaluate(self, policy: Policy, episodes: int, seed: int) -> Evaluation:
-        returns = _rollout_returns(copy.deepcopy(self.env), policy, episodes, seed)
+        returns = rollout_returns(copy.deepcopy(self.env), policy, episodes, seed)
         return Evaluation(episodes, float(np.mean(returns)),
                           report={"episodes": episodes, "episode_return": {"mean": float(np.mean(returns)), "median": float(np.median(returns))}})
 
@@ -143,39 +132,3 @@ class EnvTask(Task):
 def make_task(cfg) -> Task:
     """The task of a :class:`~softland.runconfig.RunConfig`: the lander, or its Gymnasium env."""
     return GymTask(cfg.gym_env) if cfg.gym_env is not None else LanderTask(cfg.env)
-
-
-class GymnasiumVectorEnv:
-    """Any Gymnasium env with Box spaces behind the batched interface (actions in [-1, 1])."""
-
-    def __init__(self, env_id: str, num_envs: int):
-        import gymnasium as gym
-        from gymnasium.vector import AutoresetMode
-
-        self.env = gym.make_vec(
-            env_id, num_envs=num_envs, vectorization_mode="sync", vector_kwargs={"autoreset_mode": AutoresetMode.SAME_STEP}
-        )
-        obs_space, act_space = self.env.single_observation_space, self.env.single_action_space
-        if not isinstance(obs_space, gym.spaces.Box) or not isinstance(act_space, gym.spaces.Box):
-            raise ValueError(f"{env_id}: softland's agents need Box observation and action spaces")
-        self.num_envs = num_envs
-        self.obs_dim = int(np.prod(obs_space.shape))
-        self.act_dim = int(np.prod(act_space.shape))
-        self.low, self.high = act_space.low.astype(np.float64), act_space.high.astype(np.float64)
-
-    def reset(self, seed: int | None = None):
-        obs, _ = self.env.reset(seed=seed)
-        return obs.reshape(self.num_envs, -1).astype(np.float32), {}
-
-    def step(self, action: np.ndarray):
-        scaled = self.low + 0.5 * (np.clip(action, -1, 1) + 1.0) * (self.high - self.low)
-        obs, reward, terminated, truncated, infos = self.env.step(scaled.reshape((self.num_envs, *self.env.single_action_space.shape)))
-        obs = obs.reshape(self.num_envs, -1).astype(np.float32)
-        info = {}
-        done = terminated | truncated
-        if done.any():
-            final = obs.copy()
-            for i in np.flatnonzero(done):
-                final[i] = np.asarray(infos["final_obs"][i], dtype=np.float32).reshape(-1)
-            info["final_obs"] = final
-        return obs, np.asarray(reward, dtype=np.float64), terminated, truncated, info

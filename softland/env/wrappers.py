@@ -3,7 +3,8 @@
 :class:`EpisodeStatistics` is the one owner of episode totals: the lander's MDP, the
 Gymnasium adapter and a user's own env all get their episode return, length and reward
 terms from it, the way Gymnasium's ``RecordEpisodeStatistics`` and Brax's training
-wrappers layer bookkeeping over a pure step.
+wrappers layer bookkeeping over a pure step. :class:`GymnasiumVectorEnv` goes the other way:
+any Gymnasium env with Box spaces behind the batched interface.
 """
 
 from __future__ import annotations
@@ -60,3 +61,39 @@ class EpisodeStatistics:
         self.env.load_state_dict(state["env"])
         self.episode_return, self.episode_length = state["episode_return"].copy(), state["episode_length"].copy()
         self.reward_terms = {k: v.copy() for k, v in state["reward_terms"].items()}
+
+
+class GymnasiumVectorEnv:
+    """Any Gymnasium env with Box spaces behind the batched interface (actions in [-1, 1])."""
+
+    def __init__(self, env_id: str, num_envs: int):
+        import gymnasium as gym
+        from gymnasium.vector import AutoresetMode
+
+        self.env = gym.make_vec(
+            env_id, num_envs=num_envs, vectorization_mode="sync", vector_kwargs={"autoreset_mode": AutoresetMode.SAME_STEP}
+        )
+        obs_space, act_space = self.env.single_observation_space, self.env.single_action_space
+        if not isinstance(obs_space, gym.spaces.Box) or not isinstance(act_space, gym.spaces.Box):
+            raise ValueError(f"{env_id}: softland's agents need Box observation and action spaces")
+        self.num_envs = num_envs
+        self.obs_dim = int(np.prod(obs_space.shape))
+        self.act_dim = int(np.prod(act_space.shape))
+        self.low, self.high = act_space.low.astype(np.float64), act_space.high.astype(np.float64)
+
+    def reset(self, seed: int | None = None):
+        obs, _ = self.env.reset(seed=seed)
+        return obs.reshape(self.num_envs, -1).astype(np.float32), {}
+
+    def step(self, action: np.ndarray):
+        scaled = self.low + 0.5 * (np.clip(action, -1, 1) + 1.0) * (self.high - self.low)
+        obs, reward, terminated, truncated, infos = self.env.step(scaled.reshape((self.num_envs, *self.env.single_action_space.shape)))
+        obs = obs.reshape(self.num_envs, -1).astype(np.float32)
+        info = {}
+        done = terminated | truncated
+        if done.any():
+            final = obs.copy()
+            for i in np.flatnonzero(done):
+                final[i] = np.asarray(infos["final_obs"][i], dtype=np.float32).reshape(-1)
+            info["final_obs"] = final
+        return obs, np.asarray(reward, dtype=np.float64), terminated, truncated, info
