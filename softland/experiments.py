@@ -430,8 +430,19 @@ def main(argv: list[str] | None = None) -> int:
     from softland.report import write_report
 
     out = write_report(study, base, results, missing)
+    print(table5_section(out.read_text()))
     print(f"report: {out}")
     return 0
+
+
+def table5_section(report: str) -> str:
+    """The report's Table 5, from its heading to the next one: what a finished study prints."""
+    lines = report.splitlines()
+    start = next((i for i, line in enumerate(lines) if line.startswith("## Table 5")), None)
+    if start is None:
+        return ""
+    end = next((i for i in range(start + 1, len(lines)) if lines[i].startswith("## ")), len(lines))
+    return "\n".join(lines[start:end]).rstrip()
 
 
 if __name__ == "__main__":

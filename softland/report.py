@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import json
 from pathlib import Path
 
 import numpy as np
@@ -182,20 +183,37 @@ def _write_table5_json(study, results: list[dict], out: Path) -> None:
     write_json(out / "table5.json", rows)
 
 
-def _episode_curve(record: Path) -> np.ndarray | None:
-    """Episode returns in training order; None for a record made without its training log."""
+def _episode_curve(record: Path) -> tuple[np.ndarray, np.ndarray] | None:
+    """(env step at each episode's end, its return) in training order; None without a training log."""
     if not (record / "episodes.csv").exists():
         return None
     with open(record / "episodes.csv", newline="") as f:
         rows = list(csv.DictReader(f))
-    return np.array([float(r["return"]) for r in rows])
+    return np.array([int(r["step"]) for r in rows]), np.array([float(r["return"]) for r in rows])
 
 
 def _smooth(x: np.ndarray, window: int) -> np.ndarray:
-    if x.size < window:
-        return x
+    """Trailing mean over ``window`` values (shorter at the start), the same length as ``x``."""
     c = np.cumsum(np.insert(x, 0, 0.0))
-    return (c[window:] - c[:-window]) / window
+    lo = np.maximum(np.arange(1, x.size + 1) - window, 0)
+    return (c[1:] - c[lo]) / (np.arange(1, x.size + 1) - lo)
+
+
+def _grid(n: int, panel: tuple[float, float] = (4.2, 3.4), cols: int = 3, **kw):
+    """A figure of ``n`` panels, at most ``cols`` a row (readable at README width); the spare ones hidden."""
+    import matplotlib.pyplot as plt
+
+    cols = max(1, min(cols, n))
+    rows = -(-n // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(panel[0] * cols, panel[1] * rows), squeeze=False, **kw)
+    for ax in axes.flat[n:]:
+        ax.set_visible(False)
+    return fig, list(axes.flat[:n])
+
+
+OUTCOME_COLOURS = {Outcome.LANDED: "tab:green", Outcome.HARD_LANDING: "tab:red", Outcome.ATTITUDE_CRASH: "tab:purple",
+                   Outcome.OUT_OF_FUEL: "tab:orange", Outcome.TIMEOUT: "tab:gray"}
+RING_M = 10.0  # the ring drawn around the target in Fig. 8
 
 
 def _figures(groups: dict, data: dict, records: Path, out: Path, bounds: dict, study) -> list[tuple[str, str, str | None]]:
@@ -210,12 +228,16 @@ def _figures(groups: dict, data: dict, records: Path, out: Path, bounds: dict, s
     if learners:
         fig, unlogged = fig5_training_curves(groups, learners, records)
         note = (f"No training log is recorded for {', '.join(unlogged)}: these trials ran before records were "
-                "committed and their run directories are gone (docs/experiments-log.md).") if unlogged else None
-        drawn.append((fig, "Fig. 5: episode reward during training", "fig5_rewards.png", note))
+                "committed and their run directories are gone; re-running them costs about 40 core-minutes each "
+                "and would retrain policies whose Table 5 rows are committed (docs/experiments-log.md).") if unlogged else None
+        drawn.append((fig, "Fig. 5: episode reward during training (one panel per reward; mean and min–max over seeds)",
+                      "fig5_rewards.png", note))
     drawn += [
         (fig6_velocity_tracking(groups, data), "Fig. 6: velocity tracking, v_d = 0, v_b0 = (−2, 2, 10) m/s", "fig6_velocity_tracking.png", None),
-        (fig7_trajectories(data), "Fig. 7: landing trajectories (30 landers, first seed)", "fig7_trajectories.png", None),
-        (fig8_landing_points(data), "Fig. 8: landing points, all seeds", "fig8_landing_points.png", None),
+        (fig7_trajectories(data), f"Fig. 7: landing trajectories ({FIG7_LANDERS} landers, first seed), coloured by outcome",
+         "fig7_trajectories.png", None),
+        (fig8_landing_points(data), f"Fig. 8: where every seed's landers ended (shared axes; ring: {RING_M:g} m around the target)",
+         "fig8_landing_points.png", None),
     ]
     if bounds:
         drawn.append((fuel_against_bound(data, bounds), "Fuel used against each lander's convex optimum (soft landings, all seeds)",
@@ -224,77 +246,104 @@ def _figures(groups: dict, data: dict, records: Path, out: Path, bounds: dict, s
                       "trajectories_vs_optimal.png", "Dashed: the convex optimum from the same initial state (`softland.optimal`)."))
     for fig, _, fname, _ in drawn:
         fig.tight_layout()
-        fig.savefig(out / fname, dpi=110)
+        fig.savefig(out / fname, dpi=100)
         plt.close(fig)
     return [(title, fname, note) for _, title, fname, note in drawn]
 
 
 def fig5_training_curves(groups: dict, learners: list[str], records: Path):
-    """Episode reward against training episode, mean and range over seeds; (figure, trials without a log)."""
-    import matplotlib.pyplot as plt
-
+    """Every learning row against env steps: one panel per reward (returns are comparable only
+    under one reward), a colour per row, the mean over seeds and their min-max band."""
+    groups_by_reward: dict[str, list[str]] = {}
+    for name in learners:
+        scenario = groups[name][0].scenario
+        key = json.dumps(scenario["reward"], sort_keys=True) + json.dumps(scenario["reference"]["mode"])
+        groups_by_reward.setdefault(key, []).append(name)
+    fig, axes = _grid(len(groups_by_reward), panel=(5.0, 3.6), cols=2)
     unlogged = []
-    fig, axes = plt.subplots(1, len(learners), figsize=(5 * len(learners), 3.5), squeeze=False)
-    for ax, name in zip(axes[0], learners):
-        logs = {r.seed: _episode_curve(records / f"{name}-seed{r.seed}") for r in groups[name]}
-        curves = [_smooth(c, 50) for c in logs.values() if c is not None]
-        lost = [seed for seed, c in logs.items() if c is None]
-        unlogged += [f"{name} seed {seed}" for seed in lost]
-        if lost:
-            ax.text(0.02, 0.02, f"no training log recorded for seeds {lost}", transform=ax.transAxes, fontsize=7)
-        n = min((c.size for c in curves), default=0)
-        if n:
-            stack = np.stack([c[:n] for c in curves])
-            x = np.arange(n) + 1
-            ax.plot(x, stack.mean(0), color="darkred", label="mean over seeds")
-            ax.fill_between(x, stack.min(0), stack.max(0), alpha=0.3, color="salmon", label="min-max over seeds")
+    for ax, names in zip(axes, groups_by_reward.values()):
+        missing = []
+        for i, name in enumerate(names):
+            logs = {r.seed: _episode_curve(records / f"{name}-seed{r.seed}") for r in groups[name]}
+            unlogged += [f"{name} seed {seed}" for seed, c in logs.items() if c is None]
+            curves = [c for c in logs.values() if c is not None]
+            if not curves:
+                missing.append(name)
+                continue
+            end = min(int(c[0][-1]) for c in curves)
+            grid = np.linspace(0, end, 200)
+            stack = np.stack([np.interp(grid, steps, _smooth(ret, 50)) for steps, ret in curves])
+            colour = f"C{i}"
+            ax.plot(grid, stack.mean(0), color=colour, lw=1.3, label=f"{name} ({len(curves)} seed{'s' * (len(curves) > 1)})")
+            if len(curves) > 1:
+                ax.fill_between(grid, stack.min(0), stack.max(0), color=colour, alpha=0.2, lw=0)
+        reward = groups[names[0]][0].scenario["reward"]
+        ax.set_title(f"reward: beta {reward['velocity']:g}, kappa {reward['constant']:g}" +
+                     (f", position {reward['position']:g}" if reward.get("position") else ""), fontsize=9)
+        ax.set(xlabel="env steps", ylabel="episode reward (50-episode mean)")
+        if missing:
+            ax.text(0.02, 0.02, f"no training log recorded: {', '.join(missing)}", transform=ax.transAxes, fontsize=7)
+        if len(missing) < len(names):
             ax.legend(fontsize=7)
-        ax.set(title=name, xlabel="training episode", ylabel="episode reward (50-episode mean)")
     return fig, unlogged
 
 
 def fig6_velocity_tracking(groups: dict, data: dict):
-    """δv_b against time of each trial's first seed on the velocity-tracking scenario."""
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, len(data), figsize=(4.5 * len(data), 3.2), squeeze=False)
-    for ax, name in zip(axes[0], data):
+    """δv_b against time of each trial's first seed on the velocity-tracking scenario, shared axes."""
+    fig, axes = _grid(len(data), sharex=True, sharey=True)
+    for ax, name in zip(axes, data):
         dv = data[name][0]["tracking_dv"]
         t = np.arange(dv.shape[0]) * 0.2
         for k, lab in enumerate(("δv_bx", "δv_by", "δv_bz")):
             ax.plot(t, dv[:, k], label=lab)
-        ax.set(title=f"{name} (seed {groups[name][0].seed})", xlabel="t (s)", ylabel="velocity deviation (m/s)")
+        ax.axhline(0.0, color="k", lw=0.5)
+        ax.set_title(f"{name} (seed {groups[name][0].seed})", fontsize=9)
+        ax.set(xlabel="t (s)", ylabel="velocity deviation (m/s)")
         ax.legend(fontsize=7)
     return fig
 
 
 def fig7_trajectories(data: dict):
-    """The first FIG7_LANDERS trajectories of each trial's first seed, in 3-D."""
+    """The first FIG7_LANDERS trajectories of each trial's first seed in 3-D, coloured by outcome."""
     import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
 
-    fig = plt.figure(figsize=(4.5 * len(data), 4))
+    cols = min(3, len(data))
+    rows = -(-len(data) // cols)
+    fig = plt.figure(figsize=(4.2 * cols, 3.8 * rows))
     for i, name in enumerate(data):
-        ax = fig.add_subplot(1, len(data), i + 1, projection="3d")
-        pos = data[name][0]["position"]
+        ax = fig.add_subplot(rows, cols, i + 1, projection="3d")
+        pos, outcome = data[name][0]["position"], data[name][0]["outcome"]
         for j in range(min(FIG7_LANDERS, pos.shape[0])):
-            ax.plot(pos[j, :, 0], pos[j, :, 1], pos[j, :, 2], lw=0.7)
-        ax.set(title=name, xlabel="x (m)", ylabel="y (m)", zlabel="h (m)")
+            ax.plot(pos[j, :, 0], pos[j, :, 1], pos[j, :, 2], lw=0.7, color=OUTCOME_COLOURS.get(Outcome(int(outcome[j])), "k"))
+        ax.scatter([0], [0], [0], color="k", marker="x", s=30)
+        ax.set_title(name, fontsize=9)
+        ax.set(xlabel="x (m)", ylabel="y (m)", zlabel="h (m)")
+    fig.legend([Line2D([], [], color=c) for c in OUTCOME_COLOURS.values()], [OUTCOME_NAMES[o] for o in OUTCOME_COLOURS],
+               loc="lower center", ncol=len(OUTCOME_COLOURS), fontsize=8)
+    fig.subplots_adjust(bottom=0.08)
     return fig
 
 
 def fig8_landing_points(data: dict):
-    """Where every seed's landers touched down, landed and hard landings apart."""
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, len(data), figsize=(4 * len(data), 4), squeeze=False)
-    for ax, name in zip(axes[0], data):
-        final = np.concatenate([d["final_position"] for d in data[name]])
-        outcome = np.concatenate([d["outcome"] for d in data[name]])
-        for o, color in ((Outcome.LANDED, "tab:green"), (Outcome.HARD_LANDING, "tab:red")):
+    """Where every seed's landers ended, every outcome marked, the target and a ring, on shared axes."""
+    finals = {name: (np.concatenate([d["final_position"] for d in data[name]]), np.concatenate([d["outcome"] for d in data[name]]))
+              for name in data}
+    touchdowns = [np.abs(f[(o == Outcome.LANDED) | (o == Outcome.HARD_LANDING), :2]) for f, o in finals.values()]
+    reach = 1.05 * max([RING_M * 1.5] + [float(t.max()) for t in touchdowns if t.size])  # every touchdown in frame
+    fig, axes = _grid(len(data), panel=(3.8, 3.8), sharex=True, sharey=True)
+    ring = np.linspace(0, 2 * np.pi, 100)
+    for ax, (name, (final, outcome)) in zip(axes, finals.items()):
+        ax.plot(RING_M * np.cos(ring), RING_M * np.sin(ring), color="k", lw=0.6, ls="--")
+        ax.scatter([0], [0], color="k", marker="x", s=30, zorder=3)
+        for o, colour in OUTCOME_COLOURS.items():
             m = outcome == o
-            ax.scatter(final[m, 0], final[m, 1], s=8, color=color, label=f"{OUTCOME_NAMES[o]} ({int(m.sum())})")
-        ax.set(title=name, xlabel="x (m)", ylabel="y (m)", aspect="equal")
-        ax.legend(fontsize=7)
+            if m.any():
+                ax.scatter(final[m, 0], final[m, 1], s=7, color=colour, label=f"{OUTCOME_NAMES[o]} ({int(m.sum())})")
+        outside = int((np.abs(final[:, :2]) > reach).any(axis=1).sum())
+        ax.set_title(name + (f" ({outside} crashes beyond the frame)" if outside else ""), fontsize=9)
+        ax.set(xlabel="x (m)", ylabel="y (m)", aspect="equal", xlim=(-reach, reach), ylim=(-reach, reach))
+        ax.legend(fontsize=6, loc="upper right")
     return fig
 
 
@@ -323,7 +372,6 @@ def fuel_against_bound(data: dict, bounds: dict):
 
 def trajectories_against_optimum(data: dict, study, landers: int = 3):
     """Ground track (x) and altitude of a few landers of each row beside the convex optimum."""
-    import matplotlib.pyplot as plt
 
     from softland.env.vector import VectorLanderEnv
     from softland.optimal import fuel_bound_problem
@@ -333,8 +381,8 @@ def trajectories_against_optimum(data: dict, study, landers: int = 3):
     env = VectorLanderEnv(study.eval_episodes, scenario)
     env.reset(seed=study.eval_seed)
     problem = fuel_bound_problem(scenario)
-    fig, axes = plt.subplots(1, landers, figsize=(5 * landers, 4), squeeze=False)
-    for j, ax in enumerate(axes[0]):
+    fig, axes = _grid(landers, panel=(4.2, 3.6), sharey=True)
+    for j, ax in enumerate(axes):
         s = env.state[j]
         plan = problem.solve_free_time(s[0:3], s[3:6], s[13])
         for name, arrays in data.items():
