@@ -1,7 +1,12 @@
 # Bootstrap a virtual environment from this repository's own files, then test.
 PYTHON ?= python3
 VENV ?= .venv
-TORCH ?= torch==2.13.0
+TORCH_VERSION ?= 2.13.0
+# The CPU build by default (softland's networks are small; the CUDA build is several GB): the index's
+# own +cpu wheel, else PyTorch's CPU index, else whatever torch==$(TORCH_VERSION) the index has.
+# For CUDA: make TORCH=torch==2.13.0
+TORCH ?= torch==$(TORCH_VERSION)+cpu
+TORCH_CPU_INDEX ?= https://download.pytorch.org/whl/cpu
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
@@ -10,7 +15,8 @@ STAMP := $(VENV)/.installed
 $(STAMP): pyproject.toml Makefile
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q "$(TORCH)"
+	$(PY) -m pip install -q "$(TORCH)" || $(PY) -m pip install -q --index-url $(TORCH_CPU_INDEX) "$(TORCH)" \
+		|| $(PY) -m pip install -q "torch==$(TORCH_VERSION)"
 	$(PY) -m pip install -q -e ".[dev]"
 	touch $(STAMP)
 
