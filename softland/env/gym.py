@@ -79,7 +79,7 @@ class LanderEnv(gym.Env):
         obs, reward, terminated, truncated, info = self.core.step(a[None, :])
         done = bool(terminated[0] or truncated[0])
         out = {f"reward_{k}": float(v[0]) for k, v in info["reward_terms"].items()}
-        self._thrust = info["thrust"][0].copy()
+        self._thrust = out["thrust"] = info["thrust"][0].copy()
         if done:  # the core has already reset this lander: show where the episode ended
             self._shown = (info["final_state"][0].copy(), float(info["flight_time"][0]))
             self._trail.append(info["final_position"][0].copy())
@@ -157,7 +157,7 @@ class LanderVectorEnv(gym.vector.VectorEnv):
         obs, reward, terminated, truncated, info = self.core.step(actions)
         done = terminated | truncated
         infos = {f"reward_{k}": v for k, v in info["reward_terms"].items()}
-        infos["outcome"] = info["outcome"]
+        infos["outcome"], infos["thrust"] = info["outcome"], info["thrust"]
         if done.any():
             infos["final_obs"] = info["final_obs"]
             infos["_final_obs"] = done
