@@ -10,7 +10,7 @@ import pytest
 import yaml
 
 from softland import experiments
-from softland.env.vector import Outcome
+from softland.env.vector import OUTCOME_NAMES, Outcome
 from softland.evaluate import main as evaluate_main
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -58,19 +58,32 @@ def test_the_figures_draw_the_records(quick):
     done, _ = finished_results(specs)
     data = {r.name: [_load(results / "trials" / f"{r.name}-seed{r.seed}")] for r in done}
     fig8 = fig8_landing_points(data)
-    for ax, name in zip(fig8.axes, data):
+    axes = [ax for ax in fig8.axes if ax.get_visible()]
+    assert len(axes) == len(data) and len({ax.get_xlim() for ax in axes}) == 1  # shared axes
+    for ax, name in zip(axes, data):
         final, outcome = data[name][0]["final_position"], data[name][0]["outcome"]
-        landed = ax.collections[0].get_offsets()
-        np.testing.assert_allclose(np.asarray(landed), final[outcome == Outcome.LANDED, :2])
-        assert ax.get_title() == name
+        marked = {c.get_label().split(" (")[0]: np.asarray(c.get_offsets()) for c in ax.collections if not c.get_label().startswith("_")}
+        for code, label in OUTCOME_NAMES.items():
+            m = outcome == code
+            if m.any():
+                np.testing.assert_allclose(marked[label], final[m, :2])  # every outcome drawn where it ended
+            else:
+                assert label not in marked
+        touchdown = final[(outcome == Outcome.LANDED) | (outcome == Outcome.HARD_LANDING), :2]
+        assert (np.abs(touchdown) <= ax.get_xlim()[1]).all()
+        assert ax.get_title().startswith(name)
     groups = {r.name: [r] for r in done if r.config}
     fig5, unlogged = fig5_training_curves(groups, list(groups), results / "trials")
     assert unlogged == []
-    for ax, name in zip(fig5.axes, groups):
-        returns = np.loadtxt(results / "trials" / f"{name}-seed0" / "episodes.csv", delimiter=",", skiprows=1, usecols=2, ndmin=1)
-        drawn = ax.lines[0].get_ydata() if ax.lines else np.array([])
-        expected = returns if returns.size < 50 else np.convolve(returns, np.ones(50) / 50, mode="valid")
-        np.testing.assert_allclose(drawn, expected, rtol=1e-6)
+    lines = {line.get_label().split(" (")[0]: line for ax in fig5.axes for line in ax.lines}
+    assert set(lines) == set(groups)  # every learning row has its curve
+    for name, line in lines.items():
+        log = np.loadtxt(results / "trials" / f"{name}-seed0" / "episodes.csv", delimiter=",", skiprows=1, usecols=(0, 2), ndmin=2)
+        steps, returns = log[:, 0], log[:, 1]
+        trailing = np.array([returns[max(0, i - 49): i + 1].mean() for i in range(returns.size)])
+        x = line.get_xdata()
+        assert x[0] == 0 and x[-1] == steps[-1]  # against env steps
+        np.testing.assert_allclose(line.get_ydata(), np.interp(x, steps, trailing), rtol=1e-6)
 
 
 def test_a_rerun_skips_recorded_trials_and_the_records_alone_rebuild_the_report(quick):

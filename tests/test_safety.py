@@ -245,8 +245,10 @@ def test_a_policy_is_refused_on_a_scenario_of_another_observation_size(tmp_path,
 
     gym_policy = tmp_path / "pendulum.pt"
     save_policy(make_agent("sac", 3, 1, SACConfig(hidden=(8,)), 0).actor, "sac", SACConfig(hidden=(8,)), 3, 1, None, "Pendulum-v1", gym_policy)
-    assert evaluate.main(["--policy", str(gym_policy)]) == 2
-    _one_line_error(capsys, "Pendulum-v1", "3 observations", "16 observations")
+    assert evaluate.main(["--policy", str(gym_policy), "--scenario", str(ROOT / "experiments" / "scenarios" / "paper.yaml")]) == 2
+    _one_line_error(capsys, "Pendulum-v1", "--scenario")
+    assert evaluate.main(["--policy", str(gym_policy), "--episodes", "1"]) == 0  # flown on its own env
+    assert "on Pendulum-v1" in capsys.readouterr().out
 
 
 # ----------------------------------------------------------------------------- 4. resume and run directories
