@@ -310,3 +310,21 @@ def test_an_injected_env_is_evaluated_on_copies_of_itself(tmp_path):
     Trainer(cfg(0), tmp_path / "plain", progress=False, env=DoubleIntegrator()).run()
     assert (tmp_path / "eval" / "episodes.csv").read_text() == (tmp_path / "plain" / "episodes.csv").read_text()
     assert load_policy(tmp_path / "eval").scenario is None
+
+
+def test_tensorboard_has_stable_baselines3_tags_the_lander_extras_and_the_config(tmp_path):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    cfg = from_mapping({"algo": "sac", "agent": {"hidden": [16], "batch_size": 16},
+                        "train": {"total_steps": 800, "warmup_steps": 200, "eval_every": 400, "eval_episodes": 2,
+                                  "checkpoint_every": 0, "log_every": 200}})
+    Trainer(cfg, tmp_path, progress=False).run()
+    events = EventAccumulator(str(tmp_path / "tb"), size_guidance={"tensors": 0}).Reload()
+    scalars = set(events.Tags()["scalars"])
+    sb3 = {"rollout/ep_rew_mean", "rollout/ep_len_mean", "rollout/success_rate", "train/actor_loss", "train/critic_loss",
+           "train/ent_coef", "time/fps", "eval/mean_reward", "eval/success_rate"}
+    assert sb3 <= scalars, sb3 - scalars
+    assert {"rollout/reward_velocity", "rollout/reward_goal"} <= scalars  # the lander's reward terms beside them
+    text = events.Tensors("config/text_summary")[0].tensor_proto.string_val[0].decode()
+    assert "algo: sac" in text and "total_steps: 800" in text
+    assert [e.step for e in events.Scalars("eval/success_rate")] == [400, 800]
