@@ -152,11 +152,13 @@ class ObservationConfig:
     position: bool = False  # append r / position_scale (x, y, h)
     position_scale: float = 100.0  # m
     mass: bool = False  # append the fuel fraction left, (m - m_dry) / m_fuel
-    plan: bool = False  # optimal reference: append (r - r_ref) / position_scale and C_e^b u_ref / g
+    plan: bool = False  # optimal reference: append (r - r_ref) / plan_error_scale and C_e^b u_ref / g
+    plan_error_scale: float = 100.0  # m
 
     def __post_init__(self):
         check(self.position_scale > 0, "position_scale", f"must be > 0, got {self.position_scale}")
-        check_bounds(self, position_scale=(1e-3, 1e9))
+        check(self.plan_error_scale > 0, "plan_error_scale", f"must be > 0, got {self.plan_error_scale}")
+        check_bounds(self, position_scale=(1e-3, 1e9), plan_error_scale=(1e-3, 1e9))
 
 
 @dataclass(frozen=True)

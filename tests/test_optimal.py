@@ -148,3 +148,21 @@ def test_the_precision_plan_keeps_its_thrust_margins_and_a_bad_margin_is_refused
     assert thrust[0.12].max() > full.rho2 * 0.7 * 1.01  # the wider margin binds
     with pytest.raises(ConfigError, match="plan_thrust_margin"):
         from_dict(ScenarioConfig, {"reference": {"plan_thrust_margin": [0.1, 0.6]}})
+
+
+def test_the_plan_error_is_observed_at_its_own_scale():
+    import dataclasses
+
+    from softland.scenario import SCENARIO_DIR
+
+    precision = load_scenario(SCENARIO_DIR / "precision.yaml")
+    obs = {}
+    for scale in (100.0, 10.0):
+        scenario = dataclasses.replace(precision, observation=dataclasses.replace(precision.observation, plan_error_scale=scale))
+        env = VectorLanderEnv(2, scenario)
+        env.reset(seed=3)
+        obs[scale] = env.step(np.zeros((2, 6)))[0]
+    k = 16 + 3 + 1  # Eq. (38), the position, the fuel: then r - r_ref
+    assert np.abs(obs[100.0][:, k:k + 3]).max() > 0
+    np.testing.assert_allclose(obs[10.0][:, k:k + 3], 10 * obs[100.0][:, k:k + 3], rtol=1e-5)
+    np.testing.assert_array_equal(obs[10.0][:, :k], obs[100.0][:, :k])

@@ -79,7 +79,7 @@ def observe(s: np.ndarray, c_eb: np.ndarray, scenario: ScenarioConfig, ref=None)
         obs[:, extra] = (s[:, MASS] - lander.dry_mass) / lander.fuel_mass
         extra += 1
     if o.plan:
-        obs[:, extra : extra + 3] = (s[:, POS] - ref[0]) / o.position_scale
+        obs[:, extra : extra + 3] = (s[:, POS] - ref[0]) / o.plan_error_scale
         obs[:, extra + 3 : extra + 6] = np.einsum("nij,nj->ni", c_eb, ref[2]) / scenario.world.gravity
     return obs, cos, v_err
 
