@@ -1,6 +1,7 @@
 """Benchmarks (speed targets live here, never in tests).
 
-    python -m softland.bench sim [--json OUT]            env-steps/s for N = 1, 64, 1024, 4096
+    python -m softland.bench sim [--json OUT]            env-steps/s for N = 1, 64, 1024, 4096; one Gymnasium env
+                                                         against LunarLanderContinuous-v3
     python -m softland.bench update [--algo ...] [--json OUT]   gradient updates/s, FLOPs, matmul fraction
     python -m softland.bench train [--steps N] [--json OUT]     end-to-end SAC env-steps/s vs Stable-Baselines3
     python -m softland.bench bound [--landers N] [--json OUT]   convex fuel-bound solve times (median, p95)
@@ -50,6 +51,36 @@ def bench_sim(sizes=(1, 64, 1024, 4096), steps_per_env: int = 20000, repeats: in
         rows.append({"num_envs": n, "steps_per_s": rate})
         print(f"N={n:5d}: {rate:12,.0f} env-steps/s", flush=True)
     return rows
+
+
+def bench_single_env(steps: int = 5000, repeats: int = 5) -> dict:
+    """Steps per second of one Gymnasium env: softland's single lander and, in the same run,
+    Gymnasium's LunarLanderContinuous-v3 (Box2D; the bench extra), both stepped with random
+    actions and reset at episode ends."""
+    import gymnasium as gym
+
+    import softland  # noqa: F401  (registers the id)
+
+    out = {}
+    for env_id in ("softland/Lander6DOF-v0", "LunarLanderContinuous-v3"):
+        try:
+            env = gym.make(env_id)
+        except (gym.error.DependencyNotInstalled, ImportError) as e:
+            print(f"{env_id}: not measured ({' '.join(str(e).split())[:80]})", flush=True)
+            continue
+        env.reset(seed=0)
+        actions = np.random.default_rng(0).uniform(-0.3, 0.3, size=(64, *env.action_space.shape)).astype(np.float32)
+
+        def run(env=env, actions=actions):
+            for i in range(steps):
+                *_, terminated, truncated, _ = env.step(actions[i % 64])
+                if terminated or truncated:
+                    env.reset()
+
+        run()
+        out[env_id] = _median_rate(run, steps, repeats)
+        print(f"{env_id:28s} {out[env_id]:10,.0f} steps/s (one env, gymnasium.make)", flush=True)
+    return out
 
 
 def bench_bound(landers: int = 50) -> dict:
@@ -103,7 +134,7 @@ def main(argv: list[str] | None = None) -> int:
 
     torch.set_num_threads(1)
     if args.what == "sim":
-        result = bench_sim()
+        result = {"batched": bench_sim(), "single_env": bench_single_env()}
     elif args.what == "bound":
         result = bench_bound(args.landers)
     elif args.what == "update":
