@@ -102,3 +102,23 @@ def test_visualize_writes_an_animation_and_a_summary_of_one_landing(tmp_path, ca
     with pytest.raises(SystemExit):
         visualize.main(["--controller", "baseline", "--out", str(tmp_path / "landing.txt")])
     assert not (tmp_path / "landing.txt").exists()
+
+
+def test_human_mode_shows_each_step_in_its_window(monkeypatch):
+    pytest.importorskip("matplotlib")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    monkeypatch.setattr(plt, "pause", lambda interval: None)  # no real-time wait in a test
+    env = gym.make("softland/Lander6DOF-v0", render_mode="human")
+    twin = gym.make("softland/Lander6DOF-v0", render_mode="rgb_array")
+    env.reset(seed=6)
+    twin.reset(seed=6)
+    for _ in range(5):
+        env.step(np.full(6, -0.5, dtype=np.float32))
+        twin.step(np.full(6, -0.5, dtype=np.float32))
+    np.testing.assert_array_equal(env.unwrapped._window.get_array(), twin.render())
+    env.close()
+    assert env.unwrapped._window is None
