@@ -4,13 +4,16 @@
 # "The precision task", says why this design and what else was considered.
 reference:
   mode: optimal             # v_ref(t), r_ref(t), u_ref(t) of the lander's plan
+  plan_thrust_margin: [0.12, 0.25]   # the plan's net thrust in [1.12 rho1, 0.75 rho2]: room for attitude torque
 observation:
   position: true            # r / 100 m
   mass: true                # fuel fraction left
-  plan: true                # (r - r_ref) / 100 m and the plan's thrust acceleration in the body frame / g
+  plan: true                # (r - r_ref) / plan_error_scale and the plan's thrust acceleration in the body frame / g
+  plan_error_scale: 10.0    # m: a 2 m error is an input of 0.2
 reward:
-  velocity: -1.0            # beta, per m/s of |v - v_ref(t)|
-  position: -0.1            # per m of |r - r_ref(t)|
+  velocity: -0.5            # beta, per m/s of |v - v_ref(t)|
+  position: -0.05           # per m of |r - r_ref(t)|
+  constant: 3.0             # kappa: flying on pays against the tracking terms
   landing_error: -20.0      # per m of horizontal distance from the target at touchdown
 sim:
   timeout: fail             # a lander still flying at T_f has failed
