@@ -123,7 +123,14 @@ def test_other_seeds_join_and_a_stale_record_is_refused(quick, capsys):
     assert json.loads(out.read_text())["episodes"] == 5
 
 
-def test_committed_policies_reproduce_the_committed_table5():
+def _committed_rows() -> list[str]:
+    table = ROOT / "results" / "table5.json"
+    rows = json.loads(table.read_text()) if table.exists() else {}
+    return [key for key, row in rows.items() if row["policy"] is not None]
+
+
+@pytest.mark.parametrize("key", _committed_rows())  # one test a policy: the workers share them
+def test_committed_policies_reproduce_the_committed_table5(key):
     """Re-evaluating each committed policy on the report's landers gives the report's counts.
 
     Same machine, same counts; across CPUs (AVX2 or AVX-512 kernels in torch and numpy) the
@@ -134,24 +141,20 @@ def test_committed_policies_reproduce_the_committed_table5():
     from softland.evaluate import run_episodes, summarize_landings
     from softland.policy import load_policy
 
-    table = ROOT / "results" / "table5.json"
-    if not table.exists():
-        import pytest
+    row = json.loads((ROOT / "results" / "table5.json").read_text())[key]
+    policy = load_policy(ROOT / "results" / row["policy"])
+    if policy.scenario.reference.mode == "optimal":
+        pytest.importorskip("cvxpy")
+    rep = summarize_landings(run_episodes(policy.scenario, lambda env, p=policy: p, row["episodes"], row["eval_seed"]))
+    now, then = rep["outcomes"], row["outcomes"]
+    assert now.keys() == then.keys(), key
+    assert abs(now["landed"] - then["landed"]) <= 2, (key, now, then)
+    assert all(abs(now[k] - then[k]) <= 5 for k in now), (key, now, then)
 
-        pytest.skip("no committed study results yet")
-    rows = json.loads(table.read_text())
-    checked = 0
-    for key, row in rows.items():
-        if row["policy"] is None:
-            continue
-        policy = load_policy(ROOT / "results" / row["policy"])
-        rep = summarize_landings(run_episodes(policy.scenario, lambda env, p=policy: p, row["episodes"], row["eval_seed"]))
-        now, then = rep["outcomes"], row["outcomes"]
-        assert now.keys() == then.keys(), key
-        assert abs(now["landed"] - then["landed"]) <= 2, (key, now, then)
-        assert all(abs(now[k] - then[k]) <= 5 for k in now), (key, now, then)
-        checked += 1
-    assert checked >= 1
+
+def test_every_committed_learning_row_has_its_policies():
+    keys = _committed_rows()
+    assert len(keys) >= 16 and all((ROOT / "results" / "policies" / f"{k}.pt").exists() for k in keys)
 
 
 def test_controller_trials_take_env_overrides_only(tmp_path):
