@@ -129,8 +129,19 @@ def _committed_rows() -> list[str]:
     return [key for key, row in rows.items() if row["policy"] is not None]
 
 
-@pytest.mark.parametrize("key", _committed_rows())  # one test a policy: the workers share them
-def test_committed_policies_reproduce_the_committed_table5(key):
+def _committed_groups() -> list[tuple[str, ...]]:
+    """One test a policy, so the two workers share them; the seeds of a precision row together,
+    so that their landers' plans are solved once (``plan_memo``)."""
+    keys = _committed_rows()
+    precision = {}
+    for k in keys:
+        if k.rsplit("_seed", 1)[0].endswith("-precision"):
+            precision.setdefault(k.rsplit("_seed", 1)[0], []).append(k)
+    return [(k,) for k in keys if not any(k in g for g in precision.values())] + [tuple(g) for g in precision.values()]
+
+
+@pytest.mark.parametrize("keys", _committed_groups(), ids=lambda keys: keys[0] if len(keys) == 1 else keys[0].rsplit("_seed", 1)[0])
+def test_committed_policies_reproduce_the_committed_table5(keys):
     """Re-evaluating each committed policy on the report's landers gives the report's counts.
 
     Same machine, same counts; across CPUs (AVX2 or AVX-512 kernels in torch and numpy) the
@@ -141,15 +152,17 @@ def test_committed_policies_reproduce_the_committed_table5(key):
     from softland.evaluate import run_episodes, summarize_landings
     from softland.policy import load_policy
 
-    row = json.loads((ROOT / "results" / "table5.json").read_text())[key]
-    policy = load_policy(ROOT / "results" / row["policy"])
-    if policy.scenario.reference.mode == "optimal":
-        pytest.importorskip("cvxpy")
-    rep = summarize_landings(run_episodes(policy.scenario, lambda env, p=policy: p, row["episodes"], row["eval_seed"]))
-    now, then = rep["outcomes"], row["outcomes"]
-    assert now.keys() == then.keys(), key
-    assert abs(now["landed"] - then["landed"]) <= 2, (key, now, then)
-    assert all(abs(now[k] - then[k]) <= 5 for k in now), (key, now, then)
+    table, memo = json.loads((ROOT / "results" / "table5.json").read_text()), {}
+    for key in keys:
+        row = table[key]
+        policy = load_policy(ROOT / "results" / row["policy"])
+        if policy.scenario.reference.mode == "optimal":
+            pytest.importorskip("cvxpy")
+        rep = summarize_landings(run_episodes(policy.scenario, lambda env, p=policy: p, row["episodes"], row["eval_seed"], plan_memo=memo))
+        now, then = rep["outcomes"], row["outcomes"]
+        assert now.keys() == then.keys(), key
+        assert abs(now["landed"] - then["landed"]) <= 2, (key, now, then)
+        assert all(abs(now[k] - then[k]) <= 5 for k in now), (key, now, then)
 
 
 def test_every_committed_learning_row_has_its_policies():

@@ -166,3 +166,17 @@ def test_the_plan_error_is_observed_at_its_own_scale():
     assert np.abs(obs[100.0][:, k:k + 3]).max() > 0
     np.testing.assert_allclose(obs[10.0][:, k:k + 3], 10 * obs[100.0][:, k:k + 3], rtol=1e-5)
     np.testing.assert_array_equal(obs[10.0][:, :k], obs[100.0][:, :k])
+
+
+def test_a_plan_memo_gives_the_same_plans_without_solving_again(monkeypatch):
+    from softland.scenario import SCENARIO_DIR
+
+    scenario, memo = load_scenario(SCENARIO_DIR / "precision.yaml"), {}
+    first = VectorLanderEnv(2, scenario, plan_memo=memo)
+    first.reset(seed=5)
+    assert len(memo) == 2
+    second = VectorLanderEnv(2, scenario, plan_memo=memo)
+    monkeypatch.setattr(second._planner, "solve_free_time", lambda *a, **k: pytest.fail("solved again"))
+    second.reset(seed=5)
+    for a, b in zip(first.plan, second.plan):
+        np.testing.assert_array_equal(a, b)

@@ -139,7 +139,7 @@ class VectorLanderEnv:
     shape raise ValueError.
     """
 
-    def __init__(self, num_envs: int = 1, scenario: ScenarioConfig | None = None):
+    def __init__(self, num_envs: int = 1, scenario: ScenarioConfig | None = None, plan_memo: dict | None = None):
         if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
         self.num_envs = int(num_envs)
@@ -154,6 +154,7 @@ class VectorLanderEnv:
         ref = self.scenario.reference
         self._planner = flight_plan_problem(self.scenario, PlanSettings(thrust_margin=ref.plan_thrust_margin)) if ref.mode == "optimal" else None
         self.retired = np.zeros(self.num_envs, dtype=bool)  # landers whose next episodes no longer matter
+        self.plan_memo = plan_memo  # optional: plans by scenario and initial state, for envs that fly the same landers
 
     def retire(self, mask: np.ndarray) -> None:
         """Landers whose later episodes nobody records (an evaluation's finished ones): their resets
@@ -210,7 +211,15 @@ class VectorLanderEnv:
             self.plan = PlanReference(np.zeros(self.num_envs), *(np.zeros((self.num_envs, k, 3)) for _ in range(3)))
         for i in idx:
             s = self.state[i]
-            p = None if self.retired[i] else self._planner.solve_free_time(s[POS], s[VEL], s[MASS], (2.0, self.scenario.sim.t_final), grid=8, tol=0.2)
+            if self.retired[i]:
+                p = None
+            else:
+                key = (hash(self.scenario), s[:6].tobytes(), float(s[MASS]))
+                p = self.plan_memo.get(key) if self.plan_memo is not None else None
+                if p is None:
+                    p = self._planner.solve_free_time(s[POS], s[VEL], s[MASS], (2.0, self.scenario.sim.t_final), grid=8, tol=0.2)
+                    if self.plan_memo is not None and p is not None:
+                        self.plan_memo[key] = p
             if p is None:  # no feasible plan: the reference is the straight descent past a plan's end
                 self.plan.final_time[i] = 0.0
                 continue
