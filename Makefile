@@ -5,7 +5,8 @@ TORCH_VERSION ?= 2.13.0
 # The CPU build by default (softland's networks are small; the CUDA build is several GB): the index's
 # own +cpu wheel, else PyTorch's CPU index, else whatever torch==$(TORCH_VERSION) the index has.
 # For CUDA: make TORCH=torch==2.13.0
-TORCH ?= torch==$(TORCH_VERSION)+cpu
+TORCH_CPU := torch==$(TORCH_VERSION)+cpu
+TORCH ?= $(TORCH_CPU)
 TORCH_CPU_INDEX ?= https://download.pytorch.org/whl/cpu
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
@@ -15,8 +16,10 @@ STAMP := $(VENV)/.installed
 $(STAMP): pyproject.toml Makefile
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q "$(TORCH)" || $(PY) -m pip install -q --index-url $(TORCH_CPU_INDEX) "$(TORCH)" \
-		|| $(PY) -m pip install -q "torch==$(TORCH_VERSION)"
+	if [ "$(TORCH)" = "$(TORCH_CPU)" ]; then \
+		$(PY) -m pip install -q "$(TORCH)" || $(PY) -m pip install -q --index-url $(TORCH_CPU_INDEX) "$(TORCH)" \
+		|| $(PY) -m pip install -q "torch==$(TORCH_VERSION)"; \
+	else $(PY) -m pip install -q "$(TORCH)"; fi
 	$(PY) -m pip install -q -e ".[dev]"
 	touch $(STAMP)
 

@@ -17,12 +17,14 @@ def _register_gymnasium() -> None:
     except ImportError:
         return
     if "softland/Lander6DOF-v0" not in gymnasium.registry:
-        _paper = load_scenario().sim
+        from softland.env.vector import episode_steps
+
+        _paper = load_scenario()
         gymnasium.register(
             id="softland/Lander6DOF-v0",
             entry_point="softland.env.gym:LanderEnv",
             vector_entry_point="softland.env.gym:LanderVectorEnv",
-            max_episode_steps=round(_paper.t_final / _paper.dt),  # the env itself ends every episode at T_f
+            max_episode_steps=episode_steps(_paper),  # the env itself ends every episode at T_f
         )
 
 

@@ -25,7 +25,7 @@ from softland.checkpoint import CheckpointError, WriteError, write_bytes_atomic
 from softland.policy import LoadedPolicy, load_policy
 
 CHECK_OBSERVATIONS = 1000
-TOLERANCE = 1e-5  # max |onnxruntime - torch| over the check
+TOLERANCE = 1e-4  # max |onnxruntime - torch| over the check: float32 MatMul against baddbmm, 2e-6 to 1.4e-5 seen
 
 
 def action_layers(actor: torch.nn.Module) -> list[tuple[np.ndarray, np.ndarray]]:

@@ -266,7 +266,7 @@ def fig5_training_curves(groups: dict, learners: list[str], records: Path):
         for i, name in enumerate(names):
             logs = {r.seed: _episode_curve(records / f"{name}-seed{r.seed}") for r in groups[name]}
             unlogged += [f"{name} seed {seed}" for seed, c in logs.items() if c is None]
-            curves = [c for c in logs.values() if c is not None]
+            curves = [c for c in logs.values() if c is not None and c[0].size]  # a log with no finished episode draws nothing
             if not curves:
                 missing.append(name)
                 continue

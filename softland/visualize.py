@@ -181,12 +181,18 @@ def main(argv: list[str] | None = None) -> int:
             policy.check_scenario(scenario)
             make_policy = lambda env: policy  # noqa: E731
         else:
+            from softland.evaluate import _require_optimal
+
+            _require_optimal(args.controller == "lcvx")
             scenario = scenario or load_scenario()
             make_policy = CONTROLLERS[args.controller]
         flight = fly(scenario, make_policy, args.seed)
         (write_animation if args.out.suffix in (".gif", ".mp4") else summary_figure)(flight, args.out)
-    except (CheckpointError, ConfigError, WriteError, OSError) as e:
+    except (CheckpointError, ConfigError, WriteError, OSError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
+        return 2
+    except ImportError as e:  # Pillow, matplotlib or imageio missing
+        print(f"error: {args.out.suffix} needs the render and plots extras (pip install 'softland[render,plots]'): {e}", file=sys.stderr)
         return 2
     s = flight.state[-1]
     print(f"{args.out}: {flight.outcome} after {flight.time[-1]:.1f} s, {np.hypot(s[0], s[1]):.1f} m from the target, "

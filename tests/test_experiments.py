@@ -186,3 +186,17 @@ def test_controller_trials_take_env_overrides_only(tmp_path):
     path.write_text(yaml.safe_dump(study))
     with pytest.raises(ConfigError, match="only env"):
         experiments.plan_trials(*experiments.load_study(path))
+
+
+def test_a_training_log_without_a_finished_episode_draws_no_curve_and_no_crash(tmp_path):
+    from types import SimpleNamespace
+
+    from softland.config import to_dict
+    from softland.report import fig5_training_curves
+    from softland.scenario import ScenarioConfig
+
+    (tmp_path / "short-seed0").mkdir()
+    (tmp_path / "short-seed0" / "episodes.csv").write_text("step,episode,return,length,outcome\n")
+    groups = {"short": [SimpleNamespace(seed=0, scenario=to_dict(ScenarioConfig()))]}
+    fig, unlogged = fig5_training_curves(groups, ["short"], tmp_path)
+    assert unlogged == [] and not any(ax.lines for ax in fig.axes)

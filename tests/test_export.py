@@ -33,19 +33,20 @@ def test_the_npz_forward_pass_of_the_docs_equals_the_torch_actor(policy_file, tm
     np.testing.assert_allclose(act(obs, layers), policy(obs), atol=1e-5, rtol=0)
 
 
-def test_onnx_export_has_a_dynamic_batch_and_matches_torch(tmp_path, capsys):
+@pytest.mark.parametrize("name", ["sac-tuned_seed0", "td3_seed0", "ddpg-tuned_seed0"])  # td3_seed0: the largest difference seen
+def test_onnx_export_has_a_dynamic_batch_and_matches_torch(name, tmp_path, capsys):
     ort = pytest.importorskip("onnxruntime")
     pytest.importorskip("onnxscript")
-    out = tmp_path / "actor.onnx"
-    assert export.main([str(POLICIES[0]), "--format", "onnx", "--out", str(out)]) == 0
+    out, path = tmp_path / "actor.onnx", ROOT / "results" / "policies" / f"{name}.pt"
+    assert export.main([str(path), "--format", "onnx", "--out", str(out)]) == 0
     assert "max |onnxruntime - torch|" in capsys.readouterr().out
     session = ort.InferenceSession(str(out), providers=["CPUExecutionProvider"])
-    policy = load_policy(POLICIES[0])
+    policy = load_policy(path)
     for batch in (1, 7, 1000):  # the batch axis is dynamic
         obs = np.random.default_rng(batch).standard_normal((batch, policy.obs_dim)).astype(np.float32)
         (action,) = session.run(None, {"obs": obs})
         assert action.shape == (batch, 6)
-        assert np.abs(action - policy(obs)).max() <= 1e-5
+        assert np.abs(action - policy(obs)).max() <= export.TOLERANCE
 
 
 def test_export_of_a_missing_or_hostile_file_is_one_line_and_writes_nothing(tmp_path, capsys):

@@ -119,3 +119,22 @@ def test_stable_baselines3_sac_logs_a_success_rate_through_eval_callback(tmp_pat
     logged = np.load(tmp_path / "evaluations.npz")
     assert logged["successes"].shape == (1, 2)  # one evaluation of two episodes, each with is_success
     assert callback.evaluations_successes and len(callback.evaluations_successes[0]) == 2
+
+
+def test_the_horizon_is_the_steps_an_episode_really_lasts():
+    import dataclasses
+
+    from softland.env.vector import VectorLanderEnv, episode_steps
+    from softland.scenario import load_scenario
+
+    paper = load_scenario()
+    for t_final in (50.0, 50.1, 30.0):
+        scenario = dataclasses.replace(paper, sim=dataclasses.replace(paper.sim, t_final=t_final))
+        env = VectorLanderEnv(1, scenario)
+        env.reset(seed=0)
+        steps, done = 0, False
+        while not done:
+            _, _, terminated, truncated, _ = env.step(np.full((1, 6), 0.2))  # climbs: only T_f ends it
+            steps, done = steps + 1, bool(terminated[0] or truncated[0])
+        assert bool(truncated[0]) and steps == episode_steps(scenario), (t_final, steps)
+    assert gym.make("softland/Lander6DOF-v0").unwrapped.metadata["render_fps"] == 5.0

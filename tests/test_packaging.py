@@ -1,5 +1,6 @@
 """A plain (not editable) install carries its run configs: train works from any directory."""
 
+import shutil
 import subprocess
 import sys
 import sysconfig
@@ -13,8 +14,9 @@ ROOT = Path(__file__).resolve().parents[1]
 
 @pytest.mark.skipif(not (ROOT / "pyproject.toml").exists(), reason="needs the source tree")
 def test_a_wheel_in_a_fresh_venv_trains_the_default_config_from_another_directory(tmp_path):
-    wheels = tmp_path / "wheels"
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "--no-build-isolation", "-w", str(wheels), str(ROOT)],
+    src, wheels = tmp_path / "src", tmp_path / "wheels"  # built from a copy: the source tree gets no build/ of its own
+    shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(".git", ".venv", "runs", "results", "build", "*.egg-info", "__pycache__"))
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "--no-build-isolation", "-w", str(wheels), str(src)],
                    check=True, capture_output=True)
     (wheel,) = wheels.glob("softland-*.whl")
     fresh = tmp_path / "venv"

@@ -16,6 +16,7 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
 from softland.env.vector import ACT_DIM, Outcome, VectorLanderEnv, observation_bound
+from softland.env.vector import episode_steps as horizon
 from softland.env.wrappers import EpisodeStatistics
 from softland.scenario import ScenarioConfig, load_scenario
 
@@ -31,11 +32,6 @@ def _spaces(core: VectorLanderEnv) -> tuple[gym.spaces.Box, gym.spaces.Box]:
     obs = gym.spaces.Box(-bound, bound, dtype=np.float32)
     act = gym.spaces.Box(-1.0, 1.0, shape=(ACT_DIM,), dtype=np.float32)
     return obs, act
-
-
-def horizon(scenario: ScenarioConfig) -> int:
-    """Control periods in an episode: the env itself ends every episode at T_f."""
-    return int(round(scenario.sim.t_final / scenario.sim.dt))
 
 
 class LanderEnv(gym.Env):
@@ -55,6 +51,7 @@ class LanderEnv(gym.Env):
         self.core = VectorLanderEnv(1, _scenario(scenario))
         self.observation_space, self.action_space = _spaces(self.core)
         self.render_mode = render_mode
+        self.metadata = {**self.metadata, "render_fps": 1.0 / self.core.scenario.sim.dt}  # real time for this scenario
         self._renderer = self._window = None
         self._trail: list[np.ndarray] = []
         self._thrust, self._ended = np.zeros(ACT_DIM), False

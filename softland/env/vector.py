@@ -9,6 +9,7 @@ new episode's first, and ``info["final_obs"]`` holds the one the episode ended o
 from __future__ import annotations
 
 import enum
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -55,6 +56,11 @@ class Outcome(enum.IntEnum):
 
 
 OUTCOME_NAMES = {o: o.name.lower() for o in Outcome if o is not Outcome.RUNNING}
+
+
+def episode_steps(scenario: ScenarioConfig) -> int:
+    """Control periods in an episode that runs to T_f: the first k with k dt >= T_f (see :func:`classify`)."""
+    return math.ceil((scenario.sim.t_final - 1e-9) / scenario.sim.dt - 1e-9)
 
 
 def observe(s: np.ndarray, c_eb: np.ndarray, scenario: ScenarioConfig, ref=None):
@@ -214,7 +220,7 @@ class VectorLanderEnv:
             if self.retired[i]:
                 p = None
             else:
-                key = (hash(self.scenario), s[:6].tobytes(), float(s[MASS]))
+                key = (self.scenario, s[:6].tobytes(), float(s[MASS]))
                 p = self.plan_memo.get(key) if self.plan_memo is not None else None
                 if p is None:
                     p = self._planner.solve_free_time(s[POS], s[VEL], s[MASS], (2.0, self.scenario.sim.t_final), grid=8, tol=0.2)
