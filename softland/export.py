@@ -6,8 +6,8 @@
 ONNX: input ``obs`` (batch, obs_dim) float32, output ``action`` (batch, act_dim) in [-1, 1], the
 batch axis dynamic; the export is checked against onnxruntime on 1,000 random observations.
 NPZ: the layers ``w0, b0, w1, b1, ...`` of the action path (ReLU between them, tanh after the
-last) and ``meta``, a JSON string (algorithm, sizes, the scenario); :func:`numpy_actions` is the
-whole forward pass, and ``docs/export.md`` shows it standalone.
+last) and ``meta``, a JSON string (algorithm, sizes, the scenario); ``docs/export.md`` has the
+whole NumPy forward pass, which a test runs against the torch actor.
 """
 
 from __future__ import annotations
@@ -38,23 +38,6 @@ def action_layers(actor: torch.nn.Module) -> list[tuple[np.ndarray, np.ndarray]]
         raise TypeError(f"cannot export an actor of type {type(actor).__name__}")
     return [(w[k].detach().numpy().copy(), b[k, 0].detach().numpy().copy())
             for net, k in nets for w, b in zip(net.weights, net.biases)]
-
-
-def numpy_actions(obs: np.ndarray, layers) -> np.ndarray:
-    """The actor's forward pass in NumPy: obs (N, obs_dim) -> actions (N, act_dim) in [-1, 1]."""
-    x = np.asarray(obs, dtype=np.float32)
-    for i, (w, b) in enumerate(layers):
-        x = x @ w + b
-        if i < len(layers) - 1:
-            x = np.maximum(x, 0.0)
-    return np.tanh(x)
-
-
-def load_npz(path: str | Path) -> tuple[list[tuple[np.ndarray, np.ndarray]], dict]:
-    """(layers, meta) of an exported ``.npz`` (no pickle: plain arrays and one JSON string)."""
-    with np.load(path, allow_pickle=False) as f:
-        n = sum(1 for k in f.files if k.startswith("w"))
-        return [(f[f"w{i}"], f[f"b{i}"]) for i in range(n)], json.loads(str(f["meta"]))
 
 
 def _meta(policy: LoadedPolicy) -> dict:

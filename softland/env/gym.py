@@ -15,8 +15,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
-from softland.env.vector import ACT_DIM, Outcome, VectorLanderEnv, observation_bound
-from softland.env.vector import episode_steps as horizon
+from softland.env.vector import ACT_DIM, Outcome, VectorLanderEnv, episode_steps, observation_bound
 from softland.env.wrappers import EpisodeStatistics
 from softland.scenario import ScenarioConfig, load_scenario
 
@@ -41,7 +40,7 @@ class LanderEnv(gym.Env):
 
     The registered spec's ``max_episode_steps`` is the paper's T_f / dt = 250; ``gymnasium.make``
     wraps the env in a ``TimeLimit`` of that many steps, which the env cannot see: for a scenario
-    with a longer T_f pass ``max_episode_steps=horizon(scenario)`` as well."""
+    with a longer T_f pass ``max_episode_steps=episode_steps(scenario)`` as well."""
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 5}  # one frame per control period of 0.2 s
 
@@ -60,32 +59,25 @@ class LanderEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         obs, _ = self.core.reset(seed=seed)
-        self._trail, self._thrust, self._ended = [self.core.state[0, :3].copy()], np.zeros(ACT_DIM), False
-        self._shown = (self.core.state[0].copy(), 0.0)
-        if self.render_mode == "human":
-            self.render()
+        if self.render_mode is not None:
+            self._trail, self._thrust, self._ended = [self.core.state[0, :3].copy()], np.zeros(ACT_DIM), False
+            self._shown = (self.core.state[0].copy(), 0.0)
+            if self.render_mode == "human":
+                self.render()
         return obs[0], {}
 
     def step(self, action):
         a = np.asarray(action)
         if a.shape != (ACT_DIM,):
             raise ValueError(f"action must have shape ({ACT_DIM},), got {a.shape}")
-        if self._ended:  # stepping on past an episode's end flies the core's fresh lander: a new trail
+        if self.render_mode is not None and self._ended:  # stepping on past an episode's end flies the core's fresh lander
             self._trail, self._ended = [self.core.state[0, :3].copy()], False
-        time = float(self.core.time[0])
         obs, reward, terminated, truncated, info = self.core.step(a[None, :])
         done = bool(terminated[0] or truncated[0])
         out = {f"reward_{k}": float(v[0]) for k, v in info["reward_terms"].items()}
-        self._thrust = out["thrust"] = info["thrust"][0].copy()
-        if done:  # the core has already reset this lander: show where the episode ended
-            self._shown = (info["final_state"][0].copy(), float(info["flight_time"][0]))
-            self._trail.append(info["final_position"][0].copy())
-            self._ended = True
-        else:
-            self._shown = (self.core.state[0].copy(), time + self.core.scenario.sim.dt)
-            self._trail.append(self.core.state[0, :3].copy())
-        if self.render_mode == "human":
-            self.render()
+        out["thrust"] = info["thrust"][0].copy()
+        if self.render_mode is not None:
+            self._record_frame(out["thrust"], info, done)
         if done:
             obs = info["final_obs"]
             out["outcome"] = Outcome(int(info["outcome"][0]))
@@ -93,6 +85,18 @@ class LanderEnv(gym.Env):
             for k in ("landing_error", "touchdown_speed", "fuel_used", "flight_time"):
                 out[k] = float(info[k][0])
         return obs[0], float(reward[0]), bool(terminated[0]), bool(truncated[0]), out
+
+    def _record_frame(self, thrust: np.ndarray, info: dict, done: bool) -> None:
+        """What the next frame draws, after a step."""
+        self._thrust = thrust
+        if done:  # the core has already reset this lander: show where the episode ended
+            self._shown = (info["final_state"][0].copy(), float(info["flight_time"][0]))
+            self._ended = True
+        else:
+            self._shown = (self.core.state[0].copy(), float(self.core.time[0]))
+        self._trail.append(self._shown[0][:3].copy())
+        if self.render_mode == "human":
+            self.render()
 
     def render(self):
         """``rgb_array``: the frame (480, 720, 3) uint8 of the lander now; ``human``: shown in a window."""
@@ -137,9 +141,9 @@ class LanderVectorEnv(gym.vector.VectorEnv):
         if kwargs:
             raise TypeError(f"unexpected arguments: {sorted(kwargs)}")
         scenario = _scenario(scenario)
-        if max_episode_steps is not None and max_episode_steps != horizon(scenario):
-            raise ValueError(f"max_episode_steps={max_episode_steps}, but this scenario's episodes last T_f / dt = {horizon(scenario)} "
-                             f"steps: pass max_episode_steps={horizon(scenario)} (the env ends every episode at T_f itself)")
+        if max_episode_steps is not None and max_episode_steps != episode_steps(scenario):
+            raise ValueError(f"max_episode_steps={max_episode_steps}, but this scenario's episodes last T_f / dt = {episode_steps(scenario)} "
+                             f"steps: pass max_episode_steps={episode_steps(scenario)} (the env ends every episode at T_f itself)")
         self.core = EpisodeStatistics(VectorLanderEnv(num_envs, scenario))
         self.num_envs = num_envs
         self.single_observation_space, self.single_action_space = _spaces(self.core.env)
