@@ -1,6 +1,7 @@
 """Benchmarks (speed targets live here, never in tests).
 
-    python -m softland.bench sim [--json OUT]            env-steps/s for N = 1, 64, 1024, 4096; one Gymnasium env
+    python -m softland.bench sim [--json OUT]            env-steps/s for N = 1, 64, 1024, 4096 (NumPy and numba
+                                                         steps); one Gymnasium env
                                                          against LunarLanderContinuous-v3
     python -m softland.bench update [--algo ...] [--json OUT]   gradient updates/s, FLOPs, matmul fraction
     python -m softland.bench train [--steps N] [--json OUT]     end-to-end SAC env-steps/s vs Stable-Baselines3
@@ -32,24 +33,28 @@ def _median_rate(fn, count: int, repeats: int) -> float:
 
 
 def bench_sim(sizes=(1, 64, 1024, 4096), steps_per_env: int = 20000, repeats: int = 5) -> list[dict]:
+    """env-steps/s of VectorLanderEnv for each N, with the NumPy step and, where numba is installed,
+    the compiled one (softland.env.kernel), in the same run."""
+    from softland.env import kernel as compiled
     from softland.env.vector import VectorLanderEnv
 
     rows = []
-    for n in sizes:
-        env = VectorLanderEnv(n)
-        env.reset(seed=0)
-        steps = max(20, steps_per_env // n) if n > 1 else 5000
-        rng = np.random.default_rng(0)
-        actions = rng.uniform(-0.2, 0.2, size=(16, n, 6))
+    for kernel in ("numpy", "numba") if compiled.AVAILABLE else ("numpy",):
+        for n in sizes:
+            env = VectorLanderEnv(n, kernel=kernel)
+            env.reset(seed=0)
+            steps = max(20, steps_per_env // n) if n > 1 else 5000
+            rng = np.random.default_rng(0)
+            actions = rng.uniform(-0.2, 0.2, size=(16, n, 6))
 
-        def run(env=env, steps=steps, actions=actions):
-            for i in range(steps):
-                env.step(actions[i % 16])
+            def run(env=env, steps=steps, actions=actions):
+                for i in range(steps):
+                    env.step(actions[i % 16])
 
-        run()  # warm up
-        rate = _median_rate(run, steps * n, repeats)
-        rows.append({"num_envs": n, "steps_per_s": rate})
-        print(f"N={n:5d}: {rate:12,.0f} env-steps/s", flush=True)
+            run()  # warm up (and compile)
+            rate = _median_rate(run, steps * n, repeats)
+            rows.append({"kernel": kernel, "num_envs": n, "steps_per_s": rate})
+            print(f"{kernel:5s} N={n:5d}: {rate:12,.0f} env-steps/s", flush=True)
     return rows
 
 

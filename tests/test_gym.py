@@ -138,3 +138,26 @@ def test_the_horizon_is_the_steps_an_episode_really_lasts():
             steps, done = steps + 1, bool(terminated[0] or truncated[0])
         assert bool(truncated[0]) and steps == episode_steps(scenario), (t_final, steps)
     assert gym.make("softland/Lander6DOF-v0").unwrapped.metadata["render_fps"] == 5.0
+
+
+def test_reset_after_an_episode_flies_the_lander_the_core_drew_next(paper):
+    """The single env's landers for a seed are VectorLanderEnv(1)'s, in order: reset() after an
+    episode's end takes the autoreset's lander instead of drawing another."""
+    from softland.env.gym import LanderEnv
+    from softland.env.vector import VectorLanderEnv
+
+    env, core = LanderEnv(paper), VectorLanderEnv(1, paper)
+    obs, _ = env.reset(seed=4)
+    expected, _ = core.reset(seed=4)
+    tumble = np.array([1.0, 1.0, 1.0, -1.0, -1.0, -1.0])  # an attitude crash within seconds
+    for _ in range(3):
+        np.testing.assert_array_equal(obs, expected[0])
+        done = False
+        while not done:
+            _, _, terminated, truncated, info = env.step(tumble)
+            expected, _, *_ = core.step(tumble[None])
+            done = terminated or truncated
+        assert info["outcome"] == softland.Outcome.ATTITUDE_CRASH
+        obs, _ = env.reset()
+    obs_seeded, _ = env.reset(seed=4)
+    np.testing.assert_array_equal(obs_seeded, VectorLanderEnv(1, paper).reset(seed=4)[0][0])

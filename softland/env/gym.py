@@ -36,7 +36,9 @@ def _spaces(core: VectorLanderEnv) -> tuple[gym.spaces.Box, gym.spaces.Box]:
 class LanderEnv(gym.Env):
     """One lander (``num_envs=1`` of the batched env). ``info`` carries each reward term and,
     at an episode end, ``outcome`` (an :class:`Outcome`, as the vector env's integer codes) and
-    ``is_success`` (a soft landing), as Stable-Baselines3's success rate reads it.
+    ``is_success`` (a soft landing), as Stable-Baselines3's success rate reads it. ``reset()``
+    without a seed after an episode's end flies the lander the core's autoreset has drawn, so
+    the landers come in the order of ``VectorLanderEnv(1)`` for the same seed.
 
     The registered spec's ``max_episode_steps`` is the paper's T_f / dt = 250; ``gymnasium.make``
     wraps the env in a ``TimeLimit`` of that many steps, which the env cannot see: for a scenario
@@ -55,10 +57,15 @@ class LanderEnv(gym.Env):
         self._trail: list[np.ndarray] = []
         self._thrust, self._ended = np.zeros(ACT_DIM), False
         self._shown = None  # (state, time) of the frame to draw: an episode's last state, not its successor's first
+        self._next_obs = None  # after an episode's end: the first observation of the lander the core reset to
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
-        obs, _ = self.core.reset(seed=seed)
+        if seed is None and self._next_obs is not None:  # the core's autoreset already drew the next lander
+            obs = self._next_obs[None]
+        else:
+            obs, _ = self.core.reset(seed=seed)
+        self._next_obs = None
         if self.render_mode is not None:
             self._trail, self._thrust, self._ended = [self.core.state[0, :3].copy()], np.zeros(ACT_DIM), False
             self._shown = (self.core.state[0].copy(), 0.0)
@@ -74,6 +81,7 @@ class LanderEnv(gym.Env):
             self._trail, self._ended = [self.core.state[0, :3].copy()], False
         obs, reward, terminated, truncated, info = self.core.step(a[None, :])
         done = bool(terminated[0] or truncated[0])
+        self._next_obs = obs[0] if done else None
         out = {f"reward_{k}": float(v[0]) for k, v in info["reward_terms"].items()}
         out["thrust"] = info["thrust"][0].copy()
         if self.render_mode is not None:

@@ -14,6 +14,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from softland.env import kernel as compiled
 from softland.env.reference import PlanReference, plan_reference, reference_velocity
 from softland.env.reward import REWARD_TERMS, reward_terms
 from softland.env.wind import WindParams, wind_force, wind_from_uniforms, wind_uniforms
@@ -143,11 +144,21 @@ class VectorLanderEnv:
     step(action (N, 6) in [-1, 1]) -> obs (N, obs_dim) float32 (Eq. 38: 16 values), reward (N,), terminated (N,),
     truncated (N,), info. Actions outside [-1, 1] are clipped; NaN/inf or a wrong
     shape raise ValueError.
+
+    ``kernel``: how a step is computed. ``"numpy"``: the array functions of :mod:`softland.sim`
+    and this module, the reference; ``"numba"``: the same arithmetic compiled into one loop
+    (:mod:`softland.env.kernel`, the ``fast`` extra), equal to rounding and several times faster;
+    ``"auto"``: numba where installed. The committed records were made with ``"numpy"``.
     """
 
-    def __init__(self, num_envs: int = 1, scenario: ScenarioConfig | None = None, plan_memo: dict | None = None):
+    def __init__(self, num_envs: int = 1, scenario: ScenarioConfig | None = None, plan_memo: dict | None = None, kernel: str = "auto"):
         if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
+        if kernel not in ("auto", "numpy", "numba"):
+            raise ValueError(f"kernel must be 'auto', 'numpy' or 'numba', got {kernel!r}")
+        if kernel == "numba" and not compiled.AVAILABLE:
+            raise ValueError("kernel='numba' needs numba: pip install 'softland[fast]'")
+        self.kernel = "numba" if kernel == "auto" and compiled.AVAILABLE else ("numpy" if kernel == "auto" else kernel)
         self.num_envs = int(num_envs)
         self.scenario = scenario if scenario is not None else load_scenario()
         self.params = make_params(self.scenario)
@@ -161,6 +172,10 @@ class VectorLanderEnv:
         self._planner = flight_plan_problem(self.scenario, PlanSettings(thrust_margin=ref.plan_thrust_margin)) if ref.mode == "optimal" else None
         self.retired = np.zeros(self.num_envs, dtype=bool)  # landers whose next episodes no longer matter
         self.plan_memo = plan_memo  # optional: plans by scenario and initial state, for envs that fly the same landers
+        if self.kernel == "numba":
+            descent = -self._planner.v_target[2] if self._planner is not None else 0.0
+            self._constants = compiled.kernel_constants(self.scenario, self.params, descent)
+            self._no_plan = PlanReference(np.zeros(1), *(np.zeros((1, 2, 3)) for _ in range(3)))
 
     def retire(self, mask: np.ndarray) -> None:
         """Landers whose later episodes nobody records (an evaluation's finished ones): their resets
@@ -282,9 +297,12 @@ class VectorLanderEnv:
         reward (Eqs. 30-36), then same-step autoreset of the landers whose episode ended."""
         if self._rngs is None:
             raise RuntimeError("call reset() before step()")
+        if self.kernel == "numba":
+            return self._finish(*self._step_compiled(action))
+        action = self.check_action(action)
         cfg = self.scenario
         dt = cfg.sim.dt
-        thrust, exhausted = fuel_limited_thrust(thrust_from_action(self.check_action(action), cfg.lander), self.state[:, MASS], self.params, dt)
+        thrust, exhausted = fuel_limited_thrust(thrust_from_action(action, cfg.lander), self.state[:, MASS], self.params, dt)
         ext = wind_force(self.wind, self.time) if cfg.wind.enabled else np.zeros((self.num_envs, 3))
         s = self.state = rk4_step(self.state, thrust, ext, self.params, dt, cfg.sim.substeps)
         self.time = self.time + dt
@@ -297,6 +315,30 @@ class VectorLanderEnv:
         terms = reward_terms(np.sqrt(np.einsum("ni,ni->n", v_err, v_err)), mass_rate, end.landed, end.failed, cfg.reward,
                              r_err, np.where(touchdown, np.hypot(s[:, 0], s[:, 1]), 0.0))
         reward = sum(terms[k] for k in REWARD_TERMS)
+        return self._finish(obs, reward, end, terms, mass_rate, thrust)
+
+    def _step_compiled(self, action):
+        """:meth:`step`'s arithmetic in one call of :func:`softland.env.kernel.step_kernel`, which also
+        clips the action and finds NaN/inf in it (then :meth:`check_action` names it, nothing changed)."""
+        n = self.num_envs
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != (n, ACT_DIM):
+            self.check_action(a)
+        state, time = np.empty((n, STATE_DIM), order="F"), np.empty(n)
+        obs, thrust, terms = np.empty((n, self.obs_dim), dtype=np.float32), np.empty((n, ACT_DIM)), np.empty((n, len(REWARD_TERMS)))
+        reward, outcome, flags, speed, mass_rate = np.empty(n), np.empty(n, dtype=np.int8), np.empty((n, 4), dtype=bool), np.empty(n), np.empty(n)
+        plan = self.plan if self.plan is not None else self._no_plan
+        bad = compiled.step_kernel(self.state, self.time, a, *self.wind, self.params.force_matrix, self.params.torque_matrix, self._constants,
+                                   *plan, state, time, obs, thrust, terms, reward, outcome, flags, speed, mass_rate)
+        if bad >= 0:
+            self.check_action(a)
+        self.state, self.time = state, time
+        end = Ending(outcome, flags[:, 0], flags[:, 1], flags[:, 2], flags[:, 3], speed)
+        return obs, reward, end, dict(zip(REWARD_TERMS, terms.T)), mass_rate, thrust
+
+    def _finish(self, obs, reward, end: Ending, terms: dict, mass_rate, thrust):
+        """The step's info, and the autoreset of the landers whose episode ended."""
+        s, cfg = self.state, self.scenario
         info = {"reward_terms": terms, "outcome": end.outcome, "mass_rate": mass_rate, "thrust": thrust}
         done = end.terminated | end.truncated
         if done.any():

@@ -1,0 +1,321 @@
+"""The whole of one :meth:`VectorLanderEnv.step` as one compiled loop over landers (numba, the
+``fast`` extra): Eq. (39) and the fuel limit, the wind, RK4 on Eqs. (4)-(9), the reference,
+Eq. (38), Eqs. (30) and (33) and the reward terms.
+
+The NumPy functions of :mod:`softland.sim.dynamics`, :mod:`softland.env.reference`,
+:mod:`softland.env.reward` and :func:`softland.env.vector.observe`/``classify`` are the
+reference: ``tests/test_kernel.py`` steps both from the same states, over every scenario
+option, and requires them to agree to rounding. This loop does per lander what they do per
+column; it exists because one lander through the NumPy path is ~350 small array calls
+(docs/benchmarks.md, "One Gymnasium env").
+
+Without numba, :data:`AVAILABLE` is False and the env steps with the NumPy path.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from softland.env.reward import REWARD_TERMS
+from softland.scenario import ScenarioConfig
+
+try:
+    import numba
+except ImportError:  # the fast extra is optional
+    numba = None
+
+AVAILABLE = numba is not None
+
+# outcome codes, as softland.env.vector.Outcome (a test checks they agree)
+_RUNNING, _LANDED, _HARD_LANDING, _ATTITUDE_CRASH, _OUT_OF_FUEL, _TIMEOUT = 0, 1, 2, 3, 4, 5
+# the reference's modes, as ReferenceConfig.mode
+REFERENCE_MODES = {"guidance": 0, "constant": 1, "optimal": 2}
+# _TRIG_SWITCH_COS and _GIMBAL_LOCK_COS of softland.sim.rotation.euler_trig_from_dcm
+_TRIG_SWITCH_COS, _GIMBAL_LOCK_COS = 0.1, 1e-8
+
+# the constants vector: slot names and widths, in order (see kernel_constants)
+_SLOTS = (("DT", 1), ("SUBSTEPS", 1), ("GRAVITY", 1), ("EXHAUST", 1), ("DRY", 1), ("FUEL", 1), ("TMIN", 1), ("TMAX", 1),
+          ("K", 3), ("WIND", 1), ("REF_MODE", 1), ("KV1", 1), ("KV2", 1), ("H1", 1), ("R1", 3), ("R2", 3), ("VCONST", 3),
+          ("PLAN_DESCENT", 1), ("OBS_POS", 1), ("POS_SCALE", 1), ("OBS_MASS", 1), ("OBS_PLAN", 1), ("PLAN_SCALE", 1),
+          ("TD_SPEED", 1), ("COS_TD_ATT", 1), ("TD_RATE", 1), ("COS_TD_YAW", 1), ("COS_CRASH", 1), ("T_FINAL", 1),
+          ("TIMEOUT_FAIL", 1), ("REWARD", len(REWARD_TERMS)))
+_offsets = np.cumsum([0] + [w for _, w in _SLOTS])
+(C_DT, C_SUBSTEPS, C_GRAVITY, C_EXHAUST, C_DRY, C_FUEL, C_TMIN, C_TMAX, C_K, C_WIND, C_REF_MODE, C_KV1, C_KV2, C_H1, C_R1, C_R2,
+ C_VCONST, C_PLAN_DESCENT, C_OBS_POS, C_POS_SCALE, C_OBS_MASS, C_OBS_PLAN, C_PLAN_SCALE, C_TD_SPEED, C_COS_TD_ATT, C_TD_RATE,
+ C_COS_TD_YAW, C_COS_CRASH, C_T_FINAL, C_TIMEOUT_FAIL, C_REWARD) = (int(o) for o in _offsets[:-1])
+N_CONSTANTS = int(_offsets[-1])
+
+
+def kernel_constants(scenario: ScenarioConfig, params, plan_descent: float = 0.0) -> np.ndarray:
+    """Every scalar the step needs, in the slots above; ``plan_descent``: the descent rate a
+    plan goes on with past its end (the planner's -v_target z), unused by the other references."""
+    s, lander, ref, obs, lim, rew = scenario.sim, scenario.lander, scenario.reference, scenario.observation, scenario.limits, scenario.reward
+    c = np.zeros(N_CONSTANTS)
+    c[C_DT], c[C_SUBSTEPS], c[C_GRAVITY], c[C_EXHAUST], c[C_DRY] = s.dt, s.substeps, params.gravity, params.exhaust_velocity, params.dry_mass
+    c[C_FUEL], c[C_TMIN], c[C_TMAX], c[C_K : C_K + 3] = lander.fuel_mass, lander.t_min, lander.t_max, params.inertia_per_mass
+    c[C_WIND] = scenario.wind.enabled
+    c[C_REF_MODE], c[C_KV1], c[C_KV2], c[C_H1] = REFERENCE_MODES[ref.mode], ref.k_v1, ref.k_v2, ref.h1
+    c[C_R1 : C_R1 + 3], c[C_R2 : C_R2 + 3], c[C_VCONST : C_VCONST + 3] = ref.r1, ref.r2, ref.velocity
+    c[C_PLAN_DESCENT] = plan_descent
+    c[C_OBS_POS], c[C_POS_SCALE], c[C_OBS_MASS] = obs.position, obs.position_scale, obs.mass
+    c[C_OBS_PLAN], c[C_PLAN_SCALE] = obs.plan, obs.plan_error_scale
+    c[C_TD_SPEED], c[C_COS_TD_ATT], c[C_TD_RATE] = lim.touchdown_speed, np.cos(np.deg2rad(lim.touchdown_attitude_deg)), lim.touchdown_rate
+    c[C_COS_TD_YAW] = -np.inf if lim.touchdown_yaw_deg is None else np.cos(np.deg2rad(lim.touchdown_yaw_deg))
+    c[C_COS_CRASH], c[C_T_FINAL], c[C_TIMEOUT_FAIL] = np.cos(np.deg2rad(lim.crash_attitude_deg)), s.t_final, s.timeout == "fail"
+    c[C_REWARD : C_REWARD + len(REWARD_TERMS)] = [getattr(rew, k) for k in REWARD_TERMS]
+    return c
+
+
+def _derivative(x, fb, mb, mass_rate, ext, c, out):
+    """ds/dt of one lander into ``out`` (14,): softland.sim.dynamics.state_derivative."""
+    q0, q1, q2, q3 = x[6], x[7], x[8], x[9]
+    p, q, r = x[10], x[11], x[12]
+    tx = 2.0 * (q2 * fb[2] - q3 * fb[1])
+    ty = 2.0 * (q3 * fb[0] - q1 * fb[2])
+    tz = 2.0 * (q1 * fb[1] - q2 * fb[0])
+    inv_m = 1.0 / x[13]
+    out[0], out[1], out[2] = x[3], x[4], x[5]
+    out[3] = (fb[0] + q0 * tx + q2 * tz - q3 * ty + ext[0]) * inv_m
+    out[4] = (fb[1] + q0 * ty + q3 * tx - q1 * tz + ext[1]) * inv_m
+    out[5] = (fb[2] + q0 * tz + q1 * ty - q2 * tx + ext[2]) * inv_m - c[C_GRAVITY]
+    out[6] = -0.5 * (q1 * p + q2 * q + q3 * r)
+    out[7] = 0.5 * (q0 * p + q2 * r - q3 * q)
+    out[8] = 0.5 * (q0 * q + q3 * p - q1 * r)
+    out[9] = 0.5 * (q0 * r + q1 * q - q2 * p)
+    kx, ky, kz = c[C_K], c[C_K + 1], c[C_K + 2]
+    out[10] = mb[0] * inv_m / kx - q * r * ((kz - ky) / kx)
+    out[11] = mb[1] * inv_m / ky - p * r * ((kx - kz) / ky)
+    out[12] = mb[2] * inv_m / kz - p * q * ((ky - kx) / kz)
+    out[13] = -mass_rate
+
+
+def _unit(y, x):
+    """(sin, cos) of atan2(y, x), (0, 1) at y = x = 0: softland.sim.rotation._unit."""
+    h = math.hypot(y, x)
+    if h == 0.0:
+        return 0.0, 1.0
+    return min(max(y / h, -1.0), 1.0), min(max(x / h, -1.0), 1.0)
+
+
+def _euler_trig(cm, sin, cos):
+    """softland.sim.rotation.euler_trig_from_dcm for one C_e^b (3, 3)."""
+    sin_t = min(max(-cm[0, 2], -1.0), 1.0)
+    cos_t = math.sqrt(1.0 - sin_t * sin_t)
+    if cos_t >= _TRIG_SWITCH_COS:
+        inv = 1.0 / cos_t
+        sin[0], sin[1], sin[2] = cm[1, 2] * inv, sin_t, cm[0, 1] * inv
+        cos[0], cos[1], cos[2] = cm[2, 2] * inv, cos_t, cm[0, 0] * inv
+        for j in range(3):
+            sin[j] = min(max(sin[j], -1.0), 1.0)
+            cos[j] = min(max(cos[j], -1.0), 1.0)
+        return
+    s_phi, c_phi = _unit(cm[1, 2], cm[2, 2])
+    s_psi, c_psi = _unit(cm[0, 1], cm[0, 0])
+    s_t, c_t = _unit(-cm[0, 2], math.hypot(cm[1, 2], cm[2, 2]))
+    if math.hypot(cm[1, 2], cm[2, 2]) < _GIMBAL_LOCK_COS or math.hypot(cm[0, 1], cm[0, 0]) < _GIMBAL_LOCK_COS:
+        s_phi, c_phi = _unit(-cm[2, 1], cm[1, 1])
+        s_psi, c_psi = 0.0, 1.0
+    sin[0], sin[1], sin[2] = s_phi, s_t, s_psi
+    cos[0], cos[1], cos[2] = c_phi, c_t, c_psi
+
+
+def _dcm(x, cm):
+    """C_e^b of the quaternion x[6:10]: softland.sim.rotation.dcm_single."""
+    q0, q1, q2, q3 = x[6], x[7], x[8], x[9]
+    cm[0, 0] = q0 * q0 + q1 * q1 - q2 * q2 - q3 * q3
+    cm[0, 1] = 2 * (q1 * q2 + q0 * q3)
+    cm[0, 2] = 2 * (q1 * q3 - q0 * q2)
+    cm[1, 0] = 2 * (q1 * q2 - q0 * q3)
+    cm[1, 1] = q0 * q0 - q1 * q1 + q2 * q2 - q3 * q3
+    cm[1, 2] = 2 * (q2 * q3 + q0 * q1)
+    cm[2, 0] = 2 * (q1 * q3 + q0 * q2)
+    cm[2, 1] = 2 * (q2 * q3 - q0 * q1)
+    cm[2, 2] = q0 * q0 - q1 * q1 - q2 * q2 + q3 * q3
+
+
+def _reference(x, t, i, c, plan_time, plan_r, plan_v, plan_u, r_ref, v_ref, u_ref):
+    """softland.env.reference: Eq. (31), the constant field, or lander i's plan at time t."""
+    mode = c[C_REF_MODE]
+    if mode == 1.0:
+        for j in range(3):
+            v_ref[j] = c[C_VCONST + j]
+    elif mode == 0.0:
+        if x[2] >= c[C_H1]:
+            for j in range(3):
+                v_ref[j] = (c[C_R1 + j] - x[j]) / c[C_KV1]
+        else:
+            for j in range(3):
+                v_ref[j] = (c[C_R2 + j] - x[j]) / c[C_KV2]
+    else:
+        tf = plan_time[i]
+        if t > tf or tf <= 0.0:
+            r_ref[0], r_ref[1], r_ref[2] = 0.0, 0.0, -c[C_PLAN_DESCENT] * (t - tf)
+            v_ref[0], v_ref[1], v_ref[2] = 0.0, 0.0, -c[C_PLAN_DESCENT]
+            u_ref[0], u_ref[1], u_ref[2] = 0.0, 0.0, c[C_GRAVITY]
+        else:
+            k = plan_r.shape[1] - 1
+            xs = min(max(t / (max(tf, 1e-9) / k), 0.0), float(k))
+            n = min(int(xs), k - 1)
+            f = xs - n
+            for j in range(3):
+                r_ref[j] = plan_r[i, n, j] * (1 - f) + plan_r[i, n + 1, j] * f
+                v_ref[j] = plan_v[i, n, j] * (1 - f) + plan_v[i, n + 1, j] * f
+                u_ref[j] = plan_u[i, n, j] * (1 - f) + plan_u[i, n + 1, j] * f
+
+
+def _step(state, time, action, steady, amplitude, omega, phase, force_m, torque_m, c, plan_time, plan_r, plan_v, plan_u,
+          new_state, new_time, obs, thrust, terms, reward, outcome, flags, speed, mass_rate):
+    """One control period for every lander; outputs into the arrays after ``plan_u``.
+    flags[:, 0:4]: landed (Eq. 30), failed (charged eta), terminated, truncated.
+    Returns -1, or the flat index of the first NaN/inf in ``action`` (the outputs are then unfinished)."""
+    n_env = state.shape[0]
+    for i in range(n_env):
+        for j in range(6):
+            if not math.isfinite(action[i, j]):
+                return i * 6 + j
+    dt, substeps = c[C_DT], int(c[C_SUBSTEPS])
+    h = dt / substeps
+    x, k1, k2, k3, k4, y = np.empty(14), np.empty(14), np.empty(14), np.empty(14), np.empty(14), np.empty(14)
+    fb, mb, ext = np.zeros(3), np.zeros(3), np.zeros(3)
+    r_ref, v_ref, u_ref, v_err = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3)
+    cm, sin, cos = np.empty((3, 3)), np.empty(3), np.empty(3)
+    for i in range(n_env):
+        for j in range(14):
+            x[j] = state[i, j]
+        t = time[i]
+        # Eq. (39), then the fuel limit (softland.sim.dynamics.fuel_limited_thrust)
+        burn = 0.0
+        for j in range(6):
+            a = min(max(action[i, j], -1.0), 1.0)
+            thrust[i, j] = 0.5 * (c[C_TMAX] - c[C_TMIN]) * a + 0.5 * (c[C_TMAX] + c[C_TMIN])
+            burn += thrust[i, j] * (dt / c[C_EXHAUST])
+        fuel_left = max(x[13] - c[C_DRY], 0.0)
+        exhausted = burn > fuel_left
+        if exhausted:
+            scale = fuel_left / max(burn, 1e-300)
+            for j in range(6):
+                thrust[i, j] *= scale
+        mdot = 0.0
+        for j in range(6):
+            mdot += thrust[i, j] * (1.0 / c[C_EXHAUST])
+        for d in range(3):
+            fb[d] = 0.0
+            mb[d] = 0.0
+            for j in range(6):
+                fb[d] += force_m[d, j] * thrust[i, j]
+                mb[d] += torque_m[d, j] * thrust[i, j]
+        # the wind of softland.env.wind.wind_force at the period's start, float32 sine as there
+        ext[0], ext[1], ext[2] = 0.0, 0.0, 0.0
+        if c[C_WIND] != 0.0:
+            for d in range(2):
+                g = 0.0
+                for k in range(omega.shape[1]):
+                    g += amplitude[i, k, d] * np.sin(np.float32(omega[i, k] * t + phase[i, k, d]))
+                ext[d] = steady[i, d] + g
+        # RK4 (softland.sim.dynamics.rk4_step), the quaternion renormalised after each substep
+        for _ in range(substeps):
+            _derivative(x, fb, mb, mdot, ext, c, k1)
+            for j in range(14):
+                y[j] = x[j] + (0.5 * h) * k1[j]
+            _derivative(y, fb, mb, mdot, ext, c, k2)
+            for j in range(14):
+                y[j] = x[j] + (0.5 * h) * k2[j]
+            _derivative(y, fb, mb, mdot, ext, c, k3)
+            for j in range(14):
+                y[j] = x[j] + h * k3[j]
+            _derivative(y, fb, mb, mdot, ext, c, k4)
+            for j in range(14):
+                x[j] = x[j] + (h / 6.0) * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j])
+            norm = math.sqrt(x[6] * x[6] + x[7] * x[7] + x[8] * x[8] + x[9] * x[9])
+            for j in range(6, 10):
+                x[j] /= norm
+        t = t + dt
+        for j in range(14):
+            new_state[i, j] = x[j]
+        new_time[i] = t
+        # Eq. (38) (softland.env.vector.observe)
+        _reference(x, t, i, c, plan_time, plan_r, plan_v, plan_u, r_ref, v_ref, u_ref)
+        _dcm(x, cm)
+        _euler_trig(cm, sin, cos)
+        for j in range(3):
+            v_err[j] = x[3 + j] - v_ref[j]
+        for j in range(3):
+            obs[i, j] = cm[j, 0] * v_err[0] + cm[j, 1] * v_err[1] + cm[j, 2] * v_err[2]
+            obs[i, 3 + 2 * j] = sin[j]
+            obs[i, 4 + 2 * j] = cos[j]
+            obs[i, 9 + j] = x[10 + j]
+        for j in range(4):
+            obs[i, 12 + j] = x[6 + j]
+        extra = 16
+        if c[C_OBS_POS] != 0.0:
+            for j in range(3):
+                obs[i, extra + j] = x[j] / c[C_POS_SCALE]
+            extra += 3
+        if c[C_OBS_MASS] != 0.0:
+            obs[i, extra] = (x[13] - c[C_DRY]) / c[C_FUEL]
+            extra += 1
+        r_err = 0.0
+        if c[C_REF_MODE] == 2.0:
+            e0, e1, e2 = x[0] - r_ref[0], x[1] - r_ref[1], x[2] - r_ref[2]
+            r_err = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+            if c[C_OBS_PLAN] != 0.0:
+                obs[i, extra], obs[i, extra + 1], obs[i, extra + 2] = e0 / c[C_PLAN_SCALE], e1 / c[C_PLAN_SCALE], e2 / c[C_PLAN_SCALE]
+                for j in range(3):
+                    obs[i, extra + 3 + j] = (cm[j, 0] * u_ref[0] + cm[j, 1] * u_ref[1] + cm[j, 2] * u_ref[2]) / c[C_GRAVITY]
+        # Eqs. (30) and (33) (softland.env.vector.classify)
+        touchdown = x[2] < 0.0
+        sp = math.sqrt(x[3] * x[3] + x[4] * x[4] + x[5] * x[5])
+        cos_tilt = min(cos[0], cos[1])
+        rate = math.sqrt(x[10] * x[10] + x[11] * x[11] + x[12] * x[12])
+        soft = touchdown and x[5] < 0.0 and sp < c[C_TD_SPEED] and cos_tilt > c[C_COS_TD_ATT] and rate < c[C_TD_RATE] and cos[2] > c[C_COS_TD_YAW]
+        crash = (not touchdown) and cos_tilt < c[C_COS_CRASH]
+        no_fuel = (not touchdown) and (not crash) and exhausted
+        terminated = touchdown or crash or no_fuel
+        timed_out = (not terminated) and t >= c[C_T_FINAL] - 1e-9
+        truncated = False
+        if timed_out:
+            if c[C_TIMEOUT_FAIL] != 0.0:
+                terminated = True
+            else:
+                truncated = True
+        code = _RUNNING
+        if soft:
+            code = _LANDED
+        elif touchdown:
+            code = _HARD_LANDING
+        elif crash:
+            code = _ATTITUDE_CRASH
+        elif no_fuel:
+            code = _OUT_OF_FUEL
+        elif timed_out:
+            code = _TIMEOUT
+        outcome[i] = code
+        failed = terminated and not soft
+        flags[i, 0], flags[i, 1], flags[i, 2], flags[i, 3] = soft, failed, terminated, truncated
+        speed[i] = sp
+        mass_rate[i] = mdot
+        # Eqs. (30)-(36), the terms in REWARD_TERMS' order
+        w = math.sqrt(v_err[0] * v_err[0] + v_err[1] * v_err[1] + v_err[2] * v_err[2])
+        terms[i, 0] = c[C_REWARD] * soft
+        terms[i, 1] = c[C_REWARD + 1] * w
+        terms[i, 2] = c[C_REWARD + 2] * failed
+        terms[i, 3] = c[C_REWARD + 3] * mdot
+        terms[i, 4] = c[C_REWARD + 4]
+        terms[i, 5] = c[C_REWARD + 5] * r_err
+        terms[i, 6] = c[C_REWARD + 6] * (math.hypot(x[0], x[1]) if touchdown else 0.0)
+        total = 0.0
+        for j in range(7):
+            total += terms[i, j]
+        reward[i] = total
+    return -1
+
+
+if AVAILABLE:
+    _inline = {"inline": "always"}
+    for _name in ("_derivative", "_unit", "_euler_trig", "_dcm", "_reference"):
+        globals()[_name] = numba.njit(cache=True, **_inline)(globals()[_name])
+    step_kernel = numba.njit(cache=True)(_step)
+else:
+    step_kernel = None
