@@ -313,9 +313,10 @@ def _step(state, time, action, steady, amplitude, omega, phase, force_m, torque_
 
 
 if AVAILABLE:
-    _inline = {"inline": "always"}
+    # error_model numpy: a division by zero gives inf/nan as in the NumPy step, with no check per division
+    _inline = {"inline": "always", "error_model": "numpy"}
     for _name in ("_derivative", "_unit", "_euler_trig", "_dcm", "_reference"):
         globals()[_name] = numba.njit(cache=True, **_inline)(globals()[_name])
-    step_kernel = numba.njit(cache=True)(_step)
+    step_kernel = numba.njit(cache=True, error_model="numpy")(_step)
 else:
     step_kernel = None
