@@ -25,7 +25,7 @@ from softland.config import to_dict
 from softland.env.vector import OUTCOME_NAMES, Outcome, VectorLanderEnv
 from softland.env.wrappers import EpisodeStatistics, GymnasiumVectorEnv
 from softland.runconfig import MAX_SEED
-from softland.scenario import ScenarioConfig, load_scenario
+from softland.scenario import ScenarioConfig, load_dispersions, load_scenario
 from softland.sim.dynamics import MASS, POS, VEL
 from softland.stats import summarize, wilson_interval
 
@@ -252,6 +252,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--episodes", type=int, default=100)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--scenario", type=Path, help="scenario YAML (default: the policy's own, else the paper's)")
+    ap.add_argument("--dispersions", type=Path, help="a dispersion campaign YAML (e.g. experiments/dispersions/nominal.yaml): "
+                    "every lander is drawn from it, from its own seed")
     ap.add_argument("--json", type=Path, help="write the report, and every lander under per_episode, as JSON here")
     ap.add_argument("--device", default="cpu", help="where the policy network runs: cpu (default), cuda or auto")
     ap.add_argument("--fuel-bound", action="store_true",
@@ -262,6 +264,8 @@ def main(argv: list[str] | None = None) -> int:
     if not 0 <= args.seed <= MAX_SEED:
         ap.error(f"--seed must be in [0, {MAX_SEED}], got {args.seed}")
     try:
+        if args.dispersions and args.fuel_bound:
+            raise ValueError("--fuel-bound solves the nominal lander's optimum: it does not combine with --dispersions")
         if args.controller or args.fuel_bound:
             _require_optimal(args.controller == "lcvx" or args.fuel_bound)
         if args.controller:
@@ -274,13 +278,16 @@ def main(argv: list[str] | None = None) -> int:
             loaded = load_policy(args.policy)
             loaded.actor.to(resolve_device(args.device))
             if loaded.gym_env is not None:
-                if args.scenario or args.fuel_bound:
+                if args.scenario or args.fuel_bound or args.dispersions:
                     raise ValueError(f"{args.policy} was trained on the Gymnasium env {loaded.gym_env}: "
-                                     "--scenario and --fuel-bound are for lander policies")
+                                     "--scenario, --dispersions and --fuel-bound are for lander policies")
                 return _evaluate_gym_policy(loaded, args)
             scenario = load_scenario(args.scenario) if args.scenario else (loaded.scenario or load_scenario())
             loaded.check_scenario(scenario)
             make_policy, title = (lambda env: loaded), f"policy: {args.policy}"
+        if args.dispersions:
+            scenario = dataclasses.replace(scenario, dispersions=load_dispersions(args.dispersions))
+            title += f", dispersions {args.dispersions}"
     except (ValueError, OSError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -18,7 +18,7 @@ from typing import Any, Literal
 
 from softland.agents import ALGORITHMS
 from softland.config import EXPERIMENTS_DIR, ConfigError, apply_overrides, check, check_bounds, from_dict, read_yaml
-from softland.scenario import ScenarioConfig
+from softland.scenario import ScenarioConfig, inline_dispersions
 
 MAX_SEED = 2**32 - 1  # what every generator accepts, with room for the offsets seed + k of the trainer
 
@@ -110,6 +110,9 @@ def resolve(data: dict, base_dir: Path) -> dict:
             data["env"] = read_yaml(path)
         except ConfigError as e:
             raise ConfigError("env", e.message) from None
+        data["env"] = inline_dispersions(data["env"], path.parent, "env.dispersions")
+    elif isinstance(env, dict):
+        data["env"] = inline_dispersions(env, base_dir, "env.dispersions")
     return data
 
 
@@ -131,7 +134,7 @@ def from_mapping(data: dict) -> RunConfig:
         algo=algo,
         agent=from_dict(ALGORITHMS[algo].config, data.get("agent"), "agent"),
         train=from_dict(TrainConfig, data.get("train"), "train"),
-        env=None if gym_env is not None else from_dict(ScenarioConfig, data.get("env"), "env"),
+        env=None if gym_env is not None else from_dict(ScenarioConfig, inline_dispersions(data.get("env"), Path.cwd(), "env.dispersions"), "env"),
         gym_env=gym_env,
     )
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
-from softland.config import EXPERIMENTS_DIR, check, check_bounds, from_dict, read_yaml
+from softland.config import EXPERIMENTS_DIR, ConfigError, check, check_bounds, from_dict, read_yaml
 
 Vec3 = tuple[float, float, float]
 
@@ -212,6 +212,70 @@ class InitialConfig:
 
 
 @dataclass(frozen=True)
+class EngineOutConfig:
+    """With ``probability``, one thruster (uniform among the six) fails at a time uniform in ``time``:
+    ``off`` gives 0 N from then on, ``stuck`` holds the command it had when it failed."""
+
+    probability: float = 0.0
+    time: tuple[float, float] = (0.0, 30.0)  # s
+    mode: Literal["off", "stuck"] = "off"
+
+    def __post_init__(self):
+        check(0.0 <= self.probability <= 1.0, "probability", f"must be in [0, 1], got {self.probability}")
+        check(0.0 <= self.time[0] <= self.time[1], "time", f"must be [earliest, latest] with 0 <= earliest <= latest, got {list(self.time)}")
+        check_bounds(self, time=(0.0, 1e6))
+
+
+@dataclass(frozen=True)
+class NavNoiseConfig:
+    """Gaussian sigmas of what the policy observes, drawn each control period; the dynamics, the
+    ending and the reward use the true state."""
+
+    position_m: float = 0.0
+    velocity_mps: float = 0.0
+    attitude_deg: float = 0.0  # each component of a small rotation of the observed attitude
+    rate_dps: float = 0.0
+
+    def __post_init__(self):
+        for k in ("position_m", "velocity_mps", "attitude_deg", "rate_dps"):
+            check(getattr(self, k) >= 0, k, f"a standard deviation: must be >= 0, got {getattr(self, k)}")
+        check_bounds(self, position_m=(0.0, 1e4), velocity_mps=(0.0, 1e3), attitude_deg=(0.0, 30.0), rate_dps=(0.0, 1e3))
+
+
+@dataclass(frozen=True)
+class DispersionConfig:
+    """A Monte Carlo campaign (issue 20): what differs from the nominal lander, drawn per episode
+    from each lander's own generator. Every key defaults to no dispersion. docs/paper-notes.md,
+    "Dispersions", says how each one enters the dynamics."""
+
+    wet_mass_pct: float = 0.0  # m0 uniform within +-this %; the fuel load stays, so the dry mass moves with it
+    isp_pct: float = 0.0  # I_sp uniform within +-this %
+    thrust_bias_pct: float = 0.0  # each thruster's gain for the episode, uniform within +-this %
+    thrust_noise_pct: float = 0.0  # each thruster, each control period: Gaussian sigma in % of its thrust
+    misalignment_deg: float = 0.0  # each thruster's direction tilted by an angle uniform in [0, this], azimuth uniform
+    com_offset_m: float = 0.0  # centre of mass offset uniform within +-this per body axis (moves every torque arm)
+    inertia_pct: float = 0.0  # each principal inertia uniform within +-this %
+    engine_out: EngineOutConfig = field(default_factory=EngineOutConfig)
+    nav_noise: NavNoiseConfig = field(default_factory=NavNoiseConfig)
+    delay_steps: int = 0  # commands take effect this many control periods late (the queue starts at a = 0)
+    wind_scale: float = 1.0  # multiplies every wind amplitude
+
+    def __post_init__(self):
+        for k in ("wet_mass_pct", "isp_pct", "thrust_bias_pct", "inertia_pct"):
+            check(0.0 <= getattr(self, k) < 50.0, k, f"must be in [0, 50) %, got {getattr(self, k)}")
+        check(0.0 <= self.thrust_noise_pct <= 50.0, "thrust_noise_pct", f"must be in [0, 50] %, got {self.thrust_noise_pct}")
+        check(0.0 <= self.misalignment_deg <= 10.0, "misalignment_deg", f"must be in [0, 10] degrees, got {self.misalignment_deg}")
+        check(0.0 <= self.com_offset_m <= 1.0, "com_offset_m", f"must be in [0, 1] m, got {self.com_offset_m}")
+        check(0 <= self.delay_steps <= 50, "delay_steps", f"must be in [0, 50] control periods, got {self.delay_steps}")
+        check(0.0 <= self.wind_scale <= 100.0, "wind_scale", f"must be in [0, 100], got {self.wind_scale}")
+
+    @property
+    def active(self) -> bool:
+        """False for the nominal lander (every key at its default)."""
+        return self != DispersionConfig()
+
+
+@dataclass(frozen=True)
 class ScenarioConfig:
     lander: LanderConfig = field(default_factory=LanderConfig)
     world: WorldConfig = field(default_factory=WorldConfig)
@@ -222,9 +286,13 @@ class ScenarioConfig:
     observation: ObservationConfig = field(default_factory=ObservationConfig)
     limits: LimitsConfig = field(default_factory=LimitsConfig)
     initial: InitialConfig = field(default_factory=InitialConfig)
+    dispersions: DispersionConfig = field(default_factory=DispersionConfig)
 
     def __post_init__(self):
         lander, g, dt = self.lander, self.world.gravity, self.sim.dt
+        dry = lander.wet_mass * (1 - self.dispersions.wet_mass_pct / 100) - lander.fuel_mass
+        check(dry > 0, "dispersions.wet_mass_pct", f"the lightest dispersed lander ({dry + lander.fuel_mass:.6g} kg) would not hold "
+              f"its {lander.fuel_mass:g} kg of fuel")
         check(not self.observation.plan or self.reference.mode == "optimal", "observation.plan", "needs reference.mode: optimal")
         check(self.reference.mode != "optimal" or all(importlib.util.find_spec(m) for m in ("cvxpy", "clarabel")), "reference.mode",
               "optimal needs the optimal extra: pip install 'softland[optimal]' (cvxpy, clarabel)")
@@ -241,10 +309,30 @@ class ScenarioConfig:
 SCENARIO_DIR = EXPERIMENTS_DIR / "scenarios"
 
 
+def inline_dispersions(data: dict, base_dir: Path, key: str = "dispersions") -> dict:
+    """A scenario mapping whose ``dispersions`` names a campaign file (relative to ``base_dir``, else to
+    ``experiments/``) with that file's contents in its place."""
+    name = data.get("dispersions") if isinstance(data, dict) else None
+    if not isinstance(name, str):
+        return data
+    path = Path(name)
+    if not path.is_absolute():
+        path = base_dir / name if (base_dir / name).exists() else EXPERIMENTS_DIR / name
+    try:
+        return {**data, "dispersions": read_yaml(path)}
+    except ConfigError as e:
+        raise ConfigError(key, e.message) from None
+
+
+def load_dispersions(path: str | Path) -> DispersionConfig:
+    """Load a dispersion campaign YAML (e.g. ``experiments/dispersions/nominal.yaml``)."""
+    return from_dict(DispersionConfig, read_yaml(path))
+
+
 def load_scenario(path: str | Path | None = None) -> ScenarioConfig:
     """Load a scenario YAML (default: the paper's, ``experiments/scenarios/paper.yaml``)."""
     if path is None:
         path = SCENARIO_DIR / "paper.yaml"
         if not path.exists():  # installed without the experiments folder
             return ScenarioConfig()
-    return from_dict(ScenarioConfig, read_yaml(path))
+    return from_dict(ScenarioConfig, inline_dispersions(read_yaml(path), Path(path).parent))

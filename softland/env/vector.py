@@ -14,13 +14,14 @@ from typing import NamedTuple
 
 import numpy as np
 
+from softland.env import dispersions as disp
 from softland.env import kernel as compiled
 from softland.env.reference import PlanReference, plan_reference, reference_velocity
 from softland.env.reward import REWARD_TERMS, reward_terms
 from softland.env.wind import WindParams, wind_force, wind_from_uniforms, wind_uniforms
 from softland.optimal import PlanSettings, flight_plan_problem
 from softland.scenario import ScenarioConfig, load_scenario
-from softland.sim.dynamics import MASS, POS, QUAT, RATE, STATE_DIM, VEL, fuel_limited_thrust, make_params, rk4_step
+from softland.sim.dynamics import MASS, POS, QUAT, RATE, STATE_DIM, VEL, LanderParams, flow, fuel_limited_thrust, make_params, rk4_step
 from softland.sim.rotation import dcm_earth_to_body, euler_trig_from_dcm, quat_from_euler
 from softland.sim.thrusters import thrust_from_action
 
@@ -64,10 +65,11 @@ def episode_steps(scenario: ScenarioConfig) -> int:
     return math.ceil((scenario.sim.t_final - 1e-9) / scenario.sim.dt - 1e-9)
 
 
-def observe(s: np.ndarray, c_eb: np.ndarray, scenario: ScenarioConfig, ref=None):
+def observe(s: np.ndarray, c_eb: np.ndarray, scenario: ScenarioConfig, ref=None, dry_mass=None):
     """Eq. (38) for states ``s`` (N, 14) with C_e^b ``c_eb``, and what the rest of the step
     reuses: (obs (N, obs_dim) float32, cos of the Euler angles (N, 3), v - v_ref (N, 3)).
-    ``ref``: (r_ref, v_ref, u_ref) of an optimal reference; None: v_ref of Eq. (31) or constant."""
+    ``ref``: (r_ref, v_ref, u_ref) of an optimal reference; None: v_ref of Eq. (31) or constant.
+    ``dry_mass``: each lander's (N,) under dispersions, for the fuel fraction; None: the scenario's."""
     sin, cos = euler_trig_from_dcm(c_eb)
     v_ref = reference_velocity(s[:, POS], scenario.reference) if ref is None else ref[1]
     v_err = s[:, VEL] - v_ref
@@ -83,7 +85,7 @@ def observe(s: np.ndarray, c_eb: np.ndarray, scenario: ScenarioConfig, ref=None)
         extra += 3
     if o.mass:
         lander = scenario.lander
-        obs[:, extra] = (s[:, MASS] - lander.dry_mass) / lander.fuel_mass
+        obs[:, extra] = (s[:, MASS] - (lander.dry_mass if dry_mass is None else dry_mass)) / lander.fuel_mass
         extra += 1
     if o.plan:
         obs[:, extra : extra + 3] = (s[:, POS] - ref[0]) / o.plan_error_scale
@@ -134,6 +136,29 @@ def classify(s: np.ndarray, cos_euler: np.ndarray, exhausted: np.ndarray, t: np.
     return Ending(outcome, soft, terminated & ~soft, terminated, truncated, speed)
 
 
+def _copy_tree(x):
+    """A copy of nested NamedTuples of arrays (None stays None)."""
+    if x is None or isinstance(x, (float, int)):
+        return x
+    if isinstance(x, list):
+        return [_copy_tree(a) for a in x]
+    if isinstance(x, tuple):
+        return type(x)(*(_copy_tree(a) for a in x))
+    return x.copy()
+
+
+def _flatten(d: disp.Dispersed | None) -> list | None:
+    """Dispersed as a plain list (checkpoints hold plain data)."""
+    return None if d is None else [d.wet_mass, list(d.params), *d[2:]]
+
+
+def _unflatten(x: list | None) -> disp.Dispersed | None:
+    if x is None:
+        return None
+    x = _copy_tree(list(x))
+    return disp.Dispersed(x[0], LanderParams(*x[1]), *x[2:])
+
+
 def _base_uniforms() -> int:
     return 3 + 3 + 3 + 2  # position, dv_body, euler, (p, q)
 
@@ -158,15 +183,22 @@ class VectorLanderEnv:
             raise ValueError(f"kernel must be 'auto', 'numpy' or 'numba', got {kernel!r}")
         if kernel == "numba" and not compiled.AVAILABLE:
             raise ValueError("kernel='numba' needs numba: pip install 'softland[fast]'")
-        self.kernel = "numba" if kernel == "auto" and compiled.AVAILABLE else ("numpy" if kernel == "auto" else kernel)
-        self.num_envs = int(num_envs)
         self.scenario = scenario if scenario is not None else load_scenario()
+        self.dispersions = self.scenario.dispersions if self.scenario.dispersions.active else None
+        if kernel == "numba" and self.dispersions is not None:
+            raise ValueError("kernel='numba' does not model dispersions yet: use kernel='numpy' (or 'auto') with scenario.dispersions")
+        fast = compiled.AVAILABLE and self.dispersions is None
+        self.kernel = "numba" if kernel == "auto" and fast else ("numpy" if kernel == "auto" else kernel)
+        self.num_envs = int(num_envs)
         self.params = make_params(self.scenario)
         self.obs_dim, self.act_dim = observation_dim(self.scenario), ACT_DIM
         self.state = np.zeros((self.num_envs, STATE_DIM), order="F")  # columns contiguous, see sim.dynamics
         self.time = np.zeros(self.num_envs)
         self.wind: WindParams | None = None
         self._rngs: list[np.random.Generator] | None = None
+        self._dispersion_rngs: list[np.random.Generator] | None = None  # each lander's own stream for its dispersions
+        self.dispersed: disp.Dispersed | None = None  # dispersions: each lander of the current episodes
+        self._commands = None  # dispersions.delay_steps: the commands still on their way (N, delay, 6)
         self.plan: PlanReference | None = None  # reference.mode optimal: each lander's plan
         ref = self.scenario.reference
         self._planner = flight_plan_problem(self.scenario, PlanSettings(thrust_margin=ref.plan_thrust_margin)) if ref.mode == "optimal" else None
@@ -188,6 +220,8 @@ class VectorLanderEnv:
         if seed is not None or self._rngs is None:
             children = np.random.SeedSequence(seed).spawn(self.num_envs)
             self._rngs = [np.random.default_rng(c) for c in children]
+            # a grandchild per lander: its dispersions leave the nominal draws (initial state, wind) as they are
+            self._dispersion_rngs = [np.random.default_rng(np.random.SeedSequence(c.entropy, spawn_key=(*c.spawn_key, 1))) for c in children]
         self._reset_where(np.ones(self.num_envs, dtype=bool))
         return self.observe(), {}
 
@@ -217,6 +251,10 @@ class VectorLanderEnv:
         s[idx, 12] = 0.0
         s[idx, MASS] = cfg.lander.wet_mass
         wind = wind_from_uniforms(u[:, n_base:], cfg.wind)
+        if self.dispersions is not None:
+            self._disperse_where(idx)
+            s[idx, MASS] = self.dispersed.wet_mass[idx]
+            wind = WindParams(*(a * self.dispersions.wind_scale for a in wind[:2]), *wind[2:])
         if self.wind is None:
             self.wind = WindParams(*(np.zeros((self.num_envs,) + a.shape[1:]) for a in wind))
         for full, part in zip(self.wind, wind):
@@ -224,6 +262,31 @@ class VectorLanderEnv:
         self.time[idx] = 0.0
         if self._planner is not None:
             self._plan_where(idx)
+
+    def _disperse_where(self, idx: np.ndarray) -> None:
+        """Draw the landers of ``idx`` for their new episodes (softland.env.dispersions)."""
+        cfg, steps = self.dispersions, episode_steps(self.scenario)
+        draws = [disp.draw(self._dispersion_rngs[i], cfg, steps) for i in idx]
+        new = disp.dispersed(np.stack([d[0] for d in draws]), cfg, self.scenario, self.params)
+        if self.dispersed is None:
+            n = self.num_envs
+            whole = disp.dispersed(np.full((n, disp.UNIFORMS), 0.5), cfg, self.scenario, self.params)
+            noise = [np.zeros((n, *a.shape), dtype=np.float32) if a is not None else None for a in draws[0][1:]]
+            self.dispersed = whole._replace(thrust_noise=noise[0], nav_noise=noise[1])
+            self._commands = np.zeros((n, cfg.delay_steps, ACT_DIM))
+        d = self.dispersed
+        for full, part in zip((d.wet_mass, *d.params[:3], d.params.exhaust_velocity, d.params.dry_mass, d.gain, d.failed, d.fail_time, d.stuck),
+                              (new.wet_mass, *new.params[:3], new.params.exhaust_velocity, new.params.dry_mass, new.gain, new.failed,
+                               new.fail_time, new.stuck)):
+            full[idx] = part
+        for k, full in ((1, d.thrust_noise), (2, d.nav_noise)):
+            if full is not None:
+                full[idx] = np.stack([dr[k] for dr in draws])
+        self._commands[idx] = 0.0
+
+    def _episode_step(self) -> np.ndarray:
+        """Each lander's control periods flown in its episode so far (N,)."""
+        return np.rint(self.time / self.scenario.sim.dt).astype(np.int64)
 
     def _plan_where(self, idx: np.ndarray) -> None:
         """Solve the fuel-optimal plan of each lander in ``idx`` from its initial state."""
@@ -261,6 +324,9 @@ class VectorLanderEnv:
             "time": self.time.copy(),
             "wind": [a.copy() for a in self.wind] if self.wind is not None else None,
             "rngs": [g.bit_generator.state for g in self._rngs] if self._rngs is not None else None,
+            "dispersion_rngs": [g.bit_generator.state for g in self._dispersion_rngs] if self._dispersion_rngs is not None else None,
+            "dispersed": _flatten(_copy_tree(self.dispersed)),
+            "commands": None if self._commands is None else self._commands.copy(),
             "plan": [a.copy() for a in self.plan] if self.plan is not None else None,
         }
 
@@ -275,11 +341,24 @@ class VectorLanderEnv:
             for g, st in zip(self._rngs, d["rngs"]):
                 g.bit_generator.state = st
         self.plan = PlanReference(*(a.copy() for a in d["plan"])) if d.get("plan") is not None else None
+        if d.get("dispersion_rngs") is not None:
+            self._dispersion_rngs = [np.random.default_rng() for _ in d["dispersion_rngs"]]
+            for g, st in zip(self._dispersion_rngs, d["dispersion_rngs"]):
+                g.bit_generator.state = st
+        self.dispersed = _unflatten(d.get("dispersed"))
+        self._commands = None if d.get("commands") is None else d["commands"].copy()
 
     # ------------------------------------------------------------ observation
-    def observe(self) -> np.ndarray:
-        """Eq. (38) for the current states."""
-        return observe(self.state, dcm_earth_to_body(self.state[:, QUAT]), self.scenario, self.reference())[0]
+    def observe(self, idx=slice(None)) -> np.ndarray:
+        """Eq. (38) for the current states of landers ``idx``, as their navigation reports them."""
+        s = self.state[idx]
+        dry = None
+        if self.dispersed is not None:
+            d = self.dispersed
+            s = disp.observed_state(s, d._replace(nav_noise=None if d.nav_noise is None else d.nav_noise[idx]), self._episode_step()[idx],
+                                    self.dispersions)
+            dry = d.params.dry_mass[idx]
+        return observe(s, dcm_earth_to_body(s[:, QUAT]), self.scenario, self.reference(idx), dry)[0]
 
     # ------------------------------------------------------------------- step
     def check_action(self, action) -> np.ndarray:
@@ -302,14 +381,23 @@ class VectorLanderEnv:
         action = self.check_action(action)
         cfg = self.scenario
         dt = cfg.sim.dt
-        thrust, exhausted = fuel_limited_thrust(thrust_from_action(action, cfg.lander), self.state[:, MASS], self.params, dt)
+        params, thrust = self.params, thrust_from_action(action, cfg.lander)
+        if self.dispersed is not None:
+            params = self.dispersed.params
+            if self._commands.shape[1]:  # the command given delay_steps periods ago takes effect now
+                thrust = thrust_from_action(self._commands[:, 0], cfg.lander)
+                self._commands = np.concatenate([self._commands[:, 1:], action[:, None]], axis=1)
+            thrust = disp.actual_thrust(thrust, self.dispersed, self._episode_step(), self.time, self.dispersions)
+        thrust, exhausted = fuel_limited_thrust(thrust, self.state[:, MASS], params, dt)
         ext = wind_force(self.wind, self.time) if cfg.wind.enabled else np.zeros((self.num_envs, 3))
-        s = self.state = rk4_step(self.state, thrust, ext, self.params, dt, cfg.sim.substeps)
+        s = self.state = rk4_step(self.state, thrust, ext, params, dt, cfg.sim.substeps)
         self.time = self.time + dt
         ref = self.reference()
         obs, cos_euler, v_err = observe(s, dcm_earth_to_body(s[:, QUAT]), cfg, ref)
+        if self.dispersed is not None:  # the policy sees the navigation's state; the ending and the reward the true one
+            obs = self.observe()
         end = classify(s, cos_euler, exhausted, self.time, cfg)
-        mass_rate = thrust @ np.full(ACT_DIM, 1.0 / self.params.exhaust_velocity)
+        mass_rate = flow(thrust, params.exhaust_velocity)
         r_err = 0.0 if ref is None else np.linalg.norm(s[:, POS] - ref[0], axis=1)
         touchdown = (end.outcome == Outcome.LANDED) | (end.outcome == Outcome.HARD_LANDING)
         terms = reward_terms(np.sqrt(np.einsum("ni,ni->n", v_err, v_err)), mass_rate, end.landed, end.failed, cfg.reward,
@@ -348,7 +436,7 @@ class VectorLanderEnv:
                 final_position=s[:, POS].copy(),
                 final_state=s.copy(),  # the state at the end, before the autoreset replaces it
                 touchdown_speed=end.speed,
-                fuel_used=cfg.lander.wet_mass - s[:, MASS],
+                fuel_used=(cfg.lander.wet_mass if self.dispersed is None else self.dispersed.wet_mass) - s[:, MASS],
                 flight_time=self.time.copy(),
             )
             obs = self._autoreset(done, obs)
@@ -357,6 +445,5 @@ class VectorLanderEnv:
     def _autoreset(self, done: np.ndarray, obs: np.ndarray) -> np.ndarray:
         """Same-step autoreset: fresh landers where ``done``, their first observation in ``obs``."""
         self._reset_where(done)
-        fresh = self.state[done]
-        obs[done] = observe(fresh, dcm_earth_to_body(fresh[:, QUAT]), self.scenario, self.reference(done))[0]
+        obs[done] = self.observe(done)
         return obs

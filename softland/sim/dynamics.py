@@ -28,14 +28,15 @@ STATE_DIM = 14
 
 
 class LanderParams(NamedTuple):
-    """Constants of the dynamics, precomputed from a scenario."""
+    """Constants of the dynamics, precomputed from a scenario: one lander's for the whole batch,
+    or with a leading batch axis on every field but gravity, each lander's own (dispersions)."""
 
-    force_matrix: np.ndarray  # (3, 6), Eq. (2)
-    torque_matrix: np.ndarray  # (3, 6), Eq. (3)
-    inertia_per_mass: np.ndarray  # (3,), diag(I) / m of Eq. (9)
+    force_matrix: np.ndarray  # (3, 6) or (N, 3, 6), Eq. (2)
+    torque_matrix: np.ndarray  # (3, 6) or (N, 3, 6), Eq. (3)
+    inertia_per_mass: np.ndarray  # (3,) or (N, 3), diag(I) / m of Eq. (9)
     gravity: float  # m/s^2 along -z
-    exhaust_velocity: float  # I_sp g0, m/s
-    dry_mass: float  # kg
+    exhaust_velocity: float | np.ndarray  # I_sp g0, m/s; or (N,)
+    dry_mass: float | np.ndarray  # kg; or (N,)
 
 
 def make_params(scenario: ScenarioConfig) -> LanderParams:
@@ -84,7 +85,7 @@ def state_derivative(
     out[:, 7] = 0.5 * (q0 * p + q2 * r - q3 * q)
     out[:, 8] = 0.5 * (q0 * q + q3 * p - q1 * r)
     out[:, 9] = 0.5 * (q0 * r + q1 * q - q2 * p)
-    kx, ky, kz = params.inertia_per_mass
+    kx, ky, kz = np.moveaxis(params.inertia_per_mass, -1, 0)
     out[:, 10] = torque_b[:, 0] * inv_m / kx - q * r * ((kz - ky) / kx)
     out[:, 11] = torque_b[:, 1] * inv_m / ky - p * r * ((kx - kz) / ky)
     out[:, 12] = torque_b[:, 2] * inv_m / kz - p * q * ((ky - kx) / kz)
@@ -105,9 +106,8 @@ def rk4_step(
     Thrusts must already respect the fuel left (see :func:`fuel_limited_thrust`).
     The quaternion is renormalised after each substep.
     """
-    force_b = thrust @ params.force_matrix.T
-    torque_b = thrust @ params.torque_matrix.T
-    mass_rate = thrust @ np.full(thrust.shape[1], 1.0 / params.exhaust_velocity)
+    force_b, torque_b = body_force(thrust, params.force_matrix), body_force(thrust, params.torque_matrix)
+    mass_rate = flow(thrust, params.exhaust_velocity)
     h = dt / substeps
 
     def f(x):
@@ -124,6 +124,18 @@ def rk4_step(
     return s
 
 
+def body_force(thrust: np.ndarray, matrix: np.ndarray) -> np.ndarray:
+    """F T or G T (N, 3) for thrusts (N, 6) and a matrix (3, 6) shared by the batch or (N, 3, 6) per lander."""
+    return thrust @ matrix.T if matrix.ndim == 2 else np.einsum("nij,nj->ni", matrix, thrust)
+
+
+def flow(thrust: np.ndarray, exhaust_velocity, dt: float = 1.0) -> np.ndarray:
+    """Propellant burnt per ``dt`` (N,), Eq. (8): sum(T_i) dt / (I_sp g0), one I_sp g0 or (N,)."""
+    if np.ndim(exhaust_velocity) == 0:
+        return thrust @ np.full(thrust.shape[1], dt / exhaust_velocity)
+    return thrust.sum(axis=1) * (dt / exhaust_velocity)
+
+
 def fuel_limited_thrust(thrust: np.ndarray, mass: np.ndarray, params: LanderParams, dt: float):
     """Scale thrusts so a control period burns at most the fuel left.
 
@@ -132,7 +144,7 @@ def fuel_limited_thrust(thrust: np.ndarray, mass: np.ndarray, params: LanderPara
     scaled thrust empties the tank exactly at the period's end.
     """
     fuel_left = np.maximum(mass - params.dry_mass, 0.0)
-    burn = thrust @ np.full(thrust.shape[1], dt / params.exhaust_velocity)
+    burn = flow(thrust, params.exhaust_velocity, dt)
     scale = np.where(burn > fuel_left, fuel_left / np.maximum(burn, 1e-300), 1.0)
     exhausted = scale < 1.0
     return thrust * scale[:, None], exhausted

@@ -1,0 +1,117 @@
+"""Dispersions (issue 20): each episode's lander differs from the nominal one as a campaign
+(:class:`softland.scenario.DispersionConfig`) says, drawn from the lander's own generator.
+
+Every lander draws the same 29 uniforms per episode whichever keys are on (so switching one key
+on leaves every other key's draws alone), then the Gaussian noise of the keys that need it:
+``thrust_noise`` (T, 6) and ``nav_noise`` (T + 1, 12) for the episode's T control periods.
+The draws depend on the lander's seed only, never on the batch size.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from softland.scenario import DispersionConfig, ScenarioConfig
+from softland.sim.dynamics import LanderParams
+from softland.sim.rotation import quat_multiply
+from softland.sim.thrusters import thruster_directions, thruster_positions
+
+UNIFORMS = 29  # wet mass 1, I_sp 1, gains 6, misalignment 6 + 6, centre of mass 3, inertia 3, engine-out 3
+
+
+class Dispersed(NamedTuple):
+    """One episode's lander per row (N leading)."""
+
+    wet_mass: np.ndarray  # (N,) kg
+    params: LanderParams  # per-lander force/torque matrices, inertia, I_sp g0, dry mass
+    gain: np.ndarray  # (N, 6) thrust multipliers
+    failed: np.ndarray  # (N,) int: the thruster that fails, -1 for none
+    fail_time: np.ndarray  # (N,) s
+    stuck: np.ndarray  # (N,) N: a stuck thruster's held thrust, NaN until it fails
+    thrust_noise: np.ndarray | None  # (N, T, 6) standard normals, float32
+    nav_noise: np.ndarray | None  # (N, T + 1, 12) standard normals, float32
+
+
+def draw(rng: np.random.Generator, cfg: DispersionConfig, steps: int) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+    """One lander's draws for one episode: (uniforms (29,), thrust noise, nav noise)."""
+    u = rng.random(UNIFORMS)
+    thrust = rng.standard_normal((steps, 6), dtype=np.float32) if cfg.thrust_noise_pct > 0 else None
+    n = cfg.nav_noise
+    nav = rng.standard_normal((steps + 1, 12), dtype=np.float32) if (n.position_m or n.velocity_mps or n.attitude_deg or n.rate_dps) else None
+    return u, thrust, nav
+
+
+def _tilted(d: np.ndarray, angle: np.ndarray, azimuth: np.ndarray) -> np.ndarray:
+    """Unit vectors d (6, 3) each tilted by ``angle`` (N, 6) towards ``azimuth`` (N, 6) about itself: (N, 6, 3)."""
+    helper = np.where(np.abs(d[:, 2:3]) < 0.9, [0.0, 0.0, 1.0], [1.0, 0.0, 0.0])
+    e1 = np.cross(d, helper)
+    e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
+    e2 = np.cross(d, e1)
+    side = np.cos(azimuth)[..., None] * e1 + np.sin(azimuth)[..., None] * e2
+    return np.cos(angle)[..., None] * d + np.sin(angle)[..., None] * side
+
+
+def dispersed(u: np.ndarray, cfg: DispersionConfig, scenario: ScenarioConfig, nominal: LanderParams) -> Dispersed:
+    """The landers of uniforms ``u`` (N, 29); noise arrays are attached by the caller."""
+    lander, n = scenario.lander, u.shape[0]
+
+    def sym(x, pct):  # uniform within +-pct % of 1
+        return 1.0 + pct / 100.0 * (2.0 * x - 1.0)
+
+    wet = lander.wet_mass * sym(u[:, 0], cfg.wet_mass_pct)
+    exhaust = nominal.exhaust_velocity * sym(u[:, 1], cfg.isp_pct)
+    gain = sym(u[:, 2:8], cfg.thrust_bias_pct)
+    d = _tilted(thruster_directions(lander), np.deg2rad(cfg.misalignment_deg) * u[:, 8:14], 2.0 * np.pi * u[:, 14:20])
+    com = cfg.com_offset_m * (2.0 * u[:, 20:23] - 1.0)
+    arm = thruster_positions(lander)[None] - com[:, None, :]  # (N, 6, 3) from the centre of mass
+    inertia = nominal.inertia_per_mass * sym(u[:, 23:26], cfg.inertia_pct)
+    out = cfg.engine_out
+    fails = u[:, 26] < out.probability
+    failed = np.where(fails, np.minimum((u[:, 27] * 6).astype(np.int64), 5), -1)
+    fail_time = out.time[0] + (out.time[1] - out.time[0]) * u[:, 28]
+    params = LanderParams(np.transpose(d, (0, 2, 1)).copy(), np.transpose(np.cross(arm, d), (0, 2, 1)).copy(), inertia,
+                          nominal.gravity, exhaust, wet - lander.fuel_mass)
+    return Dispersed(wet, params, gain, failed, fail_time, np.full(n, np.nan), None, None)
+
+
+def actual_thrust(commanded: np.ndarray, d: Dispersed, step: np.ndarray, time: np.ndarray, cfg: DispersionConfig) -> np.ndarray:
+    """What the thrusters give (N, 6) for commands (N, 6) in the episode's control period ``step`` (N,)
+    starting at ``time`` (N,): gain x command x (1 + noise); a failed thruster 0 N or, stuck, the
+    thrust it gave when it failed (updates ``d.stuck``)."""
+    thrust = commanded * d.gain
+    if d.thrust_noise is not None:
+        k = np.minimum(step, d.thrust_noise.shape[1] - 1)
+        thrust = thrust * (1.0 + cfg.thrust_noise_pct / 100.0 * d.thrust_noise[np.arange(len(k)), k].astype(np.float64))
+    np.maximum(thrust, 0.0, out=thrust)
+    down = np.flatnonzero((d.failed >= 0) & (time >= d.fail_time))
+    if down.size:
+        j = d.failed[down]
+        if cfg.engine_out.mode == "off":
+            thrust[down, j] = 0.0
+        else:
+            new = np.isnan(d.stuck[down])
+            d.stuck[down[new]] = thrust[down[new], j[new]]
+            thrust[down, j] = d.stuck[down]
+    return thrust
+
+
+def observed_state(s: np.ndarray, d: Dispersed, step: np.ndarray, cfg: DispersionConfig) -> np.ndarray:
+    """The state the navigation reports (N, 14): the true one plus this control period's noise on
+    position, velocity, attitude (a small body-frame rotation) and rates; mass is exact."""
+    if d.nav_noise is None:
+        return s
+    n = cfg.nav_noise
+    k = np.minimum(step, d.nav_noise.shape[1] - 1)
+    e = d.nav_noise[np.arange(len(k)), k].astype(np.float64)
+    out = s.copy()
+    out[:, 0:3] += n.position_m * e[:, 0:3]
+    out[:, 3:6] += n.velocity_mps * e[:, 3:6]
+    half = 0.5 * np.deg2rad(n.attitude_deg) * e[:, 6:9]
+    angle = np.linalg.norm(half, axis=1, keepdims=True)
+    dq = np.concatenate([np.cos(angle), np.sinc(angle / np.pi) * half], axis=1)  # exp of the rotation vector
+    q = quat_multiply(s[:, 6:10], dq)
+    out[:, 6:10] = q / np.linalg.norm(q, axis=1, keepdims=True)
+    out[:, 10:13] += np.deg2rad(n.rate_dps) * e[:, 9:12]
+    return out
