@@ -1,6 +1,6 @@
 """Benchmarks (speed targets live here, never in tests).
 
-    python -m softland.bench sim [--json OUT]            env-steps/s for N = 1, 64, 1024, 4096 (NumPy and numba
+    python -m softland.bench sim [--dispersions F] [--json OUT]   env-steps/s for N = 1, 64, 1024, 4096 (NumPy and numba
                                                          steps); one Gymnasium env
                                                          against LunarLanderContinuous-v3
     python -m softland.bench update [--algo ...] [--json OUT]   gradient updates/s, FLOPs, matmul fraction
@@ -32,16 +32,24 @@ def _median_rate(fn, count: int, repeats: int) -> float:
     return statistics.median(rates)
 
 
-def bench_sim(sizes=(1, 64, 1024, 4096), steps_per_env: int = 20000, repeats: int = 5) -> list[dict]:
+def bench_sim(sizes=(1, 64, 1024, 4096), steps_per_env: int = 20000, repeats: int = 5, dispersions: Path | None = None) -> list[dict]:
     """env-steps/s of VectorLanderEnv for each N, with the NumPy step and, where numba is installed,
-    the compiled one (softland.env.kernel), in the same run."""
+    the compiled one (softland.env.kernel), in the same run; with ``dispersions`` (a campaign file)
+    also the NumPy step under that campaign."""
+    import dataclasses
+
     from softland.env import kernel as compiled
     from softland.env.vector import VectorLanderEnv
+    from softland.scenario import load_dispersions, load_scenario
 
+    cases = [("numpy", None)] + ([("numba", None)] if compiled.AVAILABLE else [])
+    if dispersions is not None:
+        cases.append(("numpy", dataclasses.replace(load_scenario(), dispersions=load_dispersions(dispersions))))
     rows = []
-    for kernel in ("numpy", "numba") if compiled.AVAILABLE else ("numpy",):
+    for kernel, scenario in cases:
+        label = kernel if scenario is None else f"{kernel}, dispersed"
         for n in sizes:
-            env = VectorLanderEnv(n, kernel=kernel)
+            env = VectorLanderEnv(n, scenario, kernel=kernel)
             env.reset(seed=0)
             steps = max(20, steps_per_env // n) if n > 1 else 5000
             rng = np.random.default_rng(0)
@@ -53,8 +61,8 @@ def bench_sim(sizes=(1, 64, 1024, 4096), steps_per_env: int = 20000, repeats: in
 
             run()  # warm up (and compile)
             rate = _median_rate(run, steps * n, repeats)
-            rows.append({"kernel": kernel, "num_envs": n, "steps_per_s": rate})
-            print(f"{kernel:5s} N={n:5d}: {rate:12,.0f} env-steps/s", flush=True)
+            rows.append({"kernel": kernel, "dispersed": scenario is not None, "num_envs": n, "steps_per_s": rate})
+            print(f"{label:16s} N={n:5d}: {rate:12,.0f} env-steps/s", flush=True)
     return rows
 
 
@@ -122,6 +130,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m softland.bench", description="softland benchmarks")
     sub = ap.add_subparsers(dest="what", required=True)
     p = sub.add_parser("sim", help="simulator env-steps/s")
+    p.add_argument("--dispersions", type=Path, help="also measure the NumPy step under this campaign (experiments/dispersions/*.yaml)")
     p.add_argument("--json", type=Path)
     p = sub.add_parser("update", help="gradient updates/s of each algorithm")
     p.add_argument("--algo", nargs="+", default=["ddpg", "td3", "sac"], choices=["ddpg", "td3", "sac"])
@@ -139,7 +148,7 @@ def main(argv: list[str] | None = None) -> int:
 
     torch.set_num_threads(1)
     if args.what == "sim":
-        result = {"batched": bench_sim(), "single_env": bench_single_env()}
+        result = {"batched": bench_sim(dispersions=args.dispersions), "single_env": bench_single_env()}
     elif args.what == "bound":
         result = bench_bound(args.landers)
     elif args.what == "update":

@@ -2,6 +2,7 @@
 independent of the batch size, noise in the observation only, failed thrusters."""
 
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -198,3 +199,21 @@ def test_a_dispersed_env_resumes_exactly_through_a_checkpoint(paper):
         ob, rb, *_ = b.step(actions[k])
         np.testing.assert_array_equal(oa, ob)
         np.testing.assert_array_equal(ra, rb)
+
+
+def test_a_run_config_names_its_campaign_by_file(tmp_path):
+    from softland.config import apply_overrides, read_yaml
+    from softland.runconfig import from_mapping, resolve
+
+    data = resolve(read_yaml("experiments/sac-tuned.yaml"), Path("experiments"))
+    cfg = from_mapping(apply_overrides(data, ["env.dispersions=dispersions/nominal.yaml"]))
+    assert cfg.env.dispersions == load_dispersions(NOMINAL)
+    scenario = tmp_path / "scenario.yaml"
+    (tmp_path / "mine.yaml").write_text("isp_pct: 2.0\n")
+    scenario.write_text("dispersions: mine.yaml\n")
+    run = tmp_path / "run.yaml"
+    run.write_text("algo: sac\nenv: scenario.yaml\n")
+    cfg = from_mapping(resolve(read_yaml(run), tmp_path))
+    assert cfg.env.dispersions == DispersionConfig(isp_pct=2.0)
+    with pytest.raises(ConfigError, match="env.dispersions: cannot read config file"):
+        from_mapping(apply_overrides(data, ["env.dispersions=dispersions/none.yaml"]))
