@@ -56,6 +56,9 @@ def run_episodes(
     out["outcome"] = np.zeros(n, dtype=np.int8)
     out["final_position"] = np.full((n, 3), np.nan)
     out["initial_state"] = lander.state.copy()
+    if lander.dispersed is not None:  # which thruster fails and when (-1: none), for engine-out studies
+        d = lander.dispersed
+        out["failed_thruster"], out["fail_time"] = d.failed.copy(), np.where(d.failed >= 0, d.fail_time, np.nan)
     finished = np.zeros(n, dtype=bool)
     traj_pos, traj_dv = [lander.state[:, POS].copy()], [obs[:, 0:3].copy()]
     while not finished.all():

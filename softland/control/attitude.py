@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from softland.control.engine_out import FailedThrusterAllocation
 from softland.env.vector import VectorLanderEnv
 from softland.sim.dynamics import MASS, QUAT, RATE, inertia
 from softland.sim.rotation import dcm_earth_to_body
@@ -14,7 +15,9 @@ from softland.sim.thrusters import action_from_thrust
 class ThrustVectorControl:
     """``control(force (N, 3)) -> action (N, 6)``: rotate the body z axis towards the commanded
     force (a PD law on the attitude error, natural frequency ``bandwidth`` rad/s), then allocate:
-    the torque first, the axial force within the thrust range that is left."""
+    the torque first, the axial force within the thrust range that is left. A lander whose thruster
+    has failed (dispersions' engine-out; the controller is told which and when) is allocated over
+    the five that work (:class:`softland.control.engine_out.FailedThrusterAllocation`)."""
 
     def __init__(self, env: VectorLanderEnv, bandwidth: float = 1.5, damping: float = 1.0):
         self.env, self.bandwidth, self.damping = env, bandwidth, damping
@@ -22,6 +25,8 @@ class ThrustVectorControl:
         self.t_min, self.t_max = lander.t_min, lander.t_max
         self.cos_cant = np.cos(np.deg2rad(lander.cant_deg))
         self.alloc = np.linalg.pinv(env.params.torque_matrix[:2])  # (6, 2): least-norm thrusts for (Mx, My)
+        d = env.scenario.dispersions
+        self.failure_alloc = FailedThrusterAllocation(lander) if d.engine_out.probability > 0 else None
 
     def __call__(self, force: np.ndarray) -> np.ndarray:
         env, s = self.env, self.env.state
@@ -38,5 +43,10 @@ class ThrustVectorControl:
         shrink = np.minimum(1.0, (self.t_max - self.t_min) / np.maximum(spread, 1e-12))
         delta *= shrink[:, None]
         mean = np.clip(axial / (6.0 * self.cos_cant), self.t_min - delta.min(axis=1), self.t_max - delta.max(axis=1))
-        thrust = mean[:, None] + delta
-        return action_from_thrust(np.clip(thrust, self.t_min, self.t_max), env.scenario.lander)
+        thrust = np.clip(mean[:, None] + delta, self.t_min, self.t_max)
+        if self.failure_alloc is not None and env.dispersed is not None:
+            d = env.dispersed
+            down = (d.failed >= 0) & (env.time >= d.fail_time)
+            if down.any():
+                thrust[down] = self.failure_alloc(torque[down, :2], axial[down], d.failed[down])
+        return action_from_thrust(thrust, env.scenario.lander)

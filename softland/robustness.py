@@ -1,0 +1,205 @@
+"""The robustness table (issue 20): every row flown under each dispersion of a campaign alone,
+with a thruster failing, and under everything together; Monte Carlo with Wilson intervals.
+
+    python -m softland.robustness                       # results/robustness.md and its figure
+    python -m softland.robustness --rows baseline sac-tuned --landers 200 --together 1000
+
+Rows: ``baseline`` (the Eq. 31 tracker, told of a failed thruster) and the committed policies
+``results/policies/{row}_seed{k}.pt``, every seed flying the same landers (pooled, as Table 5).
+The landers are the Table 5 landers' stream (seed 20211201): its first 100 are Table 5's.
+Each cell is cached under ``results/robustness/`` by row, column and lander count, so an
+interrupted run goes on where it stopped.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from softland.checkpoint import write_json
+from softland.config import EXPERIMENTS_DIR, to_dict
+from softland.env.vector import Outcome
+from softland.evaluate import baseline_policy, run_episodes, summarize_landings
+from softland.scenario import DispersionConfig, EngineOutConfig, ScenarioConfig, load_dispersions
+
+SEED = 20211201  # the Table 5 landers' stream
+DEFAULT_ROWS = ("baseline", "sac", "td3", "ddpg", "sac-tuned", "td3-tuned", "ddpg-tuned", "sac-robust")
+ENGINE_OUT = EngineOutConfig(probability=1.0, time=(0.0, 45.0), mode="off")
+SCALARS = ("wet_mass_pct", "isp_pct", "thrust_bias_pct", "thrust_noise_pct", "misalignment_deg", "com_offset_m", "inertia_pct",
+           "delay_steps")
+
+
+def columns(campaign: DispersionConfig) -> dict[str, DispersionConfig]:
+    """nominal, each active key of ``campaign`` alone, engine-out (a thruster off at a uniform time in
+    0-45 s), and the whole campaign without engine-out."""
+    none = DispersionConfig()
+    out = {"nominal": none}
+    for key in SCALARS:
+        if getattr(campaign, key) != getattr(none, key):
+            out[key] = dataclasses.replace(none, **{key: getattr(campaign, key)})
+    if campaign.nav_noise != none.nav_noise:
+        out["nav_noise"] = dataclasses.replace(none, nav_noise=campaign.nav_noise)
+    if campaign.wind_scale != none.wind_scale:
+        out["wind_scale"] = dataclasses.replace(none, wind_scale=campaign.wind_scale)
+    out["engine_out"] = dataclasses.replace(none, engine_out=ENGINE_OUT)
+    out["together"] = dataclasses.replace(campaign, engine_out=EngineOutConfig())
+    return out
+
+
+def row_policies(row: str, policies_dir: Path) -> list:
+    """The row's fliers: ``baseline``, or its committed policy files, seed by seed."""
+    if row == "baseline":
+        return [("baseline", baseline_policy, None)]
+    from softland.policy import load_policy
+
+    files = sorted(policies_dir.glob(f"{row}_seed*.pt"))
+    if not files:
+        raise FileNotFoundError(f"no committed policy for row {row!r} in {policies_dir} (expected {row}_seed<k>.pt)")
+    out = []
+    for f in files:
+        policy = load_policy(f)
+        out.append((f.stem, (lambda env, p=policy: p), policy.scenario))
+    return out
+
+
+def fly_cell(row: str, column: str, dispersions: DispersionConfig, landers: int, policies_dir: Path, baseline_scenario: ScenarioConfig) -> dict:
+    """One cell: every flier of the row on ``landers`` landers under ``dispersions``, pooled."""
+    outcome, fail_time = [], []
+    for _, make_policy, scenario in row_policies(row, policies_dir):
+        scenario = dataclasses.replace(scenario or baseline_scenario, dispersions=dispersions)
+        results = run_episodes(scenario, make_policy, landers, SEED)
+        outcome.append(results["outcome"])
+        fail_time.append(results.get("fail_time", np.full(landers, np.nan)))
+    outcome = np.concatenate(outcome)
+    rep = summarize_landings({"outcome": outcome, **{k: np.zeros(outcome.size) for k in
+                              ("landing_error", "touchdown_speed", "fuel_used", "flight_time", "episode_return")}})
+    cell = {"row": row, "column": column, "landers": landers, "fliers": len(fail_time), "episodes": int(outcome.size),
+            "success_rate": rep["success_rate"], "success_ci95": rep["success_ci95"], "outcomes": rep["outcomes"],
+            "dispersions": to_dict(dispersions), "outcome": "".join(map(str, outcome.tolist()))}  # one Outcome digit per landing
+    if dispersions.engine_out.probability > 0:
+        cell["fail_time"] = np.round(np.concatenate(fail_time), 2).tolist()
+    return cell
+
+
+def dominant_failure(cell: dict) -> str:
+    fails = {k: v for k, v in cell["outcomes"].items() if k != "landed" and v > 0}
+    return max(fails, key=fails.get).replace("_", " ") if fails else "—"
+
+
+def format_table(cells: dict, rows: list[str], cols: list[str]) -> list[str]:
+    head = "| row | " + " | ".join(c.replace("_", " ") for c in cols) + " |"
+    lines = [head, "|---|" + "---:|" * len(cols)]
+    for r in rows:
+        out = []
+        for c in cols:
+            cell = cells.get((r, c))
+            if cell is None:
+                out.append("not run")
+                continue
+            lo, hi = cell["success_ci95"]
+            out.append(f"{100 * cell['success_rate']:.1f}% [{100 * lo:.1f}, {100 * hi:.1f}]<br>{dominant_failure(cell)}")
+        lines.append(f"| {r} | " + " | ".join(out) + " |")
+    return lines
+
+
+def engine_out_figure(cells: dict, rows: list[str], out: Path) -> Path | None:
+    """Success against the failure time, 5 s bins, one line per row."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    edges = np.arange(0.0, 50.0, 5.0)
+    drawn = False
+    for r in rows:
+        cell = cells.get((r, "engine_out"))
+        if cell is None:
+            continue
+        t, landed = np.asarray(cell["fail_time"]), np.array([int(o) for o in cell["outcome"]]) == Outcome.LANDED
+        rates, centres = [], []
+        for lo, hi in zip(edges[:-1], edges[1:]):
+            sel = (t >= lo) & (t < hi)
+            if sel.any():
+                rates.append(100 * landed[sel].mean())
+                centres.append(0.5 * (lo + hi))
+        ax.plot(centres, rates, marker="o", label=r)
+        drawn = True
+    if not drawn:
+        plt.close(fig)
+        return None
+    ax.set_xlabel("time of the thruster failure (s)")
+    ax.set_ylabel("landed (%)")
+    ax.set_ylim(-2, 102)
+    ax.set_title("One thruster off from a random time")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m softland.robustness", description=__doc__.split("\n")[0])
+    ap.add_argument("--campaign", type=Path, default=EXPERIMENTS_DIR / "dispersions" / "nominal.yaml")
+    ap.add_argument("--rows", nargs="+", default=list(DEFAULT_ROWS))
+    ap.add_argument("--landers", type=int, default=1000, help="landers per cell and flier (default 1000)")
+    ap.add_argument("--together", type=int, default=10000, help="landers for 'everything together' (default 10000)")
+    ap.add_argument("--policies", type=Path, default=Path("results/policies"), help="where the rows' policy files are")
+    ap.add_argument("--results", type=Path, default=Path("results"), help="where robustness.md, its figure and the cell cache go")
+    args = ap.parse_args(argv)
+    try:
+        campaign = load_dispersions(args.campaign)
+        policies_dir = args.policies
+        for r in args.rows:  # every row's files before any flight
+            if r != "baseline" and not sorted(policies_dir.glob(f"{r}_seed*.pt")):
+                raise FileNotFoundError(f"no committed policy for row {r!r} in {policies_dir} (expected {r}_seed<k>.pt)")
+        if not (1 <= args.landers <= 10**6 and 1 <= args.together <= 10**6):
+            raise ValueError(f"--landers and --together must be in [1, 1000000], got {args.landers} and {args.together}")
+    except (ValueError, OSError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    from softland.scenario import load_scenario
+
+    baseline_scenario = load_scenario()
+    cols = columns(campaign)
+    cache = args.results / "robustness"
+    cells = {}
+    for r in args.rows:
+        for c, d in cols.items():
+            n = args.together if c == "together" else args.landers
+            path = cache / f"{r}__{c}__{n}.json"
+            if path.exists():
+                cells[(r, c)] = json.loads(path.read_text())
+                continue
+            t0 = time.perf_counter()
+            cells[(r, c)] = cell = fly_cell(r, c, d, n, policies_dir, baseline_scenario)
+            write_json(path, cell)
+            print(f"{r:14s} {c:18s} {100 * cell['success_rate']:5.1f}% of {cell['episodes']} ({time.perf_counter() - t0:.0f} s)", flush=True)
+    md = args.results / "robustness.md"
+    fig = engine_out_figure(cells, args.rows, args.results / "robustness_engine_out.png")
+    lines = ["# Robustness: success under dispersions (issue 20)", "",
+             f"`python -m softland.robustness` with the campaign `{args.campaign}`. Each cell: the share of soft landings "
+             f"(Eq. 30) with its 95% Wilson interval, and the most frequent failure below it. Every flier of a row (its "
+             f"committed seeds, pooled) flies the same {args.landers} landers of the Table 5 stream (seed {SEED}; its first 100 "
+             f"are Table 5's), {args.together} for 'together'. Columns: nominal; each dispersion of the campaign alone; "
+             f"engine out (one thruster, uniform, off at a time uniform in 0-45 s; the baseline is told which and when); "
+             f"together (the whole campaign, engine-out excluded). docs/paper-notes.md, 'Dispersions', defines each key; "
+             f"docs/controllability.md says what a lander with a thruster off can still do.", ""]
+    lines += format_table(cells, args.rows, list(cols))
+    if fig is not None:
+        lines += ["", f"![success against the failure time]({fig.name})"]
+    md.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    print(f"wrote {md}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

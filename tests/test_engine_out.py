@@ -1,0 +1,91 @@
+"""What a lander with a thruster off can still do (softland.control.engine_out), and the robustness table."""
+
+import dataclasses
+import json
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("cvxpy")
+
+from softland.control.engine_out import FailedThrusterAllocation, balanced_thrust_range, vertical_landing_possible  # noqa: E402
+from softland.env.vector import Outcome, VectorLanderEnv  # noqa: E402
+from softland.scenario import DispersionConfig, EngineOutConfig  # noqa: E402
+from softland.sim.thrusters import force_matrix, torque_matrix  # noqa: E402
+
+
+def test_balanced_band_by_hand(paper):
+    lander = paper.lander
+    c = math.cos(math.radians(lander.cant_deg))
+    assert balanced_thrust_range(lander, None) == pytest.approx((6 * 1080 * c, 6 * 2880 * c), rel=1e-6)
+    # thruster j off: the opposite one at T_min, the far pair at s, the near pair at s + T_min
+    # (zero torque); s from T_min to T_max - T_min gives sum(T) = 4 s + 3 T_min
+    for j in range(6):
+        lo, hi = balanced_thrust_range(lander, j)
+        assert lo == pytest.approx(7 * 1080 * c, rel=1e-6) and hi == pytest.approx((4 * 1800 + 3 * 1080) * c, rel=1e-6)
+    assert lo > lander.wet_mass * paper.world.gravity  # a thruster off: the least balanced thrust outweighs the full lander
+
+
+def test_allocation_over_five_thrusters(paper):
+    lander = paper.lander
+    alloc = FailedThrusterAllocation(lander)
+    G, F = torque_matrix(lander)[:2], force_matrix(lander)[2]
+    rng = np.random.default_rng(0)
+    n = 60
+    failed = rng.integers(0, 6, n)
+    torque = rng.uniform(-200, 200, (n, 2))
+    torque[:20] = 0.0
+    axial = rng.uniform(7000, 9000, n)
+    thrust = alloc(torque, axial, failed)
+    assert (thrust[np.arange(n), failed] == 0).all()
+    working = np.ones((n, 6), dtype=bool)
+    working[np.arange(n), failed] = False
+    assert (thrust[working] >= lander.t_min - 1e-9).all() and (thrust[working] <= lander.t_max + 1e-9).all()
+    np.testing.assert_allclose(thrust[:20] @ G.T, 0.0, atol=1e-6)  # upright: no torque
+    np.testing.assert_allclose(thrust[:20] @ F, axial[:20], rtol=1e-9)
+    achieved = thrust @ G.T
+    assert np.median(np.abs(achieved[20:] - torque[20:])) < 20.0  # the torque is met where the bounds allow
+
+
+def test_vertical_envelope_by_hand():
+    band, g = (6736.0, 9302.0), 3.7114
+    args = dict(thrust_range=band, gravity=g, max_tilt_deg=25.0, touchdown_speed=2.0)
+    # needs 0.48-0.5 m/s^2: within [6736 cos 25 / 1500 - g, 9302 / 1500 - g] = [0.36, 2.49]
+    assert vertical_landing_possible(100.0, 10.0, 1500.0, **args)
+    assert not vertical_landing_possible(100.0, 30.0, 1500.0, **args)  # needs 4.5 m/s^2: crashes
+    assert not vertical_landing_possible(100.0, 2.0, 1500.0, **args)  # needs <= 0.02: stops above the ground
+    np.testing.assert_array_equal(vertical_landing_possible(np.array([100.0, 100.0]), np.array([10.0, 30.0]), 1500.0, **args), [True, False])
+
+
+def test_the_baseline_keeps_its_attitude_with_a_known_failed_thruster(paper):
+    from softland.control.baseline import BaselineController
+
+    scenario = dataclasses.replace(paper, dispersions=DispersionConfig(engine_out=EngineOutConfig(probability=1.0, time=(5.0, 20.0))))
+    env = VectorLanderEnv(40, scenario)
+    policy = BaselineController(env)
+    obs, _ = env.reset(seed=3)
+    done, outcome = np.zeros(40, dtype=bool), np.zeros(40, dtype=int)
+    while not done.all():
+        obs, _, term, trunc, info = env.step(policy(obs))
+        new = (term | trunc) & ~done
+        outcome[new] = info["outcome"][new]
+        done |= new
+    assert (outcome != Outcome.ATTITUDE_CRASH).all()  # without the five-thruster allocation every one tumbles
+
+
+def test_robustness_table_writes_and_resumes(tmp_path, capsys):
+    from softland.robustness import main
+
+    args = ["--rows", "baseline", "--landers", "12", "--together", "16", "--results", str(tmp_path)]
+    assert main(args) == 0
+    table = (tmp_path / "robustness.md").read_text()
+    assert "| baseline | " in table and "engine out" in table and (tmp_path / "robustness_engine_out.png").exists()
+    cells = sorted((tmp_path / "robustness").glob("*.json"))
+    assert len(cells) == 11  # nominal, 8 single keys of nominal.yaml, engine-out, together
+    together = json.loads((tmp_path / "robustness" / "baseline__together__16.json").read_text())
+    assert together["episodes"] == 16 and len(together["outcome"]) == 16
+    capsys.readouterr()
+    assert main(args) == 0  # every cell cached: nothing flown again
+    assert "% of" not in capsys.readouterr().out
+    assert main(["--rows", "nope", "--results", str(tmp_path)]) == 2
