@@ -35,16 +35,18 @@ def _median_rate(fn, count: int, repeats: int) -> float:
 def bench_sim(sizes=(1, 64, 1024, 4096), steps_per_env: int = 20000, repeats: int = 5, dispersions: Path | None = None) -> list[dict]:
     """env-steps/s of VectorLanderEnv for each N, with the NumPy step and, where numba is installed,
     the compiled one (softland.env.kernel), in the same run; with ``dispersions`` (a campaign file)
-    also the NumPy step under that campaign."""
+    both again under that campaign."""
     import dataclasses
 
     from softland.env import kernel as compiled
     from softland.env.vector import VectorLanderEnv
     from softland.scenario import load_dispersions, load_scenario
 
-    cases = [("numpy", None)] + ([("numba", None)] if compiled.AVAILABLE else [])
+    kernels = ("numpy", "numba") if compiled.AVAILABLE else ("numpy",)
+    cases = [(k, None) for k in kernels]
     if dispersions is not None:
-        cases.append(("numpy", dataclasses.replace(load_scenario(), dispersions=load_dispersions(dispersions))))
+        dispersed = dataclasses.replace(load_scenario(), dispersions=load_dispersions(dispersions))
+        cases += [(k, dispersed) for k in kernels]
     rows = []
     for kernel, scenario in cases:
         label = kernel if scenario is None else f"{kernel}, dispersed"
@@ -130,7 +132,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m softland.bench", description="softland benchmarks")
     sub = ap.add_subparsers(dest="what", required=True)
     p = sub.add_parser("sim", help="simulator env-steps/s")
-    p.add_argument("--dispersions", type=Path, help="also measure the NumPy step under this campaign (experiments/dispersions/*.yaml)")
+    p.add_argument("--dispersions", type=Path, help="also measure both steps under this campaign (experiments/dispersions/*.yaml)")
     p.add_argument("--json", type=Path)
     p = sub.add_parser("update", help="gradient updates/s of each algorithm")
     p.add_argument("--algo", nargs="+", default=["ddpg", "td3", "sac"], choices=["ddpg", "td3", "sac"])

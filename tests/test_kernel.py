@@ -9,7 +9,7 @@ import pytest
 from softland.env import kernel as compiled
 from softland.env.reference import PlanReference
 from softland.env.vector import Outcome, VectorLanderEnv
-from softland.scenario import LimitsConfig, ObservationConfig, ReferenceConfig, load_scenario
+from softland.scenario import EngineOutConfig, LimitsConfig, ObservationConfig, ReferenceConfig, load_dispersions, load_scenario
 from softland.sim.rotation import quat_from_euler
 
 pytestmark = pytest.mark.skipif(not compiled.AVAILABLE, reason="needs the fast extra (numba)")
@@ -29,8 +29,15 @@ def _variants():
         paper, observation=ObservationConfig(position=True, position_scale=50.0, mass=True),
         sim=dataclasses.replace(paper.sim, substeps=3, timeout="fail"), limits=LimitsConfig(touchdown_yaw_deg=20.0),
         wind=dataclasses.replace(paper.wind, enabled=False))
+    campaign = load_dispersions("experiments/dispersions/nominal.yaml")
+    stuck = EngineOutConfig(probability=0.7, time=(0.0, 50.0), mode="stuck")
+    yield "dispersed-stuck-delay", dataclasses.replace(paper, dispersions=dataclasses.replace(campaign, engine_out=stuck, delay_steps=1))
+    yield "dispersed-off-extras", dataclasses.replace(
+        paper, dispersions=dataclasses.replace(campaign, engine_out=dataclasses.replace(stuck, mode="off")),
+        observation=ObservationConfig(position=True, mass=True))
     pytest.importorskip("cvxpy")
     yield "precision", load_scenario("experiments/scenarios/precision.yaml")
+    yield "precision-dispersed", dataclasses.replace(load_scenario("experiments/scenarios/precision.yaml"), dispersions=campaign)
 
 
 def _edge_states(env: VectorLanderEnv, rng: np.random.Generator) -> None:

@@ -36,25 +36,26 @@ REFERENCE_MODES = {"guidance": 0, "constant": 1, "optimal": 2}
 _TRIG_SWITCH_COS, _GIMBAL_LOCK_COS = 0.1, 1e-8
 
 # the constants vector: slot names and widths, in order (see kernel_constants)
-_SLOTS = (("DT", 1), ("SUBSTEPS", 1), ("GRAVITY", 1), ("EXHAUST", 1), ("DRY", 1), ("FUEL", 1), ("TMIN", 1), ("TMAX", 1),
-          ("K", 3), ("WIND", 1), ("REF_MODE", 1), ("KV1", 1), ("KV2", 1), ("H1", 1), ("R1", 3), ("R2", 3), ("VCONST", 3),
+_SLOTS = (("DT", 1), ("SUBSTEPS", 1), ("GRAVITY", 1), ("FUEL", 1), ("TMIN", 1), ("TMAX", 1), ("WIND", 1), ("REF_MODE", 1),
+          ("KV1", 1), ("KV2", 1), ("H1", 1), ("R1", 3), ("R2", 3), ("VCONST", 3),
           ("PLAN_DESCENT", 1), ("OBS_POS", 1), ("POS_SCALE", 1), ("OBS_MASS", 1), ("OBS_PLAN", 1), ("PLAN_SCALE", 1),
           ("TD_SPEED", 1), ("COS_TD_ATT", 1), ("TD_RATE", 1), ("COS_TD_YAW", 1), ("COS_CRASH", 1), ("T_FINAL", 1),
-          ("TIMEOUT_FAIL", 1), ("REWARD", len(REWARD_TERMS)))
+          ("TIMEOUT_FAIL", 1), ("REWARD", len(REWARD_TERMS)), ("NOISE_PCT", 1), ("STUCK", 1), ("NAV", 4))
 _offsets = np.cumsum([0] + [w for _, w in _SLOTS])
-(C_DT, C_SUBSTEPS, C_GRAVITY, C_EXHAUST, C_DRY, C_FUEL, C_TMIN, C_TMAX, C_K, C_WIND, C_REF_MODE, C_KV1, C_KV2, C_H1, C_R1, C_R2,
+(C_DT, C_SUBSTEPS, C_GRAVITY, C_FUEL, C_TMIN, C_TMAX, C_WIND, C_REF_MODE, C_KV1, C_KV2, C_H1, C_R1, C_R2,
  C_VCONST, C_PLAN_DESCENT, C_OBS_POS, C_POS_SCALE, C_OBS_MASS, C_OBS_PLAN, C_PLAN_SCALE, C_TD_SPEED, C_COS_TD_ATT, C_TD_RATE,
- C_COS_TD_YAW, C_COS_CRASH, C_T_FINAL, C_TIMEOUT_FAIL, C_REWARD) = (int(o) for o in _offsets[:-1])
+ C_COS_TD_YAW, C_COS_CRASH, C_T_FINAL, C_TIMEOUT_FAIL, C_REWARD, C_NOISE_PCT, C_STUCK, C_NAV) = (int(o) for o in _offsets[:-1])
 N_CONSTANTS = int(_offsets[-1])
 
 
 def kernel_constants(scenario: ScenarioConfig, params, plan_descent: float = 0.0) -> np.ndarray:
-    """Every scalar the step needs, in the slots above; ``plan_descent``: the descent rate a
-    plan goes on with past its end (the planner's -v_target z), unused by the other references."""
+    """Every scalar the step needs, in the slots above (the lander's own parameters travel as
+    arrays, see :func:`lander_arrays`); ``plan_descent``: the descent rate a plan goes on with
+    past its end (the planner's -v_target z), unused by the other references."""
     s, lander, ref, obs, lim, rew = scenario.sim, scenario.lander, scenario.reference, scenario.observation, scenario.limits, scenario.reward
     c = np.zeros(N_CONSTANTS)
-    c[C_DT], c[C_SUBSTEPS], c[C_GRAVITY], c[C_EXHAUST], c[C_DRY] = s.dt, s.substeps, params.gravity, params.exhaust_velocity, params.dry_mass
-    c[C_FUEL], c[C_TMIN], c[C_TMAX], c[C_K : C_K + 3] = lander.fuel_mass, lander.t_min, lander.t_max, params.inertia_per_mass
+    c[C_DT], c[C_SUBSTEPS], c[C_GRAVITY] = s.dt, s.substeps, params.gravity
+    c[C_FUEL], c[C_TMIN], c[C_TMAX] = lander.fuel_mass, lander.t_min, lander.t_max
     c[C_WIND] = scenario.wind.enabled
     c[C_REF_MODE], c[C_KV1], c[C_KV2], c[C_H1] = REFERENCE_MODES[ref.mode], ref.k_v1, ref.k_v2, ref.h1
     c[C_R1 : C_R1 + 3], c[C_R2 : C_R2 + 3], c[C_VCONST : C_VCONST + 3] = ref.r1, ref.r2, ref.velocity
@@ -65,10 +66,28 @@ def kernel_constants(scenario: ScenarioConfig, params, plan_descent: float = 0.0
     c[C_COS_TD_YAW] = -np.inf if lim.touchdown_yaw_deg is None else np.cos(np.deg2rad(lim.touchdown_yaw_deg))
     c[C_COS_CRASH], c[C_T_FINAL], c[C_TIMEOUT_FAIL] = np.cos(np.deg2rad(lim.crash_attitude_deg)), s.t_final, s.timeout == "fail"
     c[C_REWARD : C_REWARD + len(REWARD_TERMS)] = [getattr(rew, k) for k in REWARD_TERMS]
+    d = scenario.dispersions  # the per-lander parts come as arrays (softland.env.dispersions)
+    c[C_NOISE_PCT], c[C_STUCK] = d.thrust_noise_pct, d.engine_out.mode == "stuck"
+    n = d.nav_noise
+    c[C_NAV : C_NAV + 4] = n.position_m, n.velocity_mps, np.deg2rad(n.attitude_deg), np.deg2rad(n.rate_dps)
     return c
 
 
-def _derivative(x, fb, mb, mass_rate, ext, c, out):
+def lander_arrays(params, dispersed=None) -> tuple:
+    """The step's per-lander arguments: of ``dispersed`` (softland.env.dispersions.Dispersed),
+    or, without, the shared ``params`` with a batch axis of 1 and no gains, failure or noise."""
+    if dispersed is None:
+        lander = np.array([[*params.inertia_per_mass, params.exhaust_velocity, params.dry_mass]])
+        return (params.force_matrix[None], params.torque_matrix[None], lander, np.ones((1, 6)), np.full(1, -1, dtype=np.int64),
+                np.full(1, np.inf), np.full(1, np.nan), np.zeros((1, 1, 6), dtype=np.float32), np.zeros((1, 1, 12), dtype=np.float32))
+    d, p = dispersed, dispersed.params
+    lander = np.column_stack([p.inertia_per_mass, p.exhaust_velocity, p.dry_mass])
+    none6, none12 = np.zeros((1, 1, 6), dtype=np.float32), np.zeros((1, 1, 12), dtype=np.float32)
+    return (p.force_matrix, p.torque_matrix, lander, d.gain, d.failed, d.fail_time, d.stuck,
+            none6 if d.thrust_noise is None else d.thrust_noise, none12 if d.nav_noise is None else d.nav_noise)
+
+
+def _derivative(x, fb, mb, mass_rate, ext, gravity, kx, ky, kz, out):
     """ds/dt of one lander into ``out`` (14,): softland.sim.dynamics.state_derivative."""
     q0, q1, q2, q3 = x[6], x[7], x[8], x[9]
     p, q, r = x[10], x[11], x[12]
@@ -79,12 +98,11 @@ def _derivative(x, fb, mb, mass_rate, ext, c, out):
     out[0], out[1], out[2] = x[3], x[4], x[5]
     out[3] = (fb[0] + q0 * tx + q2 * tz - q3 * ty + ext[0]) * inv_m
     out[4] = (fb[1] + q0 * ty + q3 * tx - q1 * tz + ext[1]) * inv_m
-    out[5] = (fb[2] + q0 * tz + q1 * ty - q2 * tx + ext[2]) * inv_m - c[C_GRAVITY]
+    out[5] = (fb[2] + q0 * tz + q1 * ty - q2 * tx + ext[2]) * inv_m - gravity
     out[6] = -0.5 * (q1 * p + q2 * q + q3 * r)
     out[7] = 0.5 * (q0 * p + q2 * r - q3 * q)
     out[8] = 0.5 * (q0 * q + q3 * p - q1 * r)
     out[9] = 0.5 * (q0 * r + q1 * q - q2 * p)
-    kx, ky, kz = c[C_K], c[C_K + 1], c[C_K + 2]
     out[10] = mb[0] * inv_m / kx - q * r * ((kz - ky) / kx)
     out[11] = mb[1] * inv_m / ky - p * r * ((kx - kz) / ky)
     out[12] = mb[2] * inv_m / kz - p * q * ((ky - kx) / kz)
@@ -165,11 +183,68 @@ def _reference(x, t, i, c, plan_time, plan_r, plan_v, plan_u, r_ref, v_ref, u_re
                 u_ref[j] = plan_u[i, n, j] * (1 - f) + plan_u[i, n + 1, j] * f
 
 
-def _step(state, time, action, steady, amplitude, omega, phase, force_m, torque_m, c, plan_time, plan_r, plan_v, plan_u,
+def _observation(x, t, i, c, plan_time, plan_r, plan_v, plan_u, dry, obs, r_ref, v_ref, u_ref, v_err, cm, sin, cos):
+    """Eq. (38) of state x into obs[i] (softland.env.vector.observe); leaves the reference, C_e^b,
+    the Euler sines and cosines and v - v_ref of x in the work arrays."""
+    _reference(x, t, i, c, plan_time, plan_r, plan_v, plan_u, r_ref, v_ref, u_ref)
+    _dcm(x, cm)
+    _euler_trig(cm, sin, cos)
+    for j in range(3):
+        v_err[j] = x[3 + j] - v_ref[j]
+    for j in range(3):
+        obs[i, j] = cm[j, 0] * v_err[0] + cm[j, 1] * v_err[1] + cm[j, 2] * v_err[2]
+        obs[i, 3 + 2 * j] = sin[j]
+        obs[i, 4 + 2 * j] = cos[j]
+        obs[i, 9 + j] = x[10 + j]
+    for j in range(4):
+        obs[i, 12 + j] = x[6 + j]
+    extra = 16
+    if c[C_OBS_POS] != 0.0:
+        for j in range(3):
+            obs[i, extra + j] = x[j] / c[C_POS_SCALE]
+        extra += 3
+    if c[C_OBS_MASS] != 0.0:
+        obs[i, extra] = (x[13] - dry) / c[C_FUEL]
+        extra += 1
+    if c[C_REF_MODE] == 2.0 and c[C_OBS_PLAN] != 0.0:
+        for j in range(3):
+            obs[i, extra + j] = (x[j] - r_ref[j]) / c[C_PLAN_SCALE]
+            obs[i, extra + 3 + j] = (cm[j, 0] * u_ref[0] + cm[j, 1] * u_ref[1] + cm[j, 2] * u_ref[2]) / c[C_GRAVITY]
+
+
+def _navigation(x, e, c, out):
+    """softland.env.dispersions.observed_state of one lander, noise row e (12,)."""
+    for j in range(14):
+        out[j] = x[j]
+    for j in range(3):
+        out[j] += c[C_NAV] * e[j]
+        out[3 + j] += c[C_NAV + 1] * e[3 + j]
+        out[10 + j] += c[C_NAV + 3] * e[9 + j]
+    h0, h1, h2 = 0.5 * c[C_NAV + 2] * e[6], 0.5 * c[C_NAV + 2] * e[7], 0.5 * c[C_NAV + 2] * e[8]
+    angle = math.sqrt(h0 * h0 + h1 * h1 + h2 * h2)
+    k = math.sin(angle) / angle if angle > 0.0 else 1.0
+    b0, b1, b2, b3 = math.cos(angle), k * h0, k * h1, k * h2
+    a0, a1, a2, a3 = x[6], x[7], x[8], x[9]
+    q0 = a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3
+    q1 = a0 * b1 + a1 * b0 + a2 * b3 - a3 * b2
+    q2 = a0 * b2 - a1 * b3 + a2 * b0 + a3 * b1
+    q3 = a0 * b3 + a1 * b2 - a2 * b1 + a3 * b0
+    norm = math.sqrt(q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3)
+    out[6], out[7], out[8], out[9] = q0 / norm, q1 / norm, q2 / norm, q3 / norm
+
+
+def _step(state, time, action, steady, amplitude, omega, phase, c, plan_time, plan_r, plan_v, plan_u,
+          force_m, torque_m, lander, gain, failed_thruster, fail_time, stuck, thrust_noise, nav_noise,
           new_state, new_time, obs, thrust, terms, reward, outcome, flags, speed, mass_rate):
-    """One control period for every lander; outputs into the arrays after ``plan_u``.
-    flags[:, 0:4]: landed (Eq. 30), failed (charged eta), terminated, truncated.
-    Returns -1, or the flat index of the first NaN/inf in ``action`` (the outputs are then unfinished)."""
+    """One control period for every lander; outputs into the arrays after ``nav_noise``.
+
+    The lander's own parameters come with a leading axis of N, or of 1 when the batch shares
+    them: force_m, torque_m (., 3, 6); lander (., 5) = diag(I)/m (3), I_sp g0, dry mass;
+    gain (., 6); failed_thruster (.,) (-1: none), fail_time, stuck (a stuck thruster's thrust, NaN until
+    it fails; updated). thrust_noise (., T, 6), nav_noise (., T + 1, 12): standard normals, used
+    where c's NOISE_PCT / NAV are non-zero. flags[:, 0:4]: landed (Eq. 30), failed (charged eta),
+    terminated, truncated. Returns -1, or the flat index of the first NaN/inf in ``action``
+    (the outputs are then unfinished, ``stuck`` untouched)."""
     n_env = state.shape[0]
     for i in range(n_env):
         for j in range(6):
@@ -177,21 +252,42 @@ def _step(state, time, action, steady, amplitude, omega, phase, force_m, torque_
                 return i * 6 + j
     dt, substeps = c[C_DT], int(c[C_SUBSTEPS])
     h = dt / substeps
+    noisy_thrust = c[C_NOISE_PCT] != 0.0
+    noisy_nav = c[C_NAV] != 0.0 or c[C_NAV + 1] != 0.0 or c[C_NAV + 2] != 0.0 or c[C_NAV + 3] != 0.0
     x, k1, k2, k3, k4, y = np.empty(14), np.empty(14), np.empty(14), np.empty(14), np.empty(14), np.empty(14)
     fb, mb, ext = np.zeros(3), np.zeros(3), np.zeros(3)
     r_ref, v_ref, u_ref, v_err = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3)
     cm, sin, cos = np.empty((3, 3)), np.empty(3), np.empty(3)
+    xo, r_o, v_o, u_o, e_o = np.empty(14), np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3)
+    cm_o, sin_o, cos_o = np.empty((3, 3)), np.empty(3), np.empty(3)
     for i in range(n_env):
+        p = i if force_m.shape[0] > 1 else 0
+        kx, ky, kz, exhaust, dry = lander[p, 0], lander[p, 1], lander[p, 2], lander[p, 3], lander[p, 4]
         for j in range(14):
             x[j] = state[i, j]
         t = time[i]
-        # Eq. (39), then the fuel limit (softland.sim.dynamics.fuel_limited_thrust)
-        burn = 0.0
+        # Eq. (39); as given (softland.env.dispersions.actual_thrust); the fuel limit (sim.dynamics.fuel_limited_thrust)
         for j in range(6):
             a = min(max(action[i, j], -1.0), 1.0)
-            thrust[i, j] = 0.5 * (c[C_TMAX] - c[C_TMIN]) * a + 0.5 * (c[C_TMAX] + c[C_TMIN])
-            burn += thrust[i, j] * (dt / c[C_EXHAUST])
-        fuel_left = max(x[13] - c[C_DRY], 0.0)
+            thrust[i, j] = (0.5 * (c[C_TMAX] - c[C_TMIN]) * a + 0.5 * (c[C_TMAX] + c[C_TMIN])) * gain[p, j]
+        if noisy_thrust:
+            k = min(int(round(t / dt)), thrust_noise.shape[1] - 1)
+            for j in range(6):
+                thrust[i, j] = thrust[i, j] * (1.0 + c[C_NOISE_PCT] / 100.0 * np.float64(thrust_noise[i, k, j]))
+        for j in range(6):
+            thrust[i, j] = max(thrust[i, j], 0.0)
+        jf = failed_thruster[p]
+        if jf >= 0 and t >= fail_time[p]:
+            if c[C_STUCK] != 0.0:
+                if math.isnan(stuck[p]):
+                    stuck[p] = thrust[i, jf]
+                thrust[i, jf] = stuck[p]
+            else:
+                thrust[i, jf] = 0.0
+        burn = 0.0
+        for j in range(6):
+            burn += thrust[i, j] * (dt / exhaust)
+        fuel_left = max(x[13] - dry, 0.0)
         exhausted = burn > fuel_left
         if exhausted:
             scale = fuel_left / max(burn, 1e-300)
@@ -199,13 +295,13 @@ def _step(state, time, action, steady, amplitude, omega, phase, force_m, torque_
                 thrust[i, j] *= scale
         mdot = 0.0
         for j in range(6):
-            mdot += thrust[i, j] * (1.0 / c[C_EXHAUST])
+            mdot += thrust[i, j] * (1.0 / exhaust)
         for d in range(3):
             fb[d] = 0.0
             mb[d] = 0.0
             for j in range(6):
-                fb[d] += force_m[d, j] * thrust[i, j]
-                mb[d] += torque_m[d, j] * thrust[i, j]
+                fb[d] += force_m[p, d, j] * thrust[i, j]
+                mb[d] += torque_m[p, d, j] * thrust[i, j]
         # the wind of softland.env.wind.wind_force at the period's start, float32 sine as there
         ext[0], ext[1], ext[2] = 0.0, 0.0, 0.0
         if c[C_WIND] != 0.0:
@@ -215,17 +311,18 @@ def _step(state, time, action, steady, amplitude, omega, phase, force_m, torque_
                     g += amplitude[i, k, d] * np.sin(np.float32(omega[i, k] * t + phase[i, k, d]))
                 ext[d] = steady[i, d] + g
         # RK4 (softland.sim.dynamics.rk4_step), the quaternion renormalised after each substep
+        grav = c[C_GRAVITY]
         for _ in range(substeps):
-            _derivative(x, fb, mb, mdot, ext, c, k1)
+            _derivative(x, fb, mb, mdot, ext, grav, kx, ky, kz, k1)
             for j in range(14):
                 y[j] = x[j] + (0.5 * h) * k1[j]
-            _derivative(y, fb, mb, mdot, ext, c, k2)
+            _derivative(y, fb, mb, mdot, ext, grav, kx, ky, kz, k2)
             for j in range(14):
                 y[j] = x[j] + (0.5 * h) * k2[j]
-            _derivative(y, fb, mb, mdot, ext, c, k3)
+            _derivative(y, fb, mb, mdot, ext, grav, kx, ky, kz, k3)
             for j in range(14):
                 y[j] = x[j] + h * k3[j]
-            _derivative(y, fb, mb, mdot, ext, c, k4)
+            _derivative(y, fb, mb, mdot, ext, grav, kx, ky, kz, k4)
             for j in range(14):
                 x[j] = x[j] + (h / 6.0) * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j])
             norm = math.sqrt(x[6] * x[6] + x[7] * x[7] + x[8] * x[8] + x[9] * x[9])
@@ -235,35 +332,17 @@ def _step(state, time, action, steady, amplitude, omega, phase, force_m, torque_
         for j in range(14):
             new_state[i, j] = x[j]
         new_time[i] = t
-        # Eq. (38) (softland.env.vector.observe)
-        _reference(x, t, i, c, plan_time, plan_r, plan_v, plan_u, r_ref, v_ref, u_ref)
-        _dcm(x, cm)
-        _euler_trig(cm, sin, cos)
-        for j in range(3):
-            v_err[j] = x[3 + j] - v_ref[j]
-        for j in range(3):
-            obs[i, j] = cm[j, 0] * v_err[0] + cm[j, 1] * v_err[1] + cm[j, 2] * v_err[2]
-            obs[i, 3 + 2 * j] = sin[j]
-            obs[i, 4 + 2 * j] = cos[j]
-            obs[i, 9 + j] = x[10 + j]
-        for j in range(4):
-            obs[i, 12 + j] = x[6 + j]
-        extra = 16
-        if c[C_OBS_POS] != 0.0:
-            for j in range(3):
-                obs[i, extra + j] = x[j] / c[C_POS_SCALE]
-            extra += 3
-        if c[C_OBS_MASS] != 0.0:
-            obs[i, extra] = (x[13] - c[C_DRY]) / c[C_FUEL]
-            extra += 1
+        # Eq. (38) of the true state (its terms serve the ending and the reward), then, with
+        # navigation noise, again of the state the navigation reports, which the policy sees
+        _observation(x, t, i, c, plan_time, plan_r, plan_v, plan_u, dry, obs, r_ref, v_ref, u_ref, v_err, cm, sin, cos)
+        if noisy_nav:
+            k = min(int(round(t / dt)), nav_noise.shape[1] - 1)
+            _navigation(x, nav_noise[i, k], c, xo)
+            _observation(xo, t, i, c, plan_time, plan_r, plan_v, plan_u, dry, obs, r_o, v_o, u_o, e_o, cm_o, sin_o, cos_o)
         r_err = 0.0
         if c[C_REF_MODE] == 2.0:
             e0, e1, e2 = x[0] - r_ref[0], x[1] - r_ref[1], x[2] - r_ref[2]
             r_err = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
-            if c[C_OBS_PLAN] != 0.0:
-                obs[i, extra], obs[i, extra + 1], obs[i, extra + 2] = e0 / c[C_PLAN_SCALE], e1 / c[C_PLAN_SCALE], e2 / c[C_PLAN_SCALE]
-                for j in range(3):
-                    obs[i, extra + 3 + j] = (cm[j, 0] * u_ref[0] + cm[j, 1] * u_ref[1] + cm[j, 2] * u_ref[2]) / c[C_GRAVITY]
         # Eqs. (30) and (33) (softland.env.vector.classify)
         touchdown = x[2] < 0.0
         sp = math.sqrt(x[3] * x[3] + x[4] * x[4] + x[5] * x[5])
@@ -315,7 +394,7 @@ def _step(state, time, action, steady, amplitude, omega, phase, force_m, torque_
 if AVAILABLE:
     # error_model numpy: a division by zero gives inf/nan as in the NumPy step, with no check per division
     _inline = {"inline": "always", "error_model": "numpy"}
-    for _name in ("_derivative", "_unit", "_euler_trig", "_dcm", "_reference"):
+    for _name in ("_derivative", "_unit", "_euler_trig", "_dcm", "_reference", "_observation", "_navigation"):
         globals()[_name] = numba.njit(cache=True, **_inline)(globals()[_name])
     step_kernel = numba.njit(cache=True, error_model="numpy")(_step)
 else:

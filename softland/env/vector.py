@@ -185,10 +185,7 @@ class VectorLanderEnv:
             raise ValueError("kernel='numba' needs numba: pip install 'softland[fast]'")
         self.scenario = scenario if scenario is not None else load_scenario()
         self.dispersions = self.scenario.dispersions if self.scenario.dispersions.active else None
-        if kernel == "numba" and self.dispersions is not None:
-            raise ValueError("kernel='numba' does not model dispersions yet: use kernel='numpy' (or 'auto') with scenario.dispersions")
-        fast = compiled.AVAILABLE and self.dispersions is None
-        self.kernel = "numba" if kernel == "auto" and fast else ("numpy" if kernel == "auto" else kernel)
+        self.kernel = "numba" if kernel == "auto" and compiled.AVAILABLE else ("numpy" if kernel == "auto" else kernel)
         self.num_envs = int(num_envs)
         self.params = make_params(self.scenario)
         self.obs_dim, self.act_dim = observation_dim(self.scenario), ACT_DIM
@@ -207,6 +204,7 @@ class VectorLanderEnv:
         if self.kernel == "numba":
             descent = -self._planner.v_target[2] if self._planner is not None else 0.0
             self._constants = compiled.kernel_constants(self.scenario, self.params, descent)
+            self._shared_lander = compiled.lander_arrays(self.params)
             self._no_plan = PlanReference(np.zeros(1), *(np.zeros((1, 2, 3)) for _ in range(3)))
 
     def retire(self, mask: np.ndarray) -> None:
@@ -412,12 +410,18 @@ class VectorLanderEnv:
         a = np.asarray(action, dtype=np.float64)
         if a.shape != (n, ACT_DIM):
             self.check_action(a)
+        lander = self._shared_lander
+        if self.dispersed is not None:
+            lander = compiled.lander_arrays(self.params, self.dispersed)
+            if self._commands.shape[1]:  # the command given delay_steps periods ago takes effect now
+                a = self.check_action(a)
+                a, self._commands = self._commands[:, 0].copy(), np.concatenate([self._commands[:, 1:], a[:, None]], axis=1)
         state, time = np.empty((n, STATE_DIM), order="F"), np.empty(n)
         obs, thrust, terms = np.empty((n, self.obs_dim), dtype=np.float32), np.empty((n, ACT_DIM)), np.empty((n, len(REWARD_TERMS)))
         reward, outcome, flags, speed, mass_rate = np.empty(n), np.empty(n, dtype=np.int8), np.empty((n, 4), dtype=bool), np.empty(n), np.empty(n)
         plan = self.plan if self.plan is not None else self._no_plan
-        bad = compiled.step_kernel(self.state, self.time, a, *self.wind, self.params.force_matrix, self.params.torque_matrix, self._constants,
-                                   *plan, state, time, obs, thrust, terms, reward, outcome, flags, speed, mass_rate)
+        bad = compiled.step_kernel(self.state, self.time, a, *self.wind, self._constants, *plan, *lander,
+                                   state, time, obs, thrust, terms, reward, outcome, flags, speed, mass_rate)
         if bad >= 0:
             self.check_action(a)
         self.state, self.time = state, time
