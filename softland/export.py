@@ -4,7 +4,9 @@
     python -m softland.export POLICY --format npz --out actor.npz     # NumPy only
 
 ONNX: input ``obs`` (batch, obs_dim) float32, output ``action`` (batch, act_dim) in [-1, 1], the
-batch axis dynamic; the export is checked against onnxruntime on 1,000 random observations.
+batch axis dynamic, the layers computed in float64 inside; the export is checked in onnxruntime
+on 1,000 random observations against the torch actor in float64 (the float32 actor's own
+rounding reaches 1.6e-5 on the committed policies, see docs/export.md).
 NPZ: the layers ``w0, b0, w1, b1, ...`` of the action path (ReLU between them, tanh after the
 last) and ``meta``, a JSON string (algorithm, sizes, the scenario); ``docs/export.md`` has the
 whole NumPy forward pass, which a test runs against the torch actor.
@@ -25,7 +27,20 @@ from softland.checkpoint import CheckpointError, WriteError, write_bytes_atomic
 from softland.policy import LoadedPolicy, load_policy
 
 CHECK_OBSERVATIONS = 1000
-TOLERANCE = 1e-4  # max |onnxruntime - torch| over the check: float32 MatMul against baddbmm, 2e-6 to 1.4e-5 seen
+TOLERANCE = 1e-5  # max |onnxruntime - torch (float64)| over the check
+
+
+class Float64Actor(torch.nn.Module):
+    """The actor with float64 layers between a float32 input and a float32 output."""
+
+    def __init__(self, actor: torch.nn.Module):
+        import copy
+
+        super().__init__()
+        self.actor = copy.deepcopy(actor).double().eval()
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        return self.actor(obs.double()).float()
 
 
 def action_layers(actor: torch.nn.Module) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -56,8 +71,9 @@ def export_npz(policy: LoadedPolicy, out: Path) -> None:
     write_bytes_atomic(out, [buf.getvalue()])
 
 
-def export_onnx(policy: LoadedPolicy, out: Path) -> float:
-    """Write the ONNX actor and return its max |difference| from torch on the check observations."""
+def export_onnx(policy: LoadedPolicy, out: Path) -> tuple[float, float]:
+    """Write the ONNX actor; return its max |difference| on the check observations from the torch
+    actor in float64 (held to TOLERANCE) and from the float32 torch actor the policy flies."""
     import logging
     import warnings
 
@@ -66,16 +82,20 @@ def export_onnx(policy: LoadedPolicy, out: Path) -> float:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", FutureWarning)  # torch's own exporter internals
         logging.getLogger("torch.onnx").setLevel(logging.ERROR)  # "torchvision is not installed" is not ours to say
-        program = torch.onnx.export(policy.actor, (torch.zeros(2, policy.obs_dim),), input_names=["obs"], output_names=["action"],
+        actor = Float64Actor(policy.actor)
+        program = torch.onnx.export(actor, (torch.zeros(2, policy.obs_dim),), input_names=["obs"], output_names=["action"],
                                     dynamic_shapes=({0: torch.export.Dim("batch")},), dynamo=True, verbose=False)
     data = program.model_proto.SerializeToString()
     session = onnxruntime.InferenceSession(data, providers=["CPUExecutionProvider"])
     obs = np.random.default_rng(0).standard_normal((CHECK_OBSERVATIONS, policy.obs_dim)).astype(np.float32)
-    diff = float(np.abs(session.run(None, {"obs": obs})[0] - policy(obs)).max())
+    got = session.run(None, {"obs": obs})[0]
+    with torch.no_grad():
+        exact = actor.actor(torch.from_numpy(obs).double()).numpy()
+    diff, diff32 = float(np.abs(got - exact).max()), float(np.abs(got - policy(obs)).max())
     if not diff <= TOLERANCE:
         raise RuntimeError(f"the ONNX actor differs from torch by {diff:.2e} > {TOLERANCE:g}; nothing written")
     write_bytes_atomic(out, [data])
-    return diff
+    return diff, diff32
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -101,8 +121,9 @@ def main(argv: list[str] | None = None) -> int:
             export_npz(policy, args.out)
             print(f"wrote {args.out}: {len(action_layers(policy.actor))} layers, {policy.obs_dim} observations -> {policy.act_dim} actions")
         else:
-            diff = export_onnx(policy, args.out)
-            print(f"wrote {args.out}: max |onnxruntime - torch| = {diff:.1e} on {CHECK_OBSERVATIONS} random observations")
+            diff, diff32 = export_onnx(policy, args.out)
+            print(f"wrote {args.out}: max |onnxruntime - torch| = {diff:.1e} on {CHECK_OBSERVATIONS} random observations "
+                  f"({diff32:.1e} from the float32 torch actor, its own rounding)")
     except (WriteError, RuntimeError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

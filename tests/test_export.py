@@ -5,6 +5,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import torch
 
 from softland import export
 from softland.policy import load_policy
@@ -42,11 +43,14 @@ def test_onnx_export_has_a_dynamic_batch_and_matches_torch(name, tmp_path, capsy
     assert "max |onnxruntime - torch|" in capsys.readouterr().out
     session = ort.InferenceSession(str(out), providers=["CPUExecutionProvider"])
     policy = load_policy(path)
+    exact = export.Float64Actor(policy.actor).actor
     for batch in (1, 7, 1000):  # the batch axis is dynamic
         obs = np.random.default_rng(batch).standard_normal((batch, policy.obs_dim)).astype(np.float32)
         (action,) = session.run(None, {"obs": obs})
-        assert action.shape == (batch, 6)
-        assert np.abs(action - policy(obs)).max() <= export.TOLERANCE
+        assert action.shape == (batch, 6) and action.dtype == np.float32
+        with torch.no_grad():
+            assert np.abs(action - exact(torch.from_numpy(obs).double()).numpy()).max() <= 1e-5  # the bound
+        assert np.abs(action - policy(obs)).max() <= 1e-4  # the float32 torch actor's own rounding (up to 1.6e-5 seen)
 
 
 def test_export_of_a_missing_or_hostile_file_is_one_line_and_writes_nothing(tmp_path, capsys):
