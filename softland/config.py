@@ -44,6 +44,9 @@ class ConfigError(ValueError):
         self.message = message
         super().__init__(f"{key}: {message}" if key else message)
 
+    def __reduce__(self):  # copies and pickles (a worker's error reaching its driver) keep both parts
+        return (type(self), (self.key, self.message))
+
 
 def check(condition: bool, key: str, message: str) -> None:
     """Raise :class:`ConfigError` for ``key`` unless ``condition`` holds."""

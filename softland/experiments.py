@@ -1,10 +1,12 @@
 """The study runner: every (trial, seed) of a study YAML trained, evaluated and reported.
 
     python -m softland.experiments experiments/paper.yaml [--quick] [--workers N] [--report-only]
+    python -m softland.experiments experiments/paper.yaml --executor ray [--address ADDR] [--storage DIR]
 
-Each trial is a pure function of plain data, :func:`run_trial`, so the executor here
-(worker processes, one torch thread each) can be swapped for a cluster engine. Reruns
-skip finished trials and resume interrupted ones from their checkpoints.
+Each trial is a pure function of plain data (:func:`train_and_evaluate`: a spec in, its
+record as data out), so the executor can be local worker processes (the default, one torch
+thread each) or Ray tasks on a cluster (the ``ray`` extra; docs/scale-out.md). Reruns skip
+finished trials and resume interrupted ones from their checkpoints.
 
 A trial trains in its run directory (scratch: checkpoints, tensorboard) and leaves a
 *record* under ``results_dir/trials/NAME-seedK/`` (``result.json``, ``episodes.csv``,
@@ -104,7 +106,7 @@ class TrialSpec:
     config: dict | None  # the resolved run config; None for a classical controller
     controller: str | None  # "baseline", "lcvx", or None for a learning trial
     scenario: dict  # the scenario its policy is evaluated on
-    tracking_scenario: str  # Fig. 6
+    tracking_scenario: dict  # Fig. 6's scenario (data, so that a remote worker needs no files)
     eval_episodes: int
     eval_seed: int
 
@@ -180,7 +182,7 @@ def plan_trials(study: StudyConfig, base: Path) -> list[TrialSpec]:
                 record_dir=str(results / "trials" / f"{entry.name}-seed{seed}"),
                 policy_path=str(results / "policies" / f"{entry.name}_seed{seed}.pt"),
                 config=cfg, controller=entry.controller, scenario=scenario,
-                tracking_scenario=str((base / study.tracking_scenario).resolve()),
+                tracking_scenario=to_dict(load_scenario((base / study.tracking_scenario).resolve())),
                 eval_episodes=study.eval_episodes, eval_seed=study.eval_seed,
             ))
     return specs
@@ -208,14 +210,32 @@ def run_trial(spec: TrialSpec) -> TrialResult | Skipped:
 
 
 def _train_and_record(spec: TrialSpec, run_dir: Path) -> TrialResult:
+    output = train_and_evaluate(spec, run_dir)
+    write_record(spec, output)
+    return output.result
+
+
+@dataclass(frozen=True)
+class TrialOutput:
+    """Everything a finished trial leaves in ``results/``, as data: what a remote worker sends back."""
+
+    result: TrialResult
+    arrays: dict  # eval_trajectories.npz
+    episodes_csv: bytes | None  # the training log; None for a controller
+    policy: bytes | None  # the policy file
+
+
+def train_and_evaluate(spec: TrialSpec, run_dir: Path) -> TrialOutput:
+    """Train (or resume) one trial in ``run_dir`` and evaluate it; return its record as data."""
     import torch
 
     from softland.evaluate import CONTROLLERS
 
     torch.set_num_threads(1)
+    run_dir.mkdir(parents=True, exist_ok=True)
     if not (run_dir / "checkpoint.pt").exists():  # scratch of a trial killed before its first checkpoint
         for p in run_dir.iterdir():
-            if p.name != ".lock":  # the lock file stays: it is what other processes lock
+            if p.name not in (".lock", ".worker_pid"):  # the lock file stays: it is what other processes lock
                 shutil.rmtree(p) if p.is_dir() else p.unlink()
     train_info = None
     if spec.controller is not None:
@@ -235,14 +255,15 @@ def _train_and_record(spec: TrialSpec, run_dir: Path) -> TrialResult:
         make_policy = lambda env: policy  # noqa: E731
         train_info = TrainInfo(summary["step"], summary["episodes"], summary["wall_s"])
     result, arrays = evaluate_trial(spec, make_policy, train_info)
-    write_record(spec, result, arrays, run_dir)
-    return result
+    learned = spec.config is not None
+    return TrialOutput(result, arrays, (run_dir / "episodes.csv").read_bytes() if learned else None,
+                       (run_dir / "policy.pt").read_bytes() if learned else None)
 
 
 def evaluate_trial(spec: TrialSpec, make_policy, train_info: TrainInfo | None = None) -> tuple[TrialResult, dict]:
     """Table 5 and Fig. 6 landings of one policy: (its result, arrays for Figs. 6-8)."""
     from softland.evaluate import run_episodes, summarize_landings
-    from softland.scenario import ScenarioConfig, load_scenario
+    from softland.scenario import ScenarioConfig
 
     scenario = from_dict(ScenarioConfig, spec.scenario)
     t_eval = time.perf_counter()
@@ -252,7 +273,7 @@ def evaluate_trial(spec: TrialSpec, make_policy, train_info: TrainInfo | None = 
     if scenario.reference.mode == "optimal":
         tracking = {"trajectory_dv_body": np.full((1, 1, 3), np.nan)}
     else:
-        tracking_scenario = replace(load_scenario(spec.tracking_scenario), observation=scenario.observation)
+        tracking_scenario = replace(from_dict(ScenarioConfig, spec.tracking_scenario), observation=scenario.observation)
         tracking = run_episodes(tracking_scenario, make_policy, 1, spec.eval_seed, record=True)
     arrays = {
         "position": res["trajectory_position"][:FIG7_LANDERS].astype(np.float32),
@@ -265,21 +286,21 @@ def evaluate_trial(spec: TrialSpec, make_policy, train_info: TrainInfo | None = 
     return result, arrays
 
 
-def write_record(spec: TrialSpec, result: TrialResult, arrays: dict, run_dir: Path) -> None:
-    """Write a finished trial's record: its result and landings, with the training curve and
-    policy copied out of its run directory."""
+def write_record(spec: TrialSpec, output: TrialOutput) -> None:
+    """Write a finished trial's record (its result, landings and training log) and its policy."""
     record = Path(spec.record_dir)
     tmp = record.with_name(record.name + ".tmp")
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir(parents=True)
-    np.savez_compressed(tmp / "eval_trajectories.npz", **arrays)
-    if spec.config is not None:
-        shutil.copyfile(run_dir / "episodes.csv", tmp / "episodes.csv")
+    np.savez_compressed(tmp / "eval_trajectories.npz", **output.arrays)
+    if output.episodes_csv is not None:
+        (tmp / "episodes.csv").write_bytes(output.episodes_csv)
+    if output.policy is not None:
         policy = Path(spec.policy_path)
         policy.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(run_dir / "policy.pt", policy.with_suffix(".tmp"))
+        policy.with_suffix(".tmp").write_bytes(output.policy)
         policy.with_suffix(".tmp").replace(policy)
-    write_json(tmp / "result.json", dataclasses.asdict(result))  # last: a record with result.json is complete
+    write_json(tmp / "result.json", dataclasses.asdict(output.result))  # last: a record with result.json is complete
     shutil.rmtree(record, ignore_errors=True)
     tmp.replace(record)
 
@@ -367,6 +388,68 @@ def run_study(study: StudyConfig, specs: list[TrialSpec], workers: int | None = 
     return results
 
 
+RAY_RETRIES = 3  # a trial whose worker dies is run again this many times
+
+
+def ray_trial(spec: TrialSpec, storage: str | None) -> TrialOutput | Skipped:
+    """One trial as a Ray task. With ``storage`` (a directory every worker sees) it trains in
+    ``storage/NAME-seedK`` and a retry resumes from the last checkpoint; without, in a fresh
+    local directory, so a retry starts over. The record comes back as data."""
+    import os
+    import tempfile
+
+    run_dir = Path(storage) / Path(spec.run_dir).name if storage else Path(tempfile.mkdtemp(prefix=f"softland-{spec.name}-seed{spec.seed}-"))
+    run_dir.mkdir(parents=True, exist_ok=True)
+    (run_dir / ".worker_pid").write_text(str(os.getpid()))  # who trains here (docs/scale-out.md; the kill test reads it)
+    try:
+        lock = DirectoryLock(run_dir, "trial").acquire()
+    except DirectoryBusy as e:
+        return Skipped(spec.name, spec.seed, str(e))
+    try:
+        return train_and_evaluate(spec, run_dir)
+    finally:
+        lock.release()
+        if not storage:
+            shutil.rmtree(run_dir, ignore_errors=True)
+
+
+def run_study_ray(study: StudyConfig, specs: list[TrialSpec], address: str | None = None, storage: Path | None = None,
+                  workers: int | None = None, progress: bool = True) -> list[TrialResult]:
+    """Run ``specs`` as Ray tasks (one CPU each, retried if their worker dies); the driver writes
+    every record and policy as it comes back."""
+    import ray
+    from tqdm import tqdm
+
+    if not ray.is_initialized():
+        ray.init(address=address, num_cpus=None if address else (workers or study.workers), include_dashboard=False,
+                 log_to_driver=False, configure_logging=False)
+    remote = ray.remote(num_cpus=1, max_retries=RAY_RETRIES, retry_exceptions=False)(ray_trial)
+    store = str(storage.resolve()) if storage else None
+    specs_seen = specs
+    if store:  # the driver's progress reads the run directories on the shared storage
+        specs_seen = [replace(s, run_dir=str(Path(store) / Path(s.run_dir).name)) for s in specs]
+    refs = {remote.remote(s, store): s for s in specs}
+    results: list[TrialResult] = []
+    done0, total = _progress(specs_seen) if store else (0, max(len(specs), 1))
+    bar = tqdm(total=max(total, 1), initial=done0, unit="step" if store else "trial", disable=not progress, dynamic_ncols=True,
+               desc=f"{study.name} (ray)")
+    pending = list(refs)
+    while pending:
+        finished, pending = ray.wait(pending, num_returns=len(pending), timeout=2.0)
+        for ref in finished:
+            spec, out = refs[ref], ray.get(ref)  # a failed trial raises here, with its own message
+            if isinstance(out, Skipped):
+                bar.write(f"skipped {out.name} seed {out.seed}: {out.why}")
+                continue
+            write_record(spec, out)
+            results.append(out.result)
+        bar.n = min(_progress(specs_seen)[0], total) if store else len(specs) - len(pending)
+        bar.set_postfix_str(f"trials done {len(results)}/{len(specs)}, running or queued {len(pending)}")
+        bar.refresh()
+    bar.close()
+    return results
+
+
 def check_resumable(specs: list[TrialSpec]) -> None:
     """Refuse, before any training, a trial whose run directory was trained with other train.* values."""
     from softland.runconfig import from_mapping
@@ -398,7 +481,20 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--trials", nargs="+", metavar="NAME", help="run only these trials; the report still shows every finished one")
     ap.add_argument("--report-only", action="store_true", help="train nothing; rewrite the report from finished trials")
     ap.add_argument("--no-progress", action="store_true")
+    ap.add_argument("--executor", choices=("local", "ray"), default="local",
+                    help="local worker processes (default) or Ray tasks (the ray extra; docs/scale-out.md)")
+    ap.add_argument("--address", help="with --executor ray: the cluster to join (e.g. auto, or host:6379); default: a local Ray")
+    ap.add_argument("--storage", type=Path, help="with --executor ray: run directories on storage every worker sees, so that "
+                    "a retried trial resumes from its checkpoint (default: local scratch, a retry restarts)")
     args = ap.parse_args(argv)
+    if args.executor == "ray":
+        try:
+            import ray  # noqa: F401
+        except ImportError:
+            print("error: --executor ray needs Ray: pip install 'softland[ray]'", file=sys.stderr)
+            return 2
+    elif args.address or args.storage:
+        ap.error("--address and --storage are for --executor ray")
     if args.workers is not None and not 1 <= args.workers <= 1024:
         ap.error(f"--workers must be in [1, 1024], got {args.workers}")
     if args.seeds and not all(0 <= s <= MAX_SEED - 16 for s in args.seeds):
@@ -420,7 +516,10 @@ def main(argv: list[str] | None = None) -> int:
         if not args.report_only:
             chosen = [s for s in missing if (not args.trials or s.name in args.trials) and (not args.seeds or s.seed in args.seeds)]
             check_resumable(chosen)
-            run_study(study, chosen, args.workers, not args.no_progress)
+            if args.executor == "ray":
+                run_study_ray(study, chosen, args.address, args.storage, args.workers, not args.no_progress)
+            else:
+                run_study(study, chosen, args.workers, not args.no_progress)
         results, missing = finished_results(specs)
         if not results:
             raise OSError(f"no trial of {args.study} has a record in {(Path(base) / study.results_dir).resolve()} yet: run the study first")

@@ -1,0 +1,147 @@
+"""Ray executor and sweeps (issue 21) on a local Ray instance with two CPUs."""
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+pytest.importorskip("ray")
+pytest.importorskip("optuna")
+
+from softland import experiments  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+pytestmark = pytest.mark.xdist_group("quick")  # with the quick study's worker: one Ray at a time on two cores
+ENV = {**os.environ, "RAY_ACCEPT_CLUSTER_VERSION_MISMATCH": "1", "PYTHONPATH": str(ROOT)}
+
+
+def _records(results: Path) -> dict:
+    out = {}
+    for rec in sorted((results / "trials").iterdir()):
+        result = json.loads((rec / "result.json").read_text())
+        log = (rec / "episodes.csv").read_text() if (rec / "episodes.csv").exists() else None
+        out[rec.name] = (result["table5"]["outcomes"], log)
+    return out
+
+
+def test_the_quick_study_on_ray_writes_the_local_executors_records(tmp_path):
+    import ray
+
+    study = yaml.safe_load((ROOT / "experiments" / "paper.yaml").read_text())
+    exp = tmp_path / "experiments"
+    shutil.copytree(ROOT / "experiments", exp)
+    paths = {}
+    for executor in ("local", "ray"):
+        study["quick"]["runs_dir"] = str(tmp_path / executor / "runs")
+        study["quick"]["results_dir"] = str(tmp_path / executor / "results")
+        paths[executor] = exp / f"paper-{executor}.yaml"
+        paths[executor].write_text(yaml.safe_dump(study))
+    assert experiments.main([str(paths["local"]), "--quick", "--no-progress", "--workers", "2"]) == 0
+    try:
+        assert experiments.main([str(paths["ray"]), "--quick", "--no-progress", "--workers", "2", "--executor", "ray"]) == 0
+    finally:
+        ray.shutdown()
+    local, remote = _records(tmp_path / "local" / "results"), _records(tmp_path / "ray" / "results")
+    assert len(local) == 9 and local == remote  # the same outcome counts and the same training logs, trial by trial
+    assert not (tmp_path / "ray" / "runs").exists()  # without --storage the workers trained in their own scratch
+
+
+def _kill_study(tmp_path, name, steps=3000):
+    study = {"name": name, "seeds": [0], "workers": 1, "runs_dir": str(tmp_path / name / "runs"),
+             "results_dir": str(tmp_path / name / "results"), "eval_episodes": 4,
+             "tracking_scenario": str(ROOT / "experiments" / "scenarios" / "velocity_tracking.yaml"),
+             "trials": [{"name": "sac", "config": str(ROOT / "experiments" / "sac.yaml")}],
+             "overrides": [f"train.total_steps={steps}", "train.warmup_steps=200", "train.eval_every=0", "train.checkpoint_every=400",
+                           "agent.hidden=[16]", "agent.batch_size=16"]}
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(study))
+    return path
+
+
+def test_a_worker_killed_mid_trial_is_retried_and_resumes_exactly(tmp_path):
+    local = _kill_study(tmp_path, "local")
+    assert experiments.main([str(local), "--no-progress"]) == 0
+    study, storage = _kill_study(tmp_path, "ray"), tmp_path / "storage"
+    driver = subprocess.Popen([sys.executable, "-m", "softland.experiments", str(study), "--executor", "ray", "--no-progress",
+                               "--storage", str(storage)], cwd=tmp_path, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    run = storage / "sac-seed0"
+    deadline, killed = time.time() + 240, None
+    while time.time() < deadline and driver.poll() is None:
+        progress = run / "progress.json"
+        if progress.exists() and (run / "checkpoint.pt").exists():
+            try:
+                step = json.loads(progress.read_text())["step"]
+            except (ValueError, KeyError):
+                step = 0
+            if step >= 1200:
+                killed = int((run / ".worker_pid").read_text())
+                os.kill(killed, signal.SIGKILL)
+                break
+        time.sleep(0.2)
+    assert killed is not None, "the trial never got far enough to be killed"
+    out, _ = driver.communicate(timeout=300)
+    assert driver.returncode == 0, out.decode()[-3000:]
+    assert int((run / ".worker_pid").read_text()) != killed  # another worker took the trial over
+    assert "resumed" in (run / "resume.log").read_text()  # from the last checkpoint, not from zero
+    episodes = (tmp_path / "ray" / "results" / "trials" / "sac-seed0" / "episodes.csv").read_text().splitlines()
+    index = [int(line.split(",")[1]) for line in episodes[1:]]
+    assert index == list(range(1, len(index) + 1))  # no episode twice, none missing
+    assert episodes == (tmp_path / "local" / "results" / "trials" / "sac-seed0" / "episodes.csv").read_text().splitlines()
+
+
+def _sweep_file(tmp_path, budget=600):
+    sweep = {"name": "tiny", "base": str(ROOT / "experiments" / "sac-tuned.yaml"), "trials": 4, "seeds": 1, "budget": budget,
+             "eval_every": 200, "validation": {"episodes": 4, "seed": 31337}, "storage": str(tmp_path / "sweeps"), "workers": 2,
+             "space": {"agent.actor_lr": {"loguniform": [1e-4, 1e-3]}, "agent.batch_size": {"choice": [16, 32]}}}
+    path = tmp_path / "tiny.yaml"
+    path.write_text(yaml.safe_dump(sweep))
+    return path
+
+
+def _terminated(exp_dir: Path) -> set:
+    """Trial ids that Tune's saved experiment state holds as finished."""
+    out = set()
+    for f in exp_dir.glob("experiment_state-*.json"):
+        try:
+            for entry in json.loads(f.read_text())["trial_data"]:
+                trial = json.loads(entry[0])
+                if trial.get("status") == "TERMINATED":
+                    out.add(trial["trial_id"])
+        except (ValueError, KeyError, IndexError):
+            pass
+    return out
+
+
+def test_a_sweep_writes_its_table_and_best_config_and_resumes_without_rerunning(tmp_path):
+    path = _sweep_file(tmp_path)
+    cmd = [sys.executable, "-m", "softland.sweep", str(path)]
+    driver = subprocess.Popen(cmd, cwd=tmp_path, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    runs = tmp_path / "sweeps" / "tiny" / "runs"
+    deadline, finished = time.time() + 240, {}
+    while time.time() < deadline and driver.poll() is None and not finished:
+        finished = _terminated(tmp_path / "sweeps" / "tiny")  # trials Tune has saved as finished
+        time.sleep(0.2)
+    assert finished, "no trial finished before the deadline"
+    driver.send_signal(signal.SIGKILL)  # the driver dies with the sweep unfinished
+    driver.wait(timeout=60)
+    subprocess.run([str(Path(sys.executable).parent / "ray"), "stop", "--force"], env=ENV, capture_output=True)  # its local Ray, orphaned
+    done = subprocess.run([*cmd, "--resume"], cwd=tmp_path, env=ENV, capture_output=True, text=True, timeout=400)
+    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
+    for trial in finished:  # a finished trial was not started again
+        assert len((runs / trial / "attempts.log").read_text().splitlines()) == 1
+    attempts = [len(p.read_text().splitlines()) for p in runs.glob("*/attempts.log")]
+    assert len(attempts) == 4 and max(attempts) <= 2  # an interrupted trial started again once
+    table = (tmp_path / "sweeps" / "tiny" / "tiny.md").read_text()
+    assert table.count("\n| ") == 5  # the header and four trials
+    best = yaml.safe_load((tmp_path / "sweeps" / "tiny" / "tiny-best.yaml").read_text())
+    assert best["algo"] == "sac" and best["train"]["total_steps"] == 600
+    from softland.runconfig import from_mapping
+
+    from_mapping(best)  # ready to run
