@@ -185,8 +185,11 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{r:14s} {c:18s} {100 * cell['success_rate']:5.1f}% of {cell['episodes']} ({time.perf_counter() - t0:.0f} s)", flush=True)
     md = args.results / "robustness.md"
     fig = engine_out_figure(cells, args.rows, args.results / "robustness_engine_out.png")
+    import os
+
+    shown = os.path.relpath(args.campaign) if not os.path.relpath(args.campaign).startswith("..") else args.campaign
     lines = ["# Robustness: success under dispersions (issue 20)", "",
-             f"`python -m softland.robustness` with the campaign `{args.campaign}`. Each cell: the share of soft landings "
+             f"`python -m softland.robustness` with the campaign `{shown}`. Each cell: the share of soft landings "
              f"(Eq. 30) with its 95% Wilson interval, and the most frequent failure below it. Every flier of a row (its "
              f"committed seeds, pooled) flies the same {args.landers} landers of the Table 5 stream (seed {SEED}; its first 100 "
              f"are Table 5's), {args.together} for 'together'. Columns: nominal; each dispersion of the campaign alone; "
