@@ -22,6 +22,9 @@ trials:                         # longest first, so parallel workers finish toge
   # on the target (experiments/scenarios/precision.yaml, docs/paper-notes.md).
   - {name: sac-precision, config: sac-precision.yaml}
   - {name: lcvx, controller: lcvx}   # the convex fuel-optimal controller, re-planned every second
+  # Robust rows (issue 20): trained under experiments/dispersions/nominal.yaml; their Table 5 row is
+  # flown under that campaign too (results/robustness.md has them nominal and per dispersion)
+  - {name: sac-robust, config: sac-robust.yaml}
 overrides: []                   # key=value applied to every trial, after its own
 quick:                          # --quick: the same pipeline on tiny budgets (a test runs it)
   seeds: [0]
