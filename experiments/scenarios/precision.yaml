@@ -9,7 +9,7 @@ observation:
   position: true            # r / 100 m
   mass: true                # fuel fraction left
   plan: true                # (r - r_ref) / plan_error_scale and the plan's thrust acceleration in the body frame / g
-  plan_error_scale: 10.0    # m: a 2 m error is an input of 0.2
+  plan_error_scale: 3.0     # m: a 2 m error is an input of 0.67 (P6; 10 m in P5, 100 m before)
 reward:
   velocity: -0.5            # beta, per m/s of |v - v_ref(t)|
   position: -0.05           # per m of |r - r_ref(t)|
