@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from softland.checkpoint import CheckpointError, write_json
-from softland.config import ConfigError, apply_overrides, check, check_bounds, from_dict, read_yaml, to_dict
+from softland.config import EXPERIMENTS_DIR, ConfigError, apply_overrides, check, check_bounds, from_dict, read_yaml, to_dict
 from softland.report import FIG7_LANDERS
 from softland.runconfig import MAX_SEED
 from softland.rundir import DirectoryBusy, DirectoryLock
@@ -160,6 +160,8 @@ def plan_trials(study: StudyConfig, base: Path) -> list[TrialSpec]:
     from softland.scenario import ScenarioConfig, load_scenario
 
     specs = []
+    tracking_path = base / study.tracking_scenario  # Fig. 6's scenario: beside the study, else the packaged one
+    tracking = to_dict(load_scenario(tracking_path if tracking_path.exists() else EXPERIMENTS_DIR / study.tracking_scenario))
     for entry in study.trials:
         for seed in study.seeds[:1] if entry.controller else study.seeds:
             if entry.controller:  # a controller flies the paper scenario, changed only by env.* overrides
@@ -182,7 +184,7 @@ def plan_trials(study: StudyConfig, base: Path) -> list[TrialSpec]:
                 record_dir=str(results / "trials" / f"{entry.name}-seed{seed}"),
                 policy_path=str(results / "policies" / f"{entry.name}_seed{seed}.pt"),
                 config=cfg, controller=entry.controller, scenario=scenario,
-                tracking_scenario=to_dict(load_scenario((base / study.tracking_scenario).resolve())),
+                tracking_scenario=tracking,
                 eval_episodes=study.eval_episodes, eval_seed=study.eval_seed,
             ))
     return specs
