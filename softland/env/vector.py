@@ -209,7 +209,8 @@ class VectorLanderEnv:
 
     def retire(self, mask: np.ndarray) -> None:
         """Landers whose later episodes nobody records (an evaluation's finished ones): their resets
-        skip the optimal reference's solve and fly the straight descent instead."""
+        skip the optimal reference's solve and fly the straight descent instead, and keep their
+        dispersions' draws."""
         self.retired = np.asarray(mask, dtype=bool).copy()
 
     # ------------------------------------------------------------------ resets
@@ -262,8 +263,13 @@ class VectorLanderEnv:
             self._plan_where(idx)
 
     def _disperse_where(self, idx: np.ndarray) -> None:
-        """Draw the landers of ``idx`` for their new episodes (softland.env.dispersions)."""
+        """Draw the landers of ``idx`` for their new episodes (softland.env.dispersions); retired
+        landers keep their last draws."""
         cfg, steps = self.dispersions, episode_steps(self.scenario)
+        if self.dispersed is not None:
+            idx = idx[~self.retired[idx]]
+            if idx.size == 0:
+                return
         draws = [disp.draw(self._dispersion_rngs[i], cfg, steps) for i in idx]
         new = disp.dispersed(np.stack([d[0] for d in draws]), cfg, self.scenario, self.params)
         if self.dispersed is None:
