@@ -24,9 +24,10 @@ import numpy as np
 
 from softland.checkpoint import write_json
 from softland.config import EXPERIMENTS_DIR, to_dict
-from softland.env.vector import Outcome
-from softland.evaluate import baseline_policy, run_episodes, summarize_landings
+from softland.env.vector import OUTCOME_NAMES, Outcome
+from softland.evaluate import baseline_policy, run_episodes
 from softland.scenario import DispersionConfig, EngineOutConfig, ScenarioConfig, load_dispersions
+from softland.stats import wilson_interval
 
 SEED = 20211201  # the Table 5 landers' stream
 DEFAULT_ROWS = ("baseline", "sac", "td3", "ddpg", "sac-tuned", "td3-tuned", "ddpg-tuned", "sac-robust")
@@ -77,10 +78,10 @@ def fly_cell(row: str, column: str, dispersions: DispersionConfig, landers: int,
         outcome.append(results["outcome"])
         fail_time.append(results.get("fail_time", np.full(landers, np.nan)))
     outcome = np.concatenate(outcome)
-    rep = summarize_landings({"outcome": outcome, **{k: np.zeros(outcome.size) for k in
-                              ("landing_error", "touchdown_speed", "fuel_used", "flight_time", "episode_return")}})
+    landed = int((outcome == Outcome.LANDED).sum())
     cell = {"row": row, "column": column, "landers": landers, "fliers": len(fail_time), "episodes": int(outcome.size),
-            "success_rate": rep["success_rate"], "success_ci95": rep["success_ci95"], "outcomes": rep["outcomes"],
+            "success_rate": landed / outcome.size, "success_ci95": list(wilson_interval(landed, outcome.size)),
+            "outcomes": {name: int((outcome == o).sum()) for o, name in OUTCOME_NAMES.items()},
             "dispersions": to_dict(dispersions), "outcome": "".join(map(str, outcome.tolist()))}  # one Outcome digit per landing
     if dispersions.engine_out.probability > 0:
         cell["fail_time"] = np.round(np.concatenate(fail_time), 2).tolist()
@@ -152,12 +153,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--rows", nargs="+", default=list(DEFAULT_ROWS))
     ap.add_argument("--landers", type=int, default=1000, help="landers per cell and flier (default 1000)")
     ap.add_argument("--together", type=int, default=10000, help="landers for 'everything together' (default 10000)")
-    ap.add_argument("--policies", type=Path, default=Path("results/policies"), help="where the rows' policy files are")
-    ap.add_argument("--results", type=Path, default=Path("results"), help="where robustness.md, its figure and the cell cache go")
+    ap.add_argument("--results", type=Path, default=Path("results"),
+                    help="the results directory: the rows' policies/, and where robustness.md, its figure and the cell cache go")
     args = ap.parse_args(argv)
     try:
         campaign = load_dispersions(args.campaign)
-        policies_dir = args.policies
+        policies_dir = args.results / "policies"
         for r in args.rows:  # every row's files before any flight
             if r != "baseline" and not sorted(policies_dir.glob(f"{r}_seed*.pt")):
                 raise FileNotFoundError(f"no committed policy for row {r!r} in {policies_dir} (expected {r}_seed<k>.pt)")

@@ -68,7 +68,6 @@ class SweepConfig:
     grace: int = 0  # ASHA's grace period in env steps (0: one evaluation)
     validation: ValidationConfig = field(default_factory=ValidationConfig)
     max_failures: int = 2
-    workers: int = 0  # trials at once (0: as many as the cluster's CPUs)
     storage: str = "../../runs/sweeps"  # Ray Tune's storage, relative to the sweep file
 
     def __post_init__(self):
@@ -87,7 +86,7 @@ class SweepConfig:
         check(1 <= self.seeds <= 100, "seeds", f"must be in [1, 100], got {self.seeds}")
         check(1 <= self.eval_every <= self.budget, "eval_every", f"must be in [1, budget {self.budget}], got {self.eval_every}")
         check(0 <= self.grace <= self.budget, "grace", f"must be in [0, budget {self.budget}], got {self.grace}")
-        check(0 <= self.max_failures <= 100 and self.workers >= 0, "max_failures", "must be in [0, 100] (and workers >= 0)")
+        check(0 <= self.max_failures <= 100, "max_failures", f"must be in [0, 100], got {self.max_failures}")
 
 
 def load_sweep(path: Path) -> tuple[SweepConfig, dict]:
@@ -219,7 +218,7 @@ def run_sweep(path: Path, resume: bool = False, address: str | None = None) -> P
         tuner = tune.Tuner(
             trainable, param_space=search_space(sweep),
             tune_config=tune.TuneConfig(metric="success", mode="max", search_alg=OptunaSearch(seed=0), scheduler=scheduler,
-                                        num_samples=sweep.trials, max_concurrent_trials=sweep.workers or None),
+                                        num_samples=sweep.trials),
             run_config=tune.RunConfig(name=sweep.name, storage_path=str(storage), verbose=0,
                                       failure_config=tune.FailureConfig(max_failures=sweep.max_failures)))
     grid = tuner.fit()

@@ -98,7 +98,7 @@ def test_a_worker_killed_mid_trial_is_retried_and_resumes_exactly(tmp_path):
 
 def _sweep_file(tmp_path, budget=600):
     sweep = {"name": "tiny", "base": str(ROOT / "experiments" / "sac-tuned.yaml"), "trials": 4, "seeds": 1, "budget": budget,
-             "eval_every": 200, "validation": {"episodes": 4, "seed": 31337}, "storage": str(tmp_path / "sweeps"), "workers": 2,
+             "eval_every": 200, "validation": {"episodes": 4, "seed": 31337}, "storage": str(tmp_path / "sweeps"),
              "space": {"agent.actor_lr": {"loguniform": [1e-4, 1e-3]}, "agent.batch_size": {"choice": [16, 32]}}}
     path = tmp_path / "tiny.yaml"
     path.write_text(yaml.safe_dump(sweep))

@@ -397,9 +397,9 @@ class VectorLanderEnv:
         s = self.state = rk4_step(self.state, thrust, ext, params, dt, cfg.sim.substeps)
         self.time = self.time + dt
         ref = self.reference()
-        obs, cos_euler, v_err = observe(s, dcm_earth_to_body(s[:, QUAT]), cfg, ref)
-        if self.dispersed is not None:  # the policy sees the navigation's state; the ending and the reward the true one
-            obs = self.observe()
+        obs, cos_euler, v_err = observe(s, dcm_earth_to_body(s[:, QUAT]), cfg, ref, None if self.dispersed is None else params.dry_mass)
+        if self.dispersed is not None and self.dispersed.nav_noise is not None:  # the policy sees the navigation's state;
+            obs = self.observe()  # the ending and the reward the true one
         end = classify(s, cos_euler, exhausted, self.time, cfg)
         mass_rate = flow(thrust, params.exhaust_velocity)
         r_err = 0.0 if ref is None else np.linalg.norm(s[:, POS] - ref[0], axis=1)
