@@ -72,6 +72,7 @@ class LanderTask(Task):
 
     def __init__(self, scenario: ScenarioConfig):
         self.scenario = scenario
+        self.plan_memo: dict = {}  # the precision task's plans of the evaluation landers, solved once a run
 
     def make_env(self, num_envs: int):
         return EpisodeStatistics(VectorLanderEnv(num_envs, self.scenario))
@@ -79,7 +80,7 @@ class LanderTask(Task):
     def evaluate(self, policy: Policy, episodes: int, seed: int) -> Evaluation:
         from softland.evaluate import run_episodes, summarize_landings
 
-        rep = summarize_landings(run_episodes(self.scenario, lambda env: policy, episodes, seed))
+        rep = summarize_landings(run_episodes(self.scenario, lambda env: policy, episodes, seed, plan_memo=self.plan_memo))
         return Evaluation(episodes, rep["episode_return"]["mean"], rep["success_rate"], rep["landing_error_m"]["median"], rep)
 
     def episode_values(self, info: dict, i: int) -> list:

@@ -180,3 +180,19 @@ def test_a_plan_memo_gives_the_same_plans_without_solving_again(monkeypatch):
     second.reset(seed=5)
     for a, b in zip(first.plan, second.plan):
         np.testing.assert_array_equal(a, b)
+
+
+def test_the_lander_task_solves_its_evaluation_landers_plans_once_a_run(monkeypatch):
+    """In-training evaluations fly the same landers every time: the second solves no plan and
+    reports the same landings."""
+    from softland.optimal import FuelOptimalDescent
+    from softland.scenario import SCENARIO_DIR
+    from softland.tasks import LanderTask
+
+    task = LanderTask(load_scenario(SCENARIO_DIR / "precision.yaml"))
+    policy = lambda obs: np.zeros((obs.shape[0], 6), dtype=np.float32)  # noqa: E731
+    first = task.evaluate(policy, 3, 7)
+    assert len(task.plan_memo) >= 3
+    monkeypatch.setattr(FuelOptimalDescent, "solve_free_time", lambda *a, **k: pytest.fail("solved again"))
+    second = task.evaluate(policy, 3, 7)
+    assert first.report == second.report
