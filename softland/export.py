@@ -82,7 +82,7 @@ def export_onnx(policy: LoadedPolicy, out: Path) -> tuple[float, float]:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", FutureWarning)  # torch's own exporter internals
         logging.getLogger("torch.onnx").setLevel(logging.ERROR)  # "torchvision is not installed" is not ours to say
-        actor = Float64Actor(policy.actor)
+        actor = Float64Actor(policy.actor).eval()  # no dropout or batch norm, but torch.onnx warns of training mode
         program = torch.onnx.export(actor, (torch.zeros(2, policy.obs_dim),), input_names=["obs"], output_names=["action"],
                                     dynamic_shapes=({0: torch.export.Dim("batch")},), dynamo=True, verbose=False)
     data = program.model_proto.SerializeToString()
