@@ -188,7 +188,8 @@ def fuel_bounds(scenario: ScenarioConfig, episodes: int, seed: int, cache_dir: P
 
     relevant = {k: to_dict(getattr(scenario, k)) for k in ("lander", "world", "initial", "reference", "limits")}
     relevant["t_final"] = scenario.sim.t_final
-    relevant["reference"].pop("plan_thrust_margin")  # the optimal reference's plans: neither initial states nor the bound
+    for name in ("plan_thrust_margin", "plan_position_gain"):  # how landers track their plans: neither initial states nor the bound
+        relevant["reference"].pop(name)
     key = hashlib.sha256(json.dumps([relevant, seed, episodes, BOUND_NODES], sort_keys=True).encode()).hexdigest()[:24]
     path = (cache_dir or bound_cache_dir()) / f"{key}.json"
     try:

@@ -110,14 +110,17 @@ class ReferenceConfig:
     r2: Vec3 = (0.0, 0.0, -30.0)
     velocity: Vec3 = (0.0, 0.0, 0.0)
     plan_thrust_margin: tuple[float, float] = (0.12, 0.12)  # optimal: the plan's net thrust stays in [rho1 (1 + lower), rho2 (1 - upper)]
+    plan_position_gain: float = 0.0  # optimal, 1/s: v_ref = v_plan - gain (r - r_plan) horizontally, a field about the plan
 
     def __post_init__(self):
         check(len(self.plan_thrust_margin) == 2 and all(0 <= m < 0.5 for m in self.plan_thrust_margin), "plan_thrust_margin",
               f"must be [lower, upper], each in [0, 0.5), got {list(self.plan_thrust_margin)}")
+        check(self.plan_position_gain >= 0, "plan_position_gain", f"must be >= 0, got {self.plan_position_gain}")
         check(self.k_v1 > 0, "k_v1", f"must be > 0, got {self.k_v1}")
         check(self.k_v2 > 0, "k_v2", f"must be > 0, got {self.k_v2}")
         check(self.h1 >= 0, "h1", f"must be >= 0, got {self.h1}")
-        check_bounds(self, k_v1=(1e-3, 1e6), k_v2=(1e-3, 1e6), h1=(0.0, 1e6), r1=(-1e6, 1e6), r2=(-1e6, 1e6), velocity=(-1e4, 1e4))
+        check_bounds(self, k_v1=(1e-3, 1e6), k_v2=(1e-3, 1e6), h1=(0.0, 1e6), r1=(-1e6, 1e6), r2=(-1e6, 1e6), velocity=(-1e4, 1e4),
+                     plan_position_gain=(0.0, 1e3))
 
 
 @dataclass(frozen=True)

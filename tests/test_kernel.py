@@ -37,7 +37,9 @@ def _variants():
         observation=ObservationConfig(position=True, mass=True))
     pytest.importorskip("cvxpy")
     yield "precision", load_scenario("experiments/scenarios/precision.yaml")
-    yield "precision-dispersed", dataclasses.replace(load_scenario("experiments/scenarios/precision.yaml"), dispersions=campaign)
+    precision = load_scenario("experiments/scenarios/precision.yaml")
+    yield "precision-dispersed-field", dataclasses.replace(precision, dispersions=campaign,
+                                                           reference=dataclasses.replace(precision.reference, plan_position_gain=0.4))
 
 
 def _edge_states(env: VectorLanderEnv, rng: np.random.Generator) -> None:

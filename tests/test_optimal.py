@@ -196,3 +196,31 @@ def test_the_lander_task_solves_its_evaluation_landers_plans_once_a_run(monkeypa
     monkeypatch.setattr(FuelOptimalDescent, "solve_free_time", lambda *a, **k: pytest.fail("solved again"))
     second = task.evaluate(policy, 3, 7)
     assert first.report == second.report
+
+
+def test_the_plan_position_gain_turns_v_ref_back_towards_the_plan_horizontally():
+    """reference.plan_position_gain k: v_ref = v_plan - k (r - r_plan) in x and y, the plan's v_z
+    kept; the observation's dv_b (Eq. 37) and the velocity reward see that v_ref."""
+    import dataclasses
+
+    from softland.config import ConfigError, from_dict
+    from softland.env.vector import observe
+    from softland.scenario import SCENARIO_DIR, ReferenceConfig, ScenarioConfig
+    from softland.sim.rotation import dcm_earth_to_body
+
+    base = load_scenario(SCENARIO_DIR / "precision.yaml")
+    with pytest.raises(ConfigError, match="plan_position_gain"):
+        from_dict(ScenarioConfig, {"reference": {"mode": "optimal", "plan_position_gain": -1.0}})
+    field = dataclasses.replace(base, reference=dataclasses.replace(base.reference, plan_position_gain=0.5))
+    env = VectorLanderEnv(3, field, kernel="numpy")
+    env.reset(seed=2)
+    env.state[:, 0:3] += [[4.0, -2.0, 7.0], [0.0, 0.0, 0.0], [-1.0, 3.0, -5.0]]  # off the plan
+    r_ref, v_ref, _ = env.reference()
+    c_eb = dcm_earth_to_body(env.state[:, 6:10])
+    _, _, v_err = observe(env.state, c_eb, field, env.reference())
+    want = v_ref.copy()
+    want[:, 0:2] -= 0.5 * (env.state[:, 0:2] - r_ref[:, 0:2])
+    np.testing.assert_allclose(v_err, env.state[:, 3:6] - want, atol=1e-12)
+    _, _, plain = observe(env.state, c_eb, base, env.reference())
+    np.testing.assert_allclose(plain, env.state[:, 3:6] - v_ref, atol=1e-12)
+    assert ReferenceConfig().plan_position_gain == 0.0

@@ -38,12 +38,12 @@ _TRIG_SWITCH_COS, _GIMBAL_LOCK_COS = 0.1, 1e-8
 # the constants vector: slot names and widths, in order (see kernel_constants)
 _SLOTS = (("DT", 1), ("SUBSTEPS", 1), ("GRAVITY", 1), ("FUEL", 1), ("TMIN", 1), ("TMAX", 1), ("WIND", 1), ("REF_MODE", 1),
           ("KV1", 1), ("KV2", 1), ("H1", 1), ("R1", 3), ("R2", 3), ("VCONST", 3),
-          ("PLAN_DESCENT", 1), ("OBS_POS", 1), ("POS_SCALE", 1), ("OBS_MASS", 1), ("OBS_PLAN", 1), ("PLAN_SCALE", 1),
+          ("PLAN_DESCENT", 1), ("PLAN_GAIN", 1), ("OBS_POS", 1), ("POS_SCALE", 1), ("OBS_MASS", 1), ("OBS_PLAN", 1), ("PLAN_SCALE", 1),
           ("TD_SPEED", 1), ("COS_TD_ATT", 1), ("TD_RATE", 1), ("COS_TD_YAW", 1), ("COS_CRASH", 1), ("T_FINAL", 1),
           ("TIMEOUT_FAIL", 1), ("REWARD", len(REWARD_TERMS)), ("NOISE_PCT", 1), ("STUCK", 1), ("NAV", 4))
 _offsets = np.cumsum([0] + [w for _, w in _SLOTS])
 (C_DT, C_SUBSTEPS, C_GRAVITY, C_FUEL, C_TMIN, C_TMAX, C_WIND, C_REF_MODE, C_KV1, C_KV2, C_H1, C_R1, C_R2,
- C_VCONST, C_PLAN_DESCENT, C_OBS_POS, C_POS_SCALE, C_OBS_MASS, C_OBS_PLAN, C_PLAN_SCALE, C_TD_SPEED, C_COS_TD_ATT, C_TD_RATE,
+ C_VCONST, C_PLAN_DESCENT, C_PLAN_GAIN, C_OBS_POS, C_POS_SCALE, C_OBS_MASS, C_OBS_PLAN, C_PLAN_SCALE, C_TD_SPEED, C_COS_TD_ATT, C_TD_RATE,
  C_COS_TD_YAW, C_COS_CRASH, C_T_FINAL, C_TIMEOUT_FAIL, C_REWARD, C_NOISE_PCT, C_STUCK, C_NAV) = (int(o) for o in _offsets[:-1])
 N_CONSTANTS = int(_offsets[-1])
 
@@ -59,7 +59,7 @@ def kernel_constants(scenario: ScenarioConfig, params, plan_descent: float = 0.0
     c[C_WIND] = scenario.wind.enabled
     c[C_REF_MODE], c[C_KV1], c[C_KV2], c[C_H1] = REFERENCE_MODES[ref.mode], ref.k_v1, ref.k_v2, ref.h1
     c[C_R1 : C_R1 + 3], c[C_R2 : C_R2 + 3], c[C_VCONST : C_VCONST + 3] = ref.r1, ref.r2, ref.velocity
-    c[C_PLAN_DESCENT] = plan_descent
+    c[C_PLAN_DESCENT], c[C_PLAN_GAIN] = plan_descent, ref.plan_position_gain
     c[C_OBS_POS], c[C_POS_SCALE], c[C_OBS_MASS] = obs.position, obs.position_scale, obs.mass
     c[C_OBS_PLAN], c[C_PLAN_SCALE] = obs.plan, obs.plan_error_scale
     c[C_TD_SPEED], c[C_COS_TD_ATT], c[C_TD_RATE] = lim.touchdown_speed, np.cos(np.deg2rad(lim.touchdown_attitude_deg)), lim.touchdown_rate
@@ -187,6 +187,9 @@ def _observation(x, t, i, c, plan_time, plan_r, plan_v, plan_u, dry, obs, r_ref,
     """Eq. (38) of state x into obs[i] (softland.env.vector.observe); leaves the reference, C_e^b,
     the Euler sines and cosines and v - v_ref of x in the work arrays."""
     _reference(x, t, i, c, plan_time, plan_r, plan_v, plan_u, r_ref, v_ref, u_ref)
+    if c[C_REF_MODE] == 2.0:  # reference.plan_position_gain: the field about the plan
+        v_ref[0] -= c[C_PLAN_GAIN] * (x[0] - r_ref[0])
+        v_ref[1] -= c[C_PLAN_GAIN] * (x[1] - r_ref[1])
     _dcm(x, cm)
     _euler_trig(cm, sin, cos)
     for j in range(3):

@@ -72,6 +72,10 @@ def observe(s: np.ndarray, c_eb: np.ndarray, scenario: ScenarioConfig, ref=None,
     ``dry_mass``: each lander's (N,) under dispersions, for the fuel fraction; None: the scenario's."""
     sin, cos = euler_trig_from_dcm(c_eb)
     v_ref = reference_velocity(s[:, POS], scenario.reference) if ref is None else ref[1]
+    gain = scenario.reference.plan_position_gain
+    if ref is not None and gain:  # the field about the plan: back towards r_ref horizontally
+        v_ref = v_ref.copy()
+        v_ref[:, 0:2] -= gain * (s[:, 0:2] - ref[0][:, 0:2])
     v_err = s[:, VEL] - v_ref
     obs = np.empty((s.shape[0], observation_dim(scenario)), dtype=np.float32)
     obs[:, 0:3] = np.einsum("nij,nj->ni", c_eb, v_err)  # dv_b, Eq. (37)
