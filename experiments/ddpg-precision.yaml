@@ -1,5 +1,5 @@
-# DDPG on the precision task (issue 18): the ddpg-tuned recipe on experiments/scenarios/precision.yaml.
-# Exploratory: not a study row yet (docs/experiments-log.md).
+# DDPG on the precision task (issue 18): the ddpg-tuned recipe on experiments/scenarios/precision.yaml,
+# choosing the best of its in-training evaluations. One configuration tried (docs/experiments-log.md).
 algo: ddpg
 agent:
   hidden: [200, 200, 200]   # Fig. 4

@@ -21,6 +21,8 @@ trials:                         # longest first, so parallel workers finish toge
   # Precision rows (issue 18): each lander tracks its own fuel-optimal plan and is paid for landing
   # on the target (experiments/scenarios/precision.yaml, docs/paper-notes.md).
   - {name: sac-precision, config: sac-precision.yaml}
+  - {name: td3-precision, config: td3-precision.yaml}
+  - {name: ddpg-precision, config: ddpg-precision.yaml}
   - {name: lcvx, controller: lcvx}   # the convex fuel-optimal controller, re-planned every second
   # Robust rows (issue 20): trained under experiments/dispersions/nominal.yaml; their Table 5 row is
   # flown under that campaign too (results/robustness.md has them nominal and per dispersion)

@@ -130,17 +130,14 @@ def _committed_rows() -> list[str]:
 
 
 def _committed_groups() -> list[tuple[str, ...]]:
-    """One test a policy, so the two workers share them; the seeds of a precision row together,
-    so that their landers' plans are solved once (``plan_memo``)."""
+    """One test a policy, so the two workers share them; the precision rows' policies together,
+    so that their landers' plans (the same task, the same landers) are solved once (``plan_memo``)."""
     keys = _committed_rows()
-    precision = {}
-    for k in keys:
-        if k.rsplit("_seed", 1)[0].endswith("-precision"):
-            precision.setdefault(k.rsplit("_seed", 1)[0], []).append(k)
-    return [(k,) for k in keys if not any(k in g for g in precision.values())] + [tuple(g) for g in precision.values()]
+    precision = tuple(k for k in keys if k.rsplit("_seed", 1)[0].endswith("-precision"))
+    return [(k,) for k in keys if k not in precision] + ([precision] if precision else [])
 
 
-@pytest.mark.parametrize("keys", _committed_groups(), ids=lambda keys: keys[0] if len(keys) == 1 else keys[0].rsplit("_seed", 1)[0])
+@pytest.mark.parametrize("keys", _committed_groups(), ids=lambda keys: keys[0] if len(keys) == 1 else "precision-rows")
 def test_committed_policies_reproduce_the_committed_table5(keys):
     """Re-evaluating each committed policy on the report's landers gives the report's counts.
 

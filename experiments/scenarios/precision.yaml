@@ -5,6 +5,7 @@
 reference:
   mode: optimal             # v_ref(t), r_ref(t), u_ref(t) of the lander's plan
   plan_thrust_margin: [0.12, 0.25]   # the plan's net thrust in [1.12 rho1, 0.75 rho2]: room for attitude torque
+  plan_position_gain: 0.2   # 1/s: v_ref = v_plan - 0.2 (r - r_plan) horizontally, so tracking v_ref closes the position loop (P8)
 observation:
   position: true            # r / 100 m
   mass: true                # fuel fraction left
