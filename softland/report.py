@@ -9,13 +9,12 @@ from pathlib import Path
 import numpy as np
 
 from softland.checkpoint import write_bytes_atomic, write_json
-from softland.config import to_dict
+from softland.config import from_dict
 from softland.env.vector import OUTCOME_NAMES, Outcome
 from softland.scenario import DispersionConfig
 
 PAPER_SUCCESS = {"ddpg": 0.74, "td3": 0.92, "sac": 0.96}  # Table 5
 FIG7_LANDERS = 30  # trajectories drawn in Fig. 7, and kept in a trial record
-NO_DISPERSIONS = to_dict(DispersionConfig())
 PAPER_TABLES = {  # Tables 2-4: (config path, paper value)
     "ddpg": {"sigma": ("agent.exploration_noise", 0.02), "D": ("train.buffer_size", 1e6), "rho": ("agent.polyak", 0.998),
              "policy learning rate": ("agent.actor_lr", 1e-3), "value learning rate": ("agent.critic_lr", 5e-4)},
@@ -140,7 +139,7 @@ def write_report(study, base: Path, results: list, missing: list = ()) -> Path:
         counts = "/".join(str(c) for c in pooled["outcomes"].values())
         algo, task = rows[0].algo, rows[0].scenario or {}
         paper_task = (task.get("reference", {}).get("mode", "guidance") == "guidance"
-                      and task.get("dispersions", NO_DISPERSIONS) == NO_DISPERSIONS)
+                      and not from_dict(DispersionConfig, task.get("dispersions", {})).active)
         paper = f"{PAPER_SUCCESS[algo]:.0%}" if algo in PAPER_SUCCESS and paper_task else "–"  # the paper's figure is of its own task
         steps = [r.train.env_steps for r in rows if r.train]
         wall = [r.train.wall_s / 60 for r in rows if r.train]

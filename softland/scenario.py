@@ -300,6 +300,8 @@ class ScenarioConfig:
         check(self.reference.mode != "optimal" or all(importlib.util.find_spec(m) for m in ("cvxpy", "clarabel")), "reference.mode",
               "optimal needs the optimal extra: pip install 'softland[optimal]' (cvxpy, clarabel)")
         check(self.reward.position == 0 or self.reference.mode == "optimal", "reward.position", "needs reference.mode: optimal")
+        check(self.reference.plan_position_gain == 0 or self.reference.mode == "optimal", "reference.plan_position_gain",
+              "needs reference.mode: optimal")
         lift = 6 * lander.t_max * math.cos(math.radians(lander.cant_deg))
         weight = lander.wet_mass * g
         check(lift > weight, "lander.t_max",

@@ -38,6 +38,7 @@ def _variants():
     pytest.importorskip("cvxpy")
     yield "precision", load_scenario("experiments/scenarios/precision.yaml")
     precision = load_scenario("experiments/scenarios/precision.yaml")
+    yield "precision-no-field", dataclasses.replace(precision, reference=dataclasses.replace(precision.reference, plan_position_gain=0.0))
     yield "precision-dispersed-field", dataclasses.replace(precision, dispersions=campaign,
                                                            reference=dataclasses.replace(precision.reference, plan_position_gain=0.4))
 

@@ -208,9 +208,12 @@ def test_the_plan_position_gain_turns_v_ref_back_towards_the_plan_horizontally()
     from softland.scenario import SCENARIO_DIR, ReferenceConfig, ScenarioConfig
     from softland.sim.rotation import dcm_earth_to_body
 
-    base = load_scenario(SCENARIO_DIR / "precision.yaml")
+    precision = load_scenario(SCENARIO_DIR / "precision.yaml")
+    base = dataclasses.replace(precision, reference=dataclasses.replace(precision.reference, plan_position_gain=0.0))
     with pytest.raises(ConfigError, match="plan_position_gain"):
         from_dict(ScenarioConfig, {"reference": {"mode": "optimal", "plan_position_gain": -1.0}})
+    with pytest.raises(ConfigError, match="plan_position_gain.*needs reference.mode: optimal"):
+        from_dict(ScenarioConfig, {"reference": {"plan_position_gain": 0.2}})
     field = dataclasses.replace(base, reference=dataclasses.replace(base.reference, plan_position_gain=0.5))
     env = VectorLanderEnv(3, field, kernel="numpy")
     env.reset(seed=2)

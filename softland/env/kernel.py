@@ -187,7 +187,7 @@ def _observation(x, t, i, c, plan_time, plan_r, plan_v, plan_u, dry, obs, r_ref,
     """Eq. (38) of state x into obs[i] (softland.env.vector.observe); leaves the reference, C_e^b,
     the Euler sines and cosines and v - v_ref of x in the work arrays."""
     _reference(x, t, i, c, plan_time, plan_r, plan_v, plan_u, r_ref, v_ref, u_ref)
-    if c[C_REF_MODE] == 2.0:  # reference.plan_position_gain: the field about the plan
+    if c[C_REF_MODE] == 2.0 and c[C_PLAN_GAIN] != 0.0:  # reference.plan_position_gain: the field about the plan
         v_ref[0] -= c[C_PLAN_GAIN] * (x[0] - r_ref[0])
         v_ref[1] -= c[C_PLAN_GAIN] * (x[1] - r_ref[1])
     _dcm(x, cm)

@@ -319,7 +319,8 @@ class VectorLanderEnv:
             self.plan.position[i], self.plan.velocity[i], self.plan.acceleration[i] = p.position, p.velocity, p.acceleration
 
     def reference(self, idx=slice(None)):
-        """(r_ref, v_ref, u_ref) of an optimal reference for landers ``idx`` now; None for the other modes."""
+        """(r_ref, v_plan, u_ref) of an optimal reference for landers ``idx`` now; None for the other modes.
+        :func:`observe` turns v_plan into v_ref (``reference.plan_position_gain``)."""
         if self.plan is None:
             return None
         plan = PlanReference(*(a[idx] for a in self.plan))
