@@ -198,7 +198,7 @@ def fuel_bounds(scenario: ScenarioConfig, episodes: int, seed: int, cache_dir: P
         pass
     # the initial states, drawn about Eq. (31)'s field in every reference mode, without any plan solved
     draw = ScenarioConfig(lander=scenario.lander, world=scenario.world, sim=scenario.sim, wind=scenario.wind,
-                          reference=dataclasses.replace(scenario.reference, mode="guidance"), initial=scenario.initial)
+                          reference=dataclasses.replace(scenario.reference, mode="guidance", plan_position_gain=0.0), initial=scenario.initial)
     env = VectorLanderEnv(episodes, draw)
     env.reset(seed=seed)
     problem = fuel_bound_problem(scenario, BOUND_NODES)

@@ -89,6 +89,23 @@ def test_no_flown_landing_beats_its_bound(tmp_path):
         assert (res["fuel_used"][landed] >= bounds[landed] * 0.99).all(), (res["fuel_used"], bounds)
 
 
+def test_no_learned_landing_beats_its_bound(tmp_path):
+    """The committed RL policies nearest the optimum (the precision rows) and a tuned row stay
+    above each lander's bound too (the bound is of the initial state, whatever the task)."""
+    from pathlib import Path
+
+    from softland.policy import load_policy
+
+    root = Path(__file__).resolve().parents[1] / "results" / "policies"
+    for name in ("sac-precision_seed1", "sac-tuned_seed0"):
+        policy = load_policy(root / f"{name}.pt")
+        bounds = fuel_bounds(policy.scenario, 8, 31337, cache_dir=tmp_path)
+        res = evaluate.run_episodes(policy.scenario, lambda env, p=policy: p, 8, 31337)
+        landed = res["outcome"] == 1
+        assert landed.sum() >= 6, (name, res["outcome"])
+        assert (res["fuel_used"][landed] >= bounds[landed] * 0.99).all(), (name, res["fuel_used"], bounds)
+
+
 def test_lcvx_lands_on_the_target_near_the_optimum(tmp_path):
     scenario = load_scenario()
     res = evaluate.run_episodes(scenario, evaluate.lcvx_policy, 4, 31337)
