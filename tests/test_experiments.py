@@ -33,7 +33,7 @@ def quick(tmp_path_factory):
 
 
 def test_quick_study_writes_every_table_figure_and_record(quick):
-    _, _, _, results = quick
+    _, study, _, results = quick
     report = (results / "report.md").read_text()
     for heading in ("Table 5", "Table 2", "Table 3", "Table 4", "Fig. 5", "Fig. 6", "Fig. 7", "Fig. 8"):
         assert heading in report
@@ -43,7 +43,7 @@ def test_quick_study_writes_every_table_figure_and_record(quick):
         assert (results / "policies" / f"{algo}_seed0.pt").exists()
     assert "| baseline |" in report
     records = sorted((results / "trials").glob("*/result.json"))
-    assert len(records) == 10  # 8 learning trials and the two controllers, one seed each
+    assert len(records) == len(study["trials"]) == 12  # 10 learning trials and the two controllers, one seed each
     for p in records:
         assert 0 < json.loads(p.read_text())["eval_wall_s"] < 600
         assert (p.parent / "eval_trajectories.npz").exists()

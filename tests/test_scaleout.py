@@ -49,7 +49,7 @@ def test_the_quick_study_on_ray_writes_the_local_executors_records(tmp_path):
     finally:
         ray.shutdown()
     local, remote = _records(tmp_path / "local" / "results"), _records(tmp_path / "ray" / "results")
-    assert len(local) == 10 and local == remote  # the same outcome counts and the same training logs, trial by trial
+    assert len(local) == len(study["trials"]) and local == remote  # the same outcome counts and the same training logs, trial by trial
     assert not (tmp_path / "ray" / "runs").exists()  # without --storage the workers trained in their own scratch
 
 
