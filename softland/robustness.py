@@ -196,7 +196,8 @@ def main(argv: list[str] | None = None) -> int:
              f"are Table 5's), {args.together} for 'together'. Columns: nominal; each dispersion of the campaign alone; "
              f"engine out (one thruster, uniform, off at a time uniform in 0-45 s; the baseline is told which and when); "
              f"together (the whole campaign, engine-out excluded). docs/paper-notes.md, 'Dispersions', defines each key; "
-             f"docs/controllability.md says what a lander with a thruster off can still do.", ""]
+             f"docs/controllability.md says what a lander with a thruster off can still do, and how many misaligned landers "
+             f"no controller can land within the touchdown rate limit.", ""]
     lines += format_table(cells, args.rows, list(cols))
     if fig is not None:
         lines += ["", f"![success against the failure time]({fig.name})"]
