@@ -351,18 +351,28 @@ def fig8_landing_points(data: dict):
     return fig
 
 
+def row_colours(names) -> dict:
+    """One colour per row: tab20's ten strong colours, then its ten light ones (matplotlib's
+    default cycle repeats after ten rows)."""
+    import matplotlib
+
+    tab20 = matplotlib.colormaps["tab20"]
+    return {name: tab20((2 * i) % 20 + (2 * i) // 20) for i, name in enumerate(names)}
+
+
 def fuel_against_bound(data: dict, bounds: dict):
     """Each soft landing's propellant against its lander's bound, one colour per row, with fuel = bound."""
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6.5, 5))
     lo, hi, right = np.inf, 0.0, 0.0
+    colours = row_colours(data)
     for name, arrays in data.items():
         fuel = np.concatenate([a["fuel_used"] for a in arrays])
         outcome = np.concatenate([a["outcome"] for a in arrays])
         bound = np.concatenate([bounds[name]] * len(arrays))
         landed = outcome == Outcome.LANDED
-        ax.scatter(bound[landed], fuel[landed], s=9, label=name)
+        ax.scatter(bound[landed], fuel[landed], s=9, color=colours[name], label=name)
         if landed.any():
             lo, hi = min(lo, np.nanmin(bound[landed])), max(hi, np.nanmax(fuel[landed]))
             right = max(right, np.nanmax(bound[landed]))
@@ -386,12 +396,13 @@ def trajectories_against_optimum(data: dict, study, landers: int = 3):
     env.reset(seed=study.eval_seed)
     problem = fuel_bound_problem(scenario)
     fig, axes = _grid(landers, panel=(4.2, 3.6), sharey=True)
+    colours = row_colours(data)
     for j, ax in enumerate(axes):
         s = env.state[j]
         plan = problem.solve_free_time(s[0:3], s[3:6], s[13])
         for name, arrays in data.items():
             pos = arrays[0]["position"][j]
-            ax.plot(np.hypot(pos[:, 0], pos[:, 1]), pos[:, 2], lw=1, label=name)
+            ax.plot(np.hypot(pos[:, 0], pos[:, 1]), pos[:, 2], lw=1, color=colours[name], label=name)
         if plan is not None:
             ax.plot(np.hypot(plan.position[:, 0], plan.position[:, 1]), plan.position[:, 2], "k--", lw=1.5, label="optimum")
         ax.set(title=f"lander {j}", xlabel="distance from the target (m)", ylabel="h (m)")

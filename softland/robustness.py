@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -186,8 +187,6 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{r:14s} {c:18s} {100 * cell['success_rate']:5.1f}% of {cell['episodes']} ({time.perf_counter() - t0:.0f} s)", flush=True)
     md = args.results / "robustness.md"
     fig = engine_out_figure(cells, args.rows, args.results / "robustness_engine_out.png")
-    import os
-
     shown = os.path.relpath(args.campaign) if not os.path.relpath(args.campaign).startswith("..") else args.campaign
     lines = ["# Robustness: success under dispersions (issue 20)", "",
              f"`python -m softland.robustness` with the campaign `{shown}`. Each cell: the share of soft landings "
