@@ -175,9 +175,13 @@ CONTROLLERS = {"baseline": baseline_policy, "lcvx": lcvx_policy}
 BOUND_NODES = 40  # converged to ~0.1% of the optimum (tests/test_optimal.py)
 
 
+def cache_dir(kind: str) -> Path:
+    """Where solved problems of one kind are kept: $SOFTLAND_CACHE/kind, default ~/.cache/softland/kind."""
+    return Path(os.environ.get("SOFTLAND_CACHE", "~/.cache/softland")).expanduser() / kind
+
+
 def bound_cache_dir() -> Path:
-    """Where solved bounds are kept: $SOFTLAND_CACHE/bounds, default ~/.cache/softland/bounds."""
-    return Path(os.environ.get("SOFTLAND_CACHE", "~/.cache/softland")).expanduser() / "bounds"
+    return cache_dir("bounds")
 
 
 def fuel_bounds(scenario: ScenarioConfig, episodes: int, seed: int, cache_dir: Path | None = None) -> np.ndarray:

@@ -20,9 +20,14 @@ search; the problem is built once (cvxpy's DPP) and re-solved with new parameter
 
 from __future__ import annotations
 
+import hashlib
+import io
+import json
 import math
+import struct
 import warnings
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -214,3 +219,44 @@ def fuel_bound_problem(scenario: ScenarioConfig, nodes: int = 40) -> FuelOptimal
     return FuelOptimalDescent(PointMassLander.from_scenario(scenario), nodes, scenario.limits.crash_attitude_deg,
                               (0.0, 0.0, 0.0), scenario.limits.touchdown_speed)
 
+
+
+class PlanCache(dict):
+    """A plan memo for :class:`softland.env.vector.VectorLanderEnv` (its ``plan_memo``) that also
+    keeps every plan it is given as one ``.npz`` in ``directory``, so another process (a resumed
+    robustness run) finds it there instead of solving again. Keys are the env's (scenario, initial
+    position and velocity bytes, initial mass); files are read with ``allow_pickle=False``."""
+
+    def __init__(self, directory: Path):
+        super().__init__()
+        self.directory = Path(directory)
+        self._digests: dict = {}  # scenario -> sha256 of its JSON, computed once
+
+    def _path(self, key) -> Path:
+        from softland.config import to_dict
+
+        scenario, state, mass = key
+        if scenario not in self._digests:
+            self._digests[scenario] = hashlib.sha256(json.dumps(to_dict(scenario), sort_keys=True).encode()).digest()
+        return self.directory / f"{hashlib.sha256(self._digests[scenario] + state + struct.pack('<d', mass)).hexdigest()[:32]}.npz"
+
+    def get(self, key, default=None):
+        if dict.__contains__(self, key):
+            return dict.__getitem__(self, key)
+        try:
+            with np.load(self._path(key), allow_pickle=False) as f:
+                plan = Plan(f["t"], f["position"], f["velocity"], f["mass"], f["acceleration"], float(f["fuel"]))
+        except (OSError, KeyError, ValueError):  # not solved yet, or an unreadable file: solve again
+            return default
+        dict.__setitem__(self, key, plan)
+        return plan
+
+    def __setitem__(self, key, plan: Plan) -> None:
+        from softland.checkpoint import write_bytes_atomic
+
+        dict.__setitem__(self, key, plan)
+        buf = io.BytesIO()
+        np.savez(buf, t=plan.t, position=plan.position, velocity=plan.velocity, mass=plan.mass, acceleration=plan.acceleration,
+                 fuel=np.float64(plan.fuel))
+        self.directory.mkdir(parents=True, exist_ok=True)
+        write_bytes_atomic(self._path(key), [buf.getvalue()])

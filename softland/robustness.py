@@ -26,12 +26,14 @@ import numpy as np
 from softland.checkpoint import write_json
 from softland.config import EXPERIMENTS_DIR, to_dict
 from softland.env.vector import OUTCOME_NAMES, Outcome
-from softland.evaluate import baseline_policy, run_episodes
+from softland.evaluate import baseline_policy, cache_dir, run_episodes
+from softland.optimal import PlanCache
 from softland.scenario import DispersionConfig, EngineOutConfig, ScenarioConfig, load_dispersions
 from softland.stats import wilson_interval
 
 SEED = 20211201  # the Table 5 landers' stream
-DEFAULT_ROWS = ("baseline", "sac", "td3", "ddpg", "sac-tuned", "td3-tuned", "ddpg-tuned", "sac-robust")
+DEFAULT_ROWS = ("baseline", "sac", "td3", "ddpg", "sac-tuned", "td3-tuned", "ddpg-tuned", "sac-precision", "td3-precision", "ddpg-precision",
+                "sac-robust", "sac-precision-robust")
 ENGINE_OUT = EngineOutConfig(probability=1.0, time=(0.0, 45.0), mode="off")
 SCALARS = ("wet_mass_pct", "isp_pct", "thrust_bias_pct", "thrust_noise_pct", "misalignment_deg", "com_offset_m", "inertia_pct",
            "delay_steps")
@@ -70,12 +72,14 @@ def row_policies(row: str, policies_dir: Path) -> list:
     return out
 
 
-def fly_cell(row: str, column: str, dispersions: DispersionConfig, landers: int, policies_dir: Path, baseline_scenario: ScenarioConfig) -> dict:
-    """One cell: every flier of the row on ``landers`` landers under ``dispersions``, pooled."""
+def fly_cell(row: str, column: str, dispersions: DispersionConfig, landers: int, policies_dir: Path, baseline_scenario: ScenarioConfig,
+             plan_memo: dict | None = None) -> dict:
+    """One cell: every flier of the row on ``landers`` landers under ``dispersions``, pooled.
+    ``plan_memo``: the precision task's plans, shared by every cell that flies the same landers."""
     outcome, fail_time = [], []
     for _, make_policy, scenario in row_policies(row, policies_dir):
         scenario = dataclasses.replace(scenario or baseline_scenario, dispersions=dispersions)
-        results = run_episodes(scenario, make_policy, landers, SEED)
+        results = run_episodes(scenario, make_policy, landers, SEED, plan_memo=plan_memo)
         outcome.append(results["outcome"])
         fail_time.append(results.get("fail_time", np.full(landers, np.nan)))
     outcome = np.concatenate(outcome)
@@ -174,6 +178,7 @@ def main(argv: list[str] | None = None) -> int:
     cols = columns(campaign)
     cache = args.results / "robustness"
     cells = {}
+    plan_memo = PlanCache(cache_dir("plans"))  # the precision rows' plans: one solve per lander and initial mass, kept on disk
     for r in args.rows:
         for c, d in cols.items():
             n = args.together if c == "together" else args.landers
@@ -182,7 +187,7 @@ def main(argv: list[str] | None = None) -> int:
                 cells[(r, c)] = json.loads(path.read_text())
                 continue
             t0 = time.perf_counter()
-            cells[(r, c)] = cell = fly_cell(r, c, d, n, policies_dir, baseline_scenario)
+            cells[(r, c)] = cell = fly_cell(r, c, d, n, policies_dir, baseline_scenario, plan_memo)
             write_json(path, cell)
             print(f"{r:14s} {c:18s} {100 * cell['success_rate']:5.1f}% of {cell['episodes']} ({time.perf_counter() - t0:.0f} s)", flush=True)
     md = args.results / "robustness.md"

@@ -199,6 +199,52 @@ def test_a_plan_memo_gives_the_same_plans_without_solving_again(monkeypatch):
         np.testing.assert_array_equal(a, b)
 
 
+def test_a_plan_memo_serves_every_campaign_that_keeps_the_initial_state(monkeypatch):
+    """A plan depends on the nominal lander and the initial state: landers flown nominally lend
+    their plans to the same landers under a campaign that leaves the initial state alone, while
+    a wet-mass dispersion (a different initial mass) solves plans of its own."""
+    import dataclasses
+
+    from softland.scenario import SCENARIO_DIR, DispersionConfig
+
+    scenario, memo = load_scenario(SCENARIO_DIR / "precision.yaml"), {}
+    nominal = VectorLanderEnv(2, scenario, plan_memo=memo)
+    nominal.reset(seed=5)
+    misaligned = VectorLanderEnv(2, dataclasses.replace(scenario, dispersions=DispersionConfig(misalignment_deg=0.5)), plan_memo=memo)
+    with monkeypatch.context() as m:
+        m.setattr(misaligned._planner, "solve_free_time", lambda *a, **k: pytest.fail("solved again"))
+        misaligned.reset(seed=5)
+    for a, b in zip(nominal.plan, misaligned.plan):
+        np.testing.assert_array_equal(a, b)
+    heavier = VectorLanderEnv(2, dataclasses.replace(scenario, dispersions=DispersionConfig(wet_mass_pct=5.0)), plan_memo=memo)
+    heavier.reset(seed=5)
+    assert len(memo) == 4 and not np.array_equal(heavier.plan.position, nominal.plan.position)
+
+
+def test_a_plan_cache_on_disk_serves_another_process_the_same_plans(monkeypatch, tmp_path):
+    """What one robustness run solved, the next (a new process, a new cache object over the same
+    directory) reads back exactly, without solving; files are data (npz, no pickle)."""
+    from softland.optimal import PlanCache
+    from softland.scenario import SCENARIO_DIR
+
+    scenario = load_scenario(SCENARIO_DIR / "precision.yaml")
+    first = VectorLanderEnv(2, scenario, plan_memo=PlanCache(tmp_path))
+    first.reset(seed=5)
+    assert len(list(tmp_path.glob("*.npz"))) == 2
+    second = VectorLanderEnv(2, scenario, plan_memo=PlanCache(tmp_path))
+    monkeypatch.setattr(second._planner, "solve_free_time", lambda *a, **k: pytest.fail("solved again"))
+    second.reset(seed=5)
+    for a, b in zip(first.plan, second.plan):
+        np.testing.assert_array_equal(a, b)
+    for f in tmp_path.glob("*.npz"):  # an unreadable file is solved again, not trusted
+        f.write_bytes(b"not a plan")
+    third = VectorLanderEnv(2, scenario, plan_memo=PlanCache(tmp_path))
+    monkeypatch.undo()
+    third.reset(seed=5)
+    for a, b in zip(first.plan, third.plan):
+        np.testing.assert_array_equal(a, b)
+
+
 def test_the_lander_task_solves_its_evaluation_landers_plans_once_a_run(monkeypatch):
     """In-training evaluations fly the same landers every time: the second solves no plan and
     reports the same landings."""

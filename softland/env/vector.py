@@ -8,6 +8,7 @@ new episode's first, and ``info["final_obs"]`` holds the one the episode ended o
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 import math
 from typing import NamedTuple
@@ -20,7 +21,7 @@ from softland.env.reference import PlanReference, plan_reference, reference_velo
 from softland.env.reward import REWARD_TERMS, reward_terms
 from softland.env.wind import WindParams, wind_force, wind_from_uniforms, wind_uniforms
 from softland.optimal import PlanSettings, flight_plan_problem
-from softland.scenario import ScenarioConfig, load_scenario
+from softland.scenario import DispersionConfig, ScenarioConfig, load_scenario
 from softland.sim.dynamics import MASS, POS, QUAT, RATE, STATE_DIM, VEL, LanderParams, flow, fuel_limited_thrust, make_params, rk4_step
 from softland.sim.rotation import dcm_earth_to_body, euler_trig_from_dcm, quat_from_euler
 from softland.sim.thrusters import thrust_from_action
@@ -205,6 +206,8 @@ class VectorLanderEnv:
         self._planner = flight_plan_problem(self.scenario, PlanSettings(thrust_margin=ref.plan_thrust_margin)) if ref.mode == "optimal" else None
         self.retired = np.zeros(self.num_envs, dtype=bool)  # landers whose next episodes no longer matter
         self.plan_memo = plan_memo  # optional: plans by scenario and initial state, for envs that fly the same landers
+        # a plan depends on the nominal scenario and the initial state (mass included), never on the campaign
+        self._plan_key = dataclasses.replace(self.scenario, dispersions=DispersionConfig())
         if self.kernel == "numba":
             descent = -self._planner.v_target[2] if self._planner is not None else 0.0
             self._constants = compiled.kernel_constants(self.scenario, self.params, descent)
@@ -306,7 +309,7 @@ class VectorLanderEnv:
             if self.retired[i]:
                 p = None
             else:
-                key = (self.scenario, s[:6].tobytes(), float(s[MASS]))
+                key = (self._plan_key, s[:6].tobytes(), float(s[MASS]))
                 p = self.plan_memo.get(key) if self.plan_memo is not None else None
                 if p is None:
                     p = self._planner.solve_free_time(s[POS], s[VEL], s[MASS], (2.0, self.scenario.sim.t_final), grid=8, tol=0.2)

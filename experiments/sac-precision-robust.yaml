@@ -1,0 +1,29 @@
+# SAC on the precision task under the nominal dispersion campaign (issue 20: domain randomisation),
+# the sac-precision-robust row: the sac-precision recipe unchanged, every training and evaluation
+# lander drawn from experiments/dispersions/nominal.yaml (engine-out off). The env mapping is
+# experiments/scenarios/precision.yaml with the campaign added (a run config's env is one file or
+# one mapping).
+algo: sac
+agent:
+  hidden: [200, 200, 200]
+  actor_lr: 3.0e-4
+  critic_lr: 3.0e-4
+  polyak: 0.995
+  alpha: 0.05
+  gamma: 0.99
+  batch_size: 128
+train:
+  total_steps: 100000
+  warmup_steps: 5000
+  n_step: 3
+  eval_every: 5000
+  eval_episodes: 50         # validation landers of SeedSequence(1000003), disjoint from Table 5's
+  selection: {mode: best_eval, episodes: 0}
+  checkpoint_every: 10000
+  seed: 0
+env:
+  reference: {mode: optimal, plan_thrust_margin: [0.12, 0.25], plan_position_gain: 0.2}
+  observation: {position: true, mass: true, plan: true, plan_error_scale: 3.0}
+  reward: {velocity: -0.5, position: -0.05, constant: 3.0, landing_error: -20.0}
+  sim: {timeout: fail}
+  dispersions: dispersions/nominal.yaml
