@@ -76,12 +76,13 @@ def fly_cell(row: str, column: str, dispersions: DispersionConfig, landers: int,
              plan_memo: dict | None = None) -> dict:
     """One cell: every flier of the row on ``landers`` landers under ``dispersions``, pooled.
     ``plan_memo``: the precision task's plans, shared by every cell that flies the same landers."""
-    outcome, fail_time = [], []
+    outcome, fail_time, flight_time = [], [], []
     for _, make_policy, scenario in row_policies(row, policies_dir):
         scenario = dataclasses.replace(scenario or baseline_scenario, dispersions=dispersions)
         results = run_episodes(scenario, make_policy, landers, SEED, plan_memo=plan_memo)
         outcome.append(results["outcome"])
         fail_time.append(results.get("fail_time", np.full(landers, np.nan)))
+        flight_time.append(results["flight_time"])
     outcome = np.concatenate(outcome)
     landed = int((outcome == Outcome.LANDED).sum())
     cell = {"row": row, "column": column, "landers": landers, "fliers": len(fail_time), "episodes": int(outcome.size),
@@ -90,6 +91,7 @@ def fly_cell(row: str, column: str, dispersions: DispersionConfig, landers: int,
             "dispersions": to_dict(dispersions), "outcome": "".join(map(str, outcome.tolist()))}  # one Outcome digit per landing
     if dispersions.engine_out.probability > 0:
         cell["fail_time"] = np.round(np.concatenate(fail_time), 2).tolist()
+        cell["flight_time"] = np.round(np.concatenate(flight_time), 2).tolist()  # a failure after the episode's end never happened
     return cell
 
 
@@ -98,13 +100,33 @@ def dominant_failure(cell: dict) -> str:
     return max(fails, key=fails.get).replace("_", " ") if fails else "—"
 
 
+def failed_in_flight(cell: dict) -> dict | None:
+    """An engine-out cell restricted to the landers whose thruster failed before their episode
+    ended (a failure drawn after touchdown never happens); None for a cell without flight times."""
+    if "flight_time" not in cell:
+        return None
+    outcome = np.array([int(o) for o in cell["outcome"]])
+    sel = np.asarray(cell["fail_time"]) < np.asarray(cell["flight_time"])
+    landed, n = int((outcome[sel] == Outcome.LANDED).sum()), int(sel.sum())
+    return {"episodes": n, "success_rate": landed / max(n, 1), "success_ci95": list(wilson_interval(landed, n)) if n else [0.0, 1.0],
+            "outcomes": {name: int((outcome[sel] == o).sum()) for o, name in OUTCOME_NAMES.items()}}
+
+
 def format_table(cells: dict, rows: list[str], cols: list[str]) -> list[str]:
+    """The markdown table; after ``engine_out``, the same landers counted only where the failure came in flight."""
+    cols = [x for c in cols for x in ([c, "engine_out_in_flight"] if c == "engine_out" else [c])]
     head = "| row | " + " | ".join(c.replace("_", " ") for c in cols) + " |"
     lines = [head, "|---|" + "---:|" * len(cols)]
     for r in rows:
         out = []
         for c in cols:
             cell = cells.get((r, c))
+            if c == "engine_out_in_flight":
+                cell = failed_in_flight(cells[(r, "engine_out")]) if (r, "engine_out") in cells else None
+                if cell is not None:
+                    (lo, hi), n = cell["success_ci95"], cell["episodes"]
+                    out.append(f"{100 * cell['success_rate']:.1f}% [{100 * lo:.1f}, {100 * hi:.1f}] of {n}<br>{dominant_failure(cell)}")
+                    continue
             if cell is None:
                 out.append("not run")
                 continue
@@ -129,6 +151,9 @@ def engine_out_figure(cells: dict, rows: list[str], out: Path) -> Path | None:
         if cell is None:
             continue
         t, landed = np.asarray(cell["fail_time"]), np.array([int(o) for o in cell["outcome"]]) == Outcome.LANDED
+        if "flight_time" in cell:  # only the failures that came in flight
+            flying = t < np.asarray(cell["flight_time"])
+            t, landed = t[flying], landed[flying]
         rates, centres = [], []
         for lo, hi in zip(edges[:-1], edges[1:]):
             sel = (t >= lo) & (t < hi)
@@ -198,7 +223,9 @@ def main(argv: list[str] | None = None) -> int:
              f"(Eq. 30) with its 95% Wilson interval, and the most frequent failure below it. Every flier of a row (its "
              f"committed seeds, pooled) flies the same {args.landers} landers of the Table 5 stream (seed {SEED}; its first 100 "
              f"are Table 5's), {args.together} for 'together'. Columns: nominal; each dispersion of the campaign alone; "
-             f"engine out (one thruster, uniform, off at a time uniform in 0-45 s; the baseline is told which and when); "
+             f"engine out (one thruster, uniform, off at a time uniform in 0-45 s; the baseline is told which and when), and "
+             f"the same landers counted only where the thruster failed before the flight ended (a failure drawn after "
+             f"touchdown never happens, so fast fliers meet fewer; the figure counts these too); "
              f"together (the whole campaign, engine-out excluded). docs/paper-notes.md, 'Dispersions', defines each key; "
              f"docs/controllability.md says what a lander with a thruster off can still do, and how many misaligned landers "
              f"no controller can land within the touchdown rate limit.", ""]

@@ -85,6 +85,10 @@ def test_robustness_table_writes_and_resumes(tmp_path, capsys):
     assert len(cells) == 11  # nominal, 8 single keys of nominal.yaml, engine-out, together
     together = json.loads((tmp_path / "robustness" / "baseline__together__16.json").read_text())
     assert together["episodes"] == 16 and len(together["outcome"]) == 16
+    out = json.loads((tmp_path / "robustness" / "baseline__engine_out__12.json").read_text())
+    flying = [f < t for f, t in zip(out["fail_time"], out["flight_time"])]
+    assert "| engine out | engine out in flight | together |" in table
+    assert f"] of {sum(flying)}<br>" in table  # the in-flight column counts exactly the failures before the end
     capsys.readouterr()
     assert main(args) == 0  # every cell cached: nothing flown again
     assert "% of" not in capsys.readouterr().out
