@@ -1,8 +1,10 @@
-# SAC on the precision task under the nominal dispersion campaign (issue 20: domain randomisation),
-# the sac-precision-robust row: the sac-precision recipe unchanged, every training and evaluation
-# lander drawn from experiments/dispersions/nominal.yaml (engine-out off). The env mapping is
-# experiments/scenarios/precision.yaml with the campaign added (a run config's env is one file or
-# one mapping).
+# SAC on the precision task under the nominal dispersion campaign (issue 20), the
+# sac-precision-robust row: the sac-precision agent of the same seed (its run's last checkpoint),
+# trained on for 60,000 steps with every training and evaluation lander drawn from
+# experiments/dispersions/nominal.yaml (engine-out off). Trained from scratch under the campaign,
+# the same recipe landed 22% and 28% (seeds 0, 1) of its 50 dispersed evaluation landers after 75,000 steps
+# (docs/experiments-log.md). The env mapping is experiments/scenarios/precision.yaml with the
+# campaign added (a run config's env is one file or one mapping).
 algo: sac
 agent:
   hidden: [200, 200, 200]
@@ -13,8 +15,9 @@ agent:
   gamma: 0.99
   batch_size: 128
 train:
-  total_steps: 100000
-  warmup_steps: 5000
+  init_from: sac-precision-seed{seed}   # the sac-precision run of this seed, beside this run's directory
+  total_steps: 60000
+  warmup_steps: 5000        # the inherited agent fills the fresh buffer before any update
   n_step: 3
   eval_every: 5000
   eval_episodes: 50         # validation landers of SeedSequence(1000003), disjoint from Table 5's

@@ -54,9 +54,17 @@ class TrainConfig:
     log_every: int = 1_000  # env steps between tensorboard scalars
     torch_threads: int = 1  # small networks run fastest on one thread per process
     seed: int = 0
+    # fine-tuning: start from the agent (networks, targets, optimisers) of the run directory here,
+    # relative to the directory holding this run's (a sibling run: "sac-precision-seed{seed}");
+    # "{seed}" becomes train.seed. The replay buffer starts empty and the inherited agent fills it
+    # through warmup_steps (no updates, no random actions).
+    init_from: str | None = None
 
     def __post_init__(self):
         check(self.total_steps >= 1, "total_steps", "must be >= 1")
+        check(self.init_from is None or (isinstance(self.init_from, str) and self.init_from.replace("{seed}", "").count("{") == 0
+                                         and self.init_from.strip() != ""),
+              "init_from", f"must be a run directory, with at most '{{seed}}' in it; got {self.init_from!r}")
         check(self.num_envs >= 1, "num_envs", "must be >= 1")
         check(self.warmup_steps >= 0, "warmup_steps", "must be >= 0")
         check(self.updates_per_step > 0, "updates_per_step", "must be > 0")

@@ -90,6 +90,8 @@ class Trainer:
         if self.resumed:
             self._load_checkpoint()
         else:
+            if tc.init_from is not None:
+                self._init_agent(self.run_dir.parent / tc.init_from.replace("{seed}", str(tc.seed)))  # an absolute path stays itself
             self.obs, _ = self.env.reset(seed=tc.seed)
             self._write_config()
 
@@ -111,9 +113,10 @@ class Trainer:
             return self._finish()
 
     def collect(self) -> None:
-        """One batched env step: act (uniformly at random during warm-up), store, count episodes."""
+        """One batched env step: act (uniformly at random during warm-up, unless the agent came
+        from another run: then it acts from the start), store, count episodes."""
         tc = self.cfg.train
-        if self.step < tc.warmup_steps:
+        if self.step < tc.warmup_steps and tc.init_from is None:
             action = self.rng.uniform(-1.0, 1.0, size=(self.num_envs, self.env.act_dim)).astype(np.float32)
         else:
             action = self.agent.act(self.obs)
@@ -217,6 +220,21 @@ class Trainer:
         save_file(self.run_dir / "checkpoint.pt", CHECKPOINT_FORMAT, {
             "config": to_dict(self.cfg), "agent": self.agent.state_dict(), "buffer": self.buffer.state_dict(),
             "env": self.env.state_dict(), "trainer": trainer, "hooks": {h.name: h.state_dict() for h in self.hooks if h.name}})
+
+    def _init_agent(self, run_dir: Path) -> None:
+        """``train.init_from``: the agent of another run's last checkpoint, which must be the same
+        algorithm with the same networks and observation and action sizes."""
+        path = run_dir / "checkpoint.pt"
+        if not path.is_file():
+            raise ConfigError("train.init_from", f"no checkpoint at {path}: train that run first")
+        ck = load_file(path, CHECKPOINT_FORMAT)
+        source = ck.get("config", {})
+        if source.get("algo") != self.cfg.algo:
+            raise ConfigError("train.init_from", f"{path} is a {source.get('algo')!r} run; this run trains {self.cfg.algo!r}")
+        try:
+            self.agent.load_state_dict(ck["agent"])
+        except (KeyError, RuntimeError, ValueError) as e:
+            raise ConfigError("train.init_from", f"{path}: its agent does not fit this one ({' '.join(str(e).split())[:200]})") from None
 
     def _load_checkpoint(self) -> None:
         path = self.run_dir / "checkpoint.pt"

@@ -144,6 +144,35 @@ def test_resume_refuses_a_different_agent(tmp_path):
         Trainer(other, tmp_path, resume=True, progress=False)
 
 
+def test_init_from_starts_from_another_runs_agent_with_an_empty_buffer(tmp_path):
+    """train.init_from: the fine-tuning run begins with the networks of the sibling run it names
+    exactly, its "{seed}" is the run's seed, and a source that does not fit is refused in one
+    line naming the key."""
+    source = Trainer(_cfg("sac", 400), tmp_path / "src-seed0", progress=False)
+    source.run()
+    tuned = Trainer(_cfg("sac", 800, init_from="src-seed{seed}"), tmp_path / "tuned", progress=False)
+    for a, b in zip(_params(source), _params(tuned)):
+        assert torch.equal(a, b)
+    assert len(tuned.buffer) == 0 and tuned.step == 0
+    warm = Trainer(_cfg("sac", 200, init_from="src-seed{seed}"), tmp_path / "warm", progress=False)
+    untouched = np.random.default_rng(warm.cfg.train.seed + 3).bit_generator.state
+    warm.run()  # 200 steps, all warm-up: the inherited agent acts, nothing is drawn at random, nothing learns
+    assert warm.rng.bit_generator.state == untouched and len(warm.buffer) == 200
+    for a, b in zip(_params(source), _params(warm)):
+        assert torch.equal(a, b)
+    tuned.run()
+    assert any(not torch.equal(a, b) for a, b in zip(_params(source), _params(tuned)))  # and it learns on from there
+    for cfg, match in ((_cfg("sac", 800, init_from="nowhere"), "no checkpoint"), (_cfg("td3", 800, init_from="src-seed0"), "'sac' run"),
+                       (dataclasses.replace(_cfg("sac", 800, init_from="src-seed0"), agent=dataclasses.replace(_cfg().agent, hidden=(16,))),
+                        "does not fit")):
+        with pytest.raises(ConfigError, match=match) as e:
+            Trainer(cfg, tmp_path / "refused", progress=False)
+        assert e.value.key == "train.init_from"
+    assert not (tmp_path / "refused" / "config.yaml").exists()
+    with pytest.raises(ConfigError, match="init_from"):
+        _cfg("sac", 800, init_from="runs/{algo}")
+
+
 def test_paper_configs_load_with_the_paper_tables():
     ddpg, td3, sac = (load_run_config(algo=a, paper=True) for a in ("ddpg", "td3", "sac"))
     assert (ddpg.agent.exploration_noise, ddpg.agent.polyak, ddpg.agent.actor_lr, ddpg.agent.critic_lr) == (0.02, 0.998, 1e-3, 5e-4)
