@@ -29,4 +29,4 @@ env:
   observation: {position: true, mass: true, plan: true, plan_error_scale: 3.0}
   reward: {velocity: -0.5, position: -0.05, constant: 3.0, landing_error: -20.0}
   sim: {timeout: fail}
-  dispersions: dispersions/nominal.yaml
+  dispersions: dispersions/aligned.yaml
