@@ -27,7 +27,6 @@ trials:                         # longest first, so parallel workers finish toge
   # Robust rows (issue 20): trained under experiments/dispersions/nominal.yaml; their Table 5 row is
   # flown under that campaign too (results/robustness.md has them nominal and per dispersion)
   - {name: sac-robust, config: sac-robust.yaml}
-  - {name: sac-precision-robust, config: sac-precision-robust.yaml}   # fine-tunes sac-precision's run of each seed
 overrides: []                   # key=value applied to every trial, after its own
 quick:                          # --quick: the same pipeline on tiny budgets (a test runs it)
   seeds: [0]

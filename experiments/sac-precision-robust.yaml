@@ -1,10 +1,13 @@
-# SAC on the precision task under the nominal dispersion campaign (issue 20), the
-# sac-precision-robust row: the sac-precision agent of the same seed (its run's last checkpoint),
-# trained on for 60,000 steps with every training and evaluation lander drawn from
-# experiments/dispersions/nominal.yaml (engine-out off). Trained from scratch under the campaign,
-# the same recipe landed 22% and 28% (seeds 0, 1) of its 50 dispersed evaluation landers after 75,000 steps
-# (docs/experiments-log.md). The env mapping is experiments/scenarios/precision.yaml with the
-# campaign added (a run config's env is one file or one mapping).
+# Not a study row: the fourth configuration tried for a robust precision row (issue 20), kept
+# because it did not help and says how (docs/experiments-log.md, twelfth session). The
+# sac-precision agent of the same seed (its run's last checkpoint, beside this run's directory)
+# trained on for 60,000 steps, every training and evaluation lander drawn from
+# experiments/dispersions/aligned.yaml (the nominal campaign without the misalignment). Under
+# the whole nominal campaign, on 200 validation landers (seed 31337), it landed 33.5% (seed 0)
+# and 45.5% (seed 1), against 39.5% and 45.5% for the sac-precision policies it started from.
+#   python -m softland.train --config experiments/sac-precision-robust.yaml --seed 1 --run-dir runs/paper/sac-precision-robust-seed1
+# (needs runs/paper/sac-precision-seed1 from the study). The env mapping is
+# experiments/scenarios/precision.yaml with the campaign added.
 algo: sac
 agent:
   hidden: [200, 200, 200]

@@ -361,14 +361,8 @@ def _progress(specs: list[TrialSpec]) -> tuple[int, int]:
     return done, total
 
 
-def _fine_tunes(spec: TrialSpec) -> bool:
-    """Whether the trial starts from another run's agent (``train.init_from``)."""
-    return spec.config is not None and spec.config["train"].get("init_from") is not None
-
-
 def run_study(study: StudyConfig, specs: list[TrialSpec], workers: int | None = None, progress: bool = True) -> list[TrialResult]:
-    """Run ``specs`` (skipping finished ones) in worker processes, with one progress bar for all.
-    Trials that fine-tune another run (``train.init_from``) start once every other trial is done."""
+    """Run ``specs`` (skipping finished ones) in worker processes, with one progress bar for all."""
     from tqdm import tqdm
 
     workers = workers or study.workers
@@ -376,22 +370,22 @@ def run_study(study: StudyConfig, specs: list[TrialSpec], workers: int | None = 
     done0, total = _progress(specs)
     bar = tqdm(total=max(total, 1), initial=done0, unit="step", disable=not progress, dynamic_ncols=True, desc=study.name)
     ctx = multiprocessing.get_context("spawn")
-    for wave in ([s for s in specs if not _fine_tunes(s)], [s for s in specs if _fine_tunes(s)]):
-        with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-            pending = {pool.submit(run_trial, s) for s in wave}
-            while pending:
-                finished, pending = cf.wait(pending, timeout=2.0)
-                for f in finished:
-                    result = f.result()  # a failed trial raises here, with its own message
-                    if isinstance(result, Skipped):
-                        bar.write(f"skipped {result.name} seed {result.seed}: {result.why}")
-                    else:
-                        results.append(result)
-                running = sum(1 for f in pending if f.running())
-                done, _ = _progress(specs)
-                bar.n = min(done, total)
-                bar.set_postfix_str(f"trials done {len(results)}/{len(specs)}, running {running}, left {len(pending) - running}")
-                bar.refresh()
+    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+        futures = {pool.submit(run_trial, s): s for s in specs}
+        pending = set(futures)
+        while pending:
+            finished, pending = cf.wait(pending, timeout=2.0)
+            for f in finished:
+                result = f.result()  # a failed trial raises here, with its own message
+                if isinstance(result, Skipped):
+                    bar.write(f"skipped {result.name} seed {result.seed}: {result.why}")
+                else:
+                    results.append(result)
+            running = sum(1 for f in pending if f.running())
+            done, _ = _progress(specs)
+            bar.n = min(done, total)
+            bar.set_postfix_str(f"trials done {len(results)}/{len(specs)}, running {running}, left {len(pending) - running}")
+            bar.refresh()
     bar.close()
     return results
 
@@ -428,11 +422,6 @@ def run_study_ray(study: StudyConfig, specs: list[TrialSpec], address: str | Non
     import ray
     from tqdm import tqdm
 
-    tuned = sorted({s.name for s in specs if _fine_tunes(s)})
-    if tuned:  # a Ray task trains in a directory of its own: the run it would start from is not beside it
-        print(f"skipped {', '.join(tuned)}: they fine-tune another trial's run (train.init_from); the local runner "
-              "(--executor local) trains them after their sources", file=sys.stderr)
-        specs = [s for s in specs if not _fine_tunes(s)]
     if not ray.is_initialized():
         ray.init(address=address, num_cpus=None if address else (workers or study.workers), include_dashboard=False,
                  log_to_driver=False, configure_logging=False)

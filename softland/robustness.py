@@ -33,7 +33,7 @@ from softland.stats import wilson_interval
 
 SEED = 20211201  # the Table 5 landers' stream
 DEFAULT_ROWS = ("baseline", "sac", "td3", "ddpg", "sac-tuned", "td3-tuned", "ddpg-tuned", "sac-precision", "td3-precision", "ddpg-precision",
-                "sac-robust", "sac-precision-robust")
+                "sac-robust")
 ENGINE_OUT = EngineOutConfig(probability=1.0, time=(0.0, 45.0), mode="off")
 SCALARS = ("wet_mass_pct", "isp_pct", "thrust_bias_pct", "thrust_noise_pct", "misalignment_deg", "com_offset_m", "inertia_pct",
            "delay_steps")
@@ -228,7 +228,8 @@ def main(argv: list[str] | None = None) -> int:
              f"touchdown never happens, so fast fliers meet fewer; the figure counts these too); "
              f"together (the whole campaign, engine-out excluded). docs/paper-notes.md, 'Dispersions', defines each key; "
              f"docs/controllability.md says what a lander with a thruster off can still do, and how many misaligned landers "
-             f"no controller can land within the touchdown rate limit.", ""]
+             f"no controller can land within the touchdown rate limit (for nominal.yaml: 39 of the first 1000 of these landers "
+             f"under the misalignment alone and 42 under everything together, so no row can pass about 96% in either column).", ""]
     lines += format_table(cells, args.rows, list(cols))
     if fig is not None:
         lines += ["", f"![success against the failure time]({fig.name})"]

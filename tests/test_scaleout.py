@@ -49,12 +49,7 @@ def test_the_quick_study_on_ray_writes_the_local_executors_records(tmp_path):
     finally:
         ray.shutdown()
     local, remote = _records(tmp_path / "local" / "results"), _records(tmp_path / "ray" / "results")
-    assert len(local) == len(study["trials"])
-    # Ray runs every trial but those that fine-tune a sibling run, which only the local runner trains after their sources
-    tuned = {f"{t['name']}-seed0" for t in study["trials"]
-             if "config" in t and yaml.safe_load((exp / t["config"]).read_text()).get("train", {}).get("init_from")}
-    assert tuned == {"sac-precision-robust-seed0"}
-    assert {k: v for k, v in local.items() if k not in tuned} == remote  # the same outcome counts and training logs, trial by trial
+    assert len(local) == len(study["trials"]) and local == remote  # the same outcome counts and the same training logs, trial by trial
     assert not (tmp_path / "ray" / "runs").exists()  # without --storage the workers trained in their own scratch
 
 
