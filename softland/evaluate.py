@@ -50,6 +50,7 @@ def run_episodes(
     policy = make_policy(lander)
     env = EpisodeStatistics(lander)
     obs, _ = env.reset(seed=seed)
+    lander.retire(np.ones(episodes, dtype=bool))  # one episode each: the autoresets after it solve no plan
     n = episodes
     keys = ("episode_return", "episode_length", "landing_error", "touchdown_speed", "fuel_used", "flight_time")
     out = {k: np.full(n, np.nan) for k in keys}
@@ -79,7 +80,6 @@ def run_episodes(
             out["outcome"][done] = info["outcome"][done]
             out["final_position"][done] = info["final_position"][done]
             finished |= done
-            lander.retire(finished)
             if hasattr(policy, "retire"):
                 policy.retire(finished)
     if record:

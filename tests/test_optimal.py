@@ -245,6 +245,18 @@ def test_a_plan_cache_on_disk_serves_another_process_the_same_plans(monkeypatch,
         np.testing.assert_array_equal(a, b)
 
 
+def test_an_evaluation_solves_one_plan_per_lander(monkeypatch):
+    """Each lander of run_episodes flies one episode: the autoreset after it solves no plan."""
+    from softland.evaluate import run_episodes
+    from softland.optimal import FuelOptimalDescent
+    from softland.scenario import SCENARIO_DIR
+
+    solve, calls = FuelOptimalDescent.solve_free_time, []
+    monkeypatch.setattr(FuelOptimalDescent, "solve_free_time", lambda *a, **k: calls.append(1) or solve(*a, **k))
+    out = run_episodes(load_scenario(SCENARIO_DIR / "precision.yaml"), lambda env: lambda obs: np.zeros((obs.shape[0], 6)), 3, 7)
+    assert len(calls) == 3 and (out["outcome"] > 0).all()
+
+
 def test_the_lander_task_solves_its_evaluation_landers_plans_once_a_run(monkeypatch):
     """In-training evaluations fly the same landers every time: the second solves no plan and
     reports the same landings."""

@@ -215,7 +215,7 @@ class VectorLanderEnv:
             self._no_plan = PlanReference(np.zeros(1), *(np.zeros((1, 2, 3)) for _ in range(3)))
 
     def retire(self, mask: np.ndarray) -> None:
-        """Landers whose later episodes nobody records (an evaluation's finished ones): their resets
+        """Landers whose later episodes nobody records (an evaluation's, from its reset on): their resets
         skip the optimal reference's solve and fly the straight descent instead, and keep their
         dispersions' draws."""
         self.retired = np.asarray(mask, dtype=bool).copy()
