@@ -39,14 +39,16 @@ def run_episodes(
     seed: int,
     record: bool = False,
     plan_memo: dict | None = None,
+    kernel: str = "auto",
 ) -> dict:
     """Fly ``episodes`` landers once each; return per-episode arrays (and trajectories if ``record``).
 
     A policy with a ``retire(mask)`` method is told which landers' episodes are recorded, so it
     can stop spending effort (an optimiser's solves) on the episodes that follow them.
     ``plan_memo``: a dict that keeps the precision task's plans for the next evaluation of the same landers.
+    ``kernel``: the env's (:class:`VectorLanderEnv`); the compiled one equals the reference to rounding.
     """
-    lander = VectorLanderEnv(episodes, scenario, plan_memo=plan_memo)
+    lander = VectorLanderEnv(episodes, scenario, plan_memo=plan_memo, kernel=kernel)
     policy = make_policy(lander)
     env = EpisodeStatistics(lander)
     obs, _ = env.reset(seed=seed)

@@ -227,17 +227,20 @@ class PlanCache(dict):
     robustness run) finds it there instead of solving again. Keys are the env's (scenario, initial
     position and velocity bytes, initial mass); files are read with ``allow_pickle=False``."""
 
+    VERSION = "plans-1"  # bump when the planner or its solve changes: old files are then never read
+
     def __init__(self, directory: Path):
         super().__init__()
         self.directory = Path(directory)
-        self._digests: dict = {}  # scenario -> sha256 of its JSON, computed once
+        self._digests: dict = {}  # scenario -> sha256 of its JSON and the planner's settings, computed once
 
     def _path(self, key) -> Path:
         from softland.config import to_dict
 
         scenario, state, mass = key
         if scenario not in self._digests:
-            self._digests[scenario] = hashlib.sha256(json.dumps(to_dict(scenario), sort_keys=True).encode()).digest()
+            what = [self.VERSION, repr(PlanSettings()), to_dict(scenario)]
+            self._digests[scenario] = hashlib.sha256(json.dumps(what, sort_keys=True).encode()).digest()
         return self.directory / f"{hashlib.sha256(self._digests[scenario] + state + struct.pack('<d', mass)).hexdigest()[:32]}.npz"
 
     def get(self, key, default=None):
@@ -245,8 +248,13 @@ class PlanCache(dict):
             return dict.__getitem__(self, key)
         try:
             with np.load(self._path(key), allow_pickle=False) as f:
-                plan = Plan(f["t"], f["position"], f["velocity"], f["mass"], f["acceleration"], float(f["fuel"]))
-        except (OSError, KeyError, ValueError):  # not solved yet, or an unreadable file: solve again
+                plan = Plan(*(np.array(f[k], dtype=float) for k in ("t", "position", "velocity", "mass", "acceleration")),
+                            float(np.array(f["fuel"], dtype=float).item()))
+        except Exception:  # noqa: BLE001 - not solved yet, or any file that is not a plan: solve again
+            return default
+        k, vectors = plan.t.shape, (plan.position, plan.velocity, plan.acceleration)
+        if not (len(k) == 1 and k[0] >= 2 and plan.mass.shape == k and all(a.shape == (k[0], 3) for a in vectors)
+                and all(np.isfinite(a).all() for a in (plan.t, plan.mass, *vectors))):
             return default
         dict.__setitem__(self, key, plan)
         return plan

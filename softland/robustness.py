@@ -76,13 +76,15 @@ def fly_cell(row: str, column: str, dispersions: DispersionConfig, landers: int,
              plan_memo: dict | None = None) -> dict:
     """One cell: every flier of the row on ``landers`` landers under ``dispersions``, pooled.
     ``plan_memo``: the precision task's plans, shared by every cell that flies the same landers."""
-    outcome, fail_time, flight_time = [], [], []
+    outcome, fail_time, in_flight = [], [], []
     for _, make_policy, scenario in row_policies(row, policies_dir):
         scenario = dataclasses.replace(scenario or baseline_scenario, dispersions=dispersions)
-        results = run_episodes(scenario, make_policy, landers, SEED, plan_memo=plan_memo)
+        # the reference kernel, whatever is installed: a chaotic row's landings can turn on the compiled kernel's rounding
+        results = run_episodes(scenario, make_policy, landers, SEED, plan_memo=plan_memo, kernel="numpy")
         outcome.append(results["outcome"])
         fail_time.append(results.get("fail_time", np.full(landers, np.nan)))
-        flight_time.append(results["flight_time"])
+        # a thruster goes off from the first control period starting at or after its time: the last starts dt before the end
+        in_flight.append(fail_time[-1] <= results["flight_time"] - scenario.sim.dt + 1e-9)
     outcome = np.concatenate(outcome)
     landed = int((outcome == Outcome.LANDED).sum())
     cell = {"row": row, "column": column, "landers": landers, "fliers": len(fail_time), "episodes": int(outcome.size),
@@ -91,7 +93,7 @@ def fly_cell(row: str, column: str, dispersions: DispersionConfig, landers: int,
             "dispersions": to_dict(dispersions), "outcome": "".join(map(str, outcome.tolist()))}  # one Outcome digit per landing
     if dispersions.engine_out.probability > 0:
         cell["fail_time"] = np.round(np.concatenate(fail_time), 2).tolist()
-        cell["flight_time"] = np.round(np.concatenate(flight_time), 2).tolist()  # a failure after the episode's end never happened
+        cell["in_flight"] = "".join("1" if f else "0" for f in np.concatenate(in_flight))  # did the failure happen before touchdown
     return cell
 
 
@@ -101,12 +103,12 @@ def dominant_failure(cell: dict) -> str:
 
 
 def failed_in_flight(cell: dict) -> dict | None:
-    """An engine-out cell restricted to the landers whose thruster failed before their episode
-    ended (a failure drawn after touchdown never happens); None for a cell without flight times."""
-    if "flight_time" not in cell:
+    """An engine-out cell restricted to the landers whose thruster failed in flight, in a control
+    period before the last (a failure drawn later never happens); None for a cell without that record."""
+    if "in_flight" not in cell:
         return None
     outcome = np.array([int(o) for o in cell["outcome"]])
-    sel = np.asarray(cell["fail_time"]) < np.asarray(cell["flight_time"])
+    sel = np.array([c == "1" for c in cell["in_flight"]], dtype=bool)
     landed, n = int((outcome[sel] == Outcome.LANDED).sum()), int(sel.sum())
     return {"episodes": n, "success_rate": landed / max(n, 1), "success_ci95": list(wilson_interval(landed, n)) if n else [0.0, 1.0],
             "outcomes": {name: int((outcome[sel] == o).sum()) for o, name in OUTCOME_NAMES.items()}}
@@ -151,8 +153,8 @@ def engine_out_figure(cells: dict, rows: list[str], out: Path) -> Path | None:
         if cell is None:
             continue
         t, landed = np.asarray(cell["fail_time"]), np.array([int(o) for o in cell["outcome"]]) == Outcome.LANDED
-        if "flight_time" in cell:  # only the failures that came in flight
-            flying = t < np.asarray(cell["flight_time"])
+        if "in_flight" in cell:  # only the failures that came in flight
+            flying = np.array([c == "1" for c in cell["in_flight"]], dtype=bool)
             t, landed = t[flying], landed[flying]
         rates, centres = [], []
         for lo, hi in zip(edges[:-1], edges[1:]):
@@ -224,8 +226,8 @@ def main(argv: list[str] | None = None) -> int:
              f"committed seeds, pooled) flies the same {args.landers} landers of the Table 5 stream (seed {SEED}; its first 100 "
              f"are Table 5's), {args.together} for 'together'. Columns: nominal; each dispersion of the campaign alone; "
              f"engine out (one thruster, uniform, off at a time uniform in 0-45 s; the baseline is told which and when), and "
-             f"the same landers counted only where the thruster failed before the flight ended (a failure drawn after "
-             f"touchdown never happens, so fast fliers meet fewer; the figure counts these too); "
+             f"the same landers counted only where the thruster failed in flight, in a control period before the last (a "
+             f"failure drawn later never happens, so fast fliers meet fewer; the figure counts only these); "
              f"together (the whole campaign, engine-out excluded). docs/paper-notes.md, 'Dispersions', defines each key; "
              f"docs/controllability.md says what a lander with a thruster off can still do, and how many misaligned landers "
              f"no controller can land within the touchdown rate limit (for nominal.yaml: 39 of the first 1000 of these landers "

@@ -42,7 +42,7 @@ class SelectionConfig:
 class TrainConfig:
     total_steps: int = 100_000  # env steps (all envs together)
     num_envs: int = 1  # landers collected in one batch
-    warmup_steps: int = 5_000  # uniform random actions, no updates, before learning
+    warmup_steps: int = 5_000  # no updates before this; uniform random actions (the inherited agent's with init_from)
     updates_per_step: float = 1.0  # gradient updates per env step
     n_step: int = 1  # n-step returns in the critics' targets (1: Eqs. 15, 16, 25 as printed)
     buffer_size: int = 1_000_000  # D, Tables 2-4

@@ -91,7 +91,8 @@ class Trainer:
             self._load_checkpoint()
         else:
             if tc.init_from is not None:
-                self._init_agent(self.run_dir.parent / tc.init_from.replace("{seed}", str(tc.seed)))  # an absolute path stays itself
+                source = Path(tc.init_from.replace("{seed}", str(tc.seed))).expanduser()
+                self._init_agent(self.run_dir.resolve().parent / source)  # an absolute path stays itself
             self.obs, _ = self.env.reset(seed=tc.seed)
             self._write_config()
 
@@ -222,8 +223,10 @@ class Trainer:
             "env": self.env.state_dict(), "trainer": trainer, "hooks": {h.name: h.state_dict() for h in self.hooks if h.name}})
 
     def _init_agent(self, run_dir: Path) -> None:
-        """``train.init_from``: the agent of another run's last checkpoint, which must be the same
-        algorithm with the same networks and observation and action sizes."""
+        """``train.init_from``: the networks, targets and optimiser moments of another run's last
+        checkpoint, which must be the same algorithm with the same networks and observation and
+        action sizes. This run keeps its own learning rates, its own SAC alpha (a learnt one is
+        inherited), its own generator and an update count from 0. ``init_from.json`` says which."""
         path = run_dir / "checkpoint.pt"
         if not path.is_file():
             raise ConfigError("train.init_from", f"no checkpoint at {path}: train that run first")
@@ -231,10 +234,21 @@ class Trainer:
         source = ck.get("config", {})
         if source.get("algo") != self.cfg.algo:
             raise ConfigError("train.init_from", f"{path} is a {source.get('algo')!r} run; this run trains {self.cfg.algo!r}")
+        agent = self.agent
+        own = agent.state_dict()
+        lrs = {k: [g["lr"] for g in o.param_groups] for k, o in agent.optimizers().items()}
         try:
-            self.agent.load_state_dict(ck["agent"])
+            agent.load_state_dict(ck["agent"])
         except (KeyError, RuntimeError, ValueError) as e:
             raise ConfigError("train.init_from", f"{path}: its agent does not fit this one ({' '.join(str(e).split())[:200]})") from None
+        for k, o in agent.optimizers().items():
+            for g, lr in zip(o.param_groups, lrs[k]):
+                g["lr"] = lr
+        agent.generator.set_state(own["generator"])
+        agent.updates = 0
+        if not getattr(self.cfg.agent, "autotune", True):  # a fixed alpha is this run's config, not the source's
+            agent.load_extra_state(own["extra"])
+        write_json(self.run_dir / "init_from.json", {"checkpoint": str(path.resolve()), "source_step": int(ck["trainer"]["step"])})
 
     def _load_checkpoint(self) -> None:
         path = self.run_dir / "checkpoint.pt"

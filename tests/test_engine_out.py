@@ -86,10 +86,31 @@ def test_robustness_table_writes_and_resumes(tmp_path, capsys):
     together = json.loads((tmp_path / "robustness" / "baseline__together__16.json").read_text())
     assert together["episodes"] == 16 and len(together["outcome"]) == 16
     out = json.loads((tmp_path / "robustness" / "baseline__engine_out__12.json").read_text())
-    flying = [f < t for f, t in zip(out["fail_time"], out["flight_time"])]
     assert "| engine out | engine out in flight | together |" in table
-    assert f"] of {sum(flying)}<br>" in table  # the in-flight column counts exactly the failures before the end
+    assert f"] of {out['in_flight'].count('1')}<br>" in table
     capsys.readouterr()
     assert main(args) == 0  # every cell cached: nothing flown again
     assert "% of" not in capsys.readouterr().out
     assert main(["--rows", "nope", "--results", str(tmp_path)]) == 2
+
+
+def test_a_failure_counted_after_touchdown_left_the_flight_exactly_nominal(tmp_path):
+    """The in-flight record of an engine-out cell: a lander whose failure it counts as after
+    touchdown flies exactly its nominal flight (the thruster never went off), and one counted in
+    flight does not (its thruster went off for at least one control period)."""
+    import dataclasses
+
+    from softland.evaluate import baseline_policy, run_episodes
+    from softland.robustness import SEED, fly_cell
+    from softland.scenario import load_scenario
+
+    # failures drawn about the baseline's touchdown (~44 s): of these 30 landers one fails inside its last control period
+    late = dataclasses.replace(DispersionConfig(), engine_out=EngineOutConfig(probability=1.0, time=(43.0, 45.0), mode="off"))
+    cell = fly_cell("baseline", "engine_out", late, 30, tmp_path, load_scenario())
+    flying = np.array([c == "1" for c in cell["in_flight"]])
+    assert flying.any() and not flying.all()
+    nominal = run_episodes(load_scenario(), baseline_policy, 30, SEED)
+    failed = run_episodes(dataclasses.replace(load_scenario(), dispersions=late), baseline_policy, 30, SEED)
+    assert (failed["fail_time"] < failed["flight_time"]).sum() == flying.sum() + 1  # where "before the end" would be one too many
+    same = np.all(nominal["final_position"] == failed["final_position"], axis=1)
+    np.testing.assert_array_equal(same, ~flying)

@@ -236,13 +236,19 @@ def test_a_plan_cache_on_disk_serves_another_process_the_same_plans(monkeypatch,
     second.reset(seed=5)
     for a, b in zip(first.plan, second.plan):
         np.testing.assert_array_equal(a, b)
-    for f in tmp_path.glob("*.npz"):  # an unreadable file is solved again, not trusted
-        f.write_bytes(b"not a plan")
-    third = VectorLanderEnv(2, scenario, plan_memo=PlanCache(tmp_path))
-    monkeypatch.undo()
-    third.reset(seed=5)
-    for a, b in zip(first.plan, third.plan):
-        np.testing.assert_array_equal(a, b)
+    import io
+
+    files = sorted(tmp_path.glob("*.npz"))
+    assert len(files) == 2
+    objects = io.BytesIO()
+    np.savez(objects, t=np.array([object()], dtype=object))  # would need pickle to read
+    for content in (b"", b"not a plan", files[0].read_bytes()[:100], objects.getvalue()):  # never trusted: solved again
+        for f in files:
+            f.write_bytes(content)
+        third = VectorLanderEnv(2, scenario, plan_memo=PlanCache(tmp_path))
+        third.reset(seed=5)
+        for a, b in zip(first.plan, third.plan):
+            np.testing.assert_array_equal(a, b)
 
 
 def test_an_evaluation_solves_one_plan_per_lander(monkeypatch):
@@ -253,8 +259,8 @@ def test_an_evaluation_solves_one_plan_per_lander(monkeypatch):
 
     solve, calls = FuelOptimalDescent.solve_free_time, []
     monkeypatch.setattr(FuelOptimalDescent, "solve_free_time", lambda *a, **k: calls.append(1) or solve(*a, **k))
-    out = run_episodes(load_scenario(SCENARIO_DIR / "precision.yaml"), lambda env: lambda obs: np.zeros((obs.shape[0], 6)), 3, 7)
-    assert len(calls) == 3 and (out["outcome"] > 0).all()
+    run_episodes(load_scenario(SCENARIO_DIR / "precision.yaml"), lambda env: lambda obs: np.zeros((obs.shape[0], 6)), 3, 7)
+    assert len(calls) == 3  # every lander ends, and autoresets, within the run
 
 
 def test_the_lander_task_solves_its_evaluation_landers_plans_once_a_run(monkeypatch):

@@ -10,7 +10,7 @@ import torch
 
 from softland import train
 from softland.checkpoint import CheckpointError, write_json
-from softland.config import ConfigError
+from softland.config import ConfigError, to_dict
 from softland.policy import load_policy
 from softland.runconfig import from_mapping, load_run_config
 from softland.trainer import Trainer
@@ -154,6 +154,14 @@ def test_init_from_starts_from_another_runs_agent_with_an_empty_buffer(tmp_path)
     for a, b in zip(_params(source), _params(tuned)):
         assert torch.equal(a, b)
     assert len(tuned.buffer) == 0 and tuned.step == 0
+    # this run's learning rates and fixed alpha, not the source's
+    slower = from_mapping({**to_dict(_cfg("sac", 800, init_from="src-seed{seed}")), "agent": {**to_dict(_cfg().agent), "actor_lr": 1e-5,
+                                                                                              "critic_lr": 2e-5, "alpha": 0.5}})
+    fine = Trainer(slower, tmp_path / "slower", progress=False)
+    assert {g["lr"] for g in fine.agent.optimizers()["actor_opt"].param_groups} == {1e-5}
+    assert {g["lr"] for g in fine.agent.optimizers()["critic_opt"].param_groups} == {2e-5}
+    assert abs(fine.agent.alpha - 0.5) < 1e-6 and fine.agent.updates == 0
+    assert json.loads((tmp_path / "slower" / "init_from.json").read_text())["checkpoint"] == str((tmp_path / "src-seed0" / "checkpoint.pt").resolve())
     warm = Trainer(_cfg("sac", 200, init_from="src-seed{seed}"), tmp_path / "warm", progress=False)
     untouched = np.random.default_rng(warm.cfg.train.seed + 3).bit_generator.state
     warm.run()  # 200 steps, all warm-up: the inherited agent acts, nothing is drawn at random, nothing learns
