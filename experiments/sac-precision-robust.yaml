@@ -23,7 +23,7 @@ train:
   warmup_steps: 5000        # the inherited agent fills the fresh buffer before any update
   n_step: 3
   eval_every: 5000
-  eval_episodes: 50         # validation landers of SeedSequence(1000003), disjoint from Table 5's
+  eval_episodes: 50         # in-training evaluation landers of SeedSequence(1000003), disjoint from Table 5's
   selection: {mode: best_eval, episodes: 0}
   checkpoint_every: 10000
   seed: 0

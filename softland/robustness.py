@@ -162,7 +162,7 @@ def engine_out_figure(cells: dict, rows: list[str], out: Path) -> Path | None:
             if sel.any():
                 rates.append(100 * landed[sel].mean())
                 centres.append(0.5 * (lo + hi))
-        ax.plot(centres, rates, marker="o", label=r)
+        ax.plot(centres, rates, marker="o", label=r, color=plt.get_cmap("tab20").colors[rows.index(r) % 20])  # the default cycle repeats after 10
         drawn = True
     if not drawn:
         plt.close(fig)
@@ -170,7 +170,7 @@ def engine_out_figure(cells: dict, rows: list[str], out: Path) -> Path | None:
     ax.set_xlabel("time of the thruster failure (s)")
     ax.set_ylabel("landed (%)")
     ax.set_ylim(-2, 102)
-    ax.set_title("One thruster off from a random time")
+    ax.set_title("One thruster off from a random time, failures in flight only")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
