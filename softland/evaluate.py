@@ -183,6 +183,7 @@ def cache_dir(kind: str) -> Path:
 
 
 def bound_cache_dir() -> Path:
+    """Where :func:`fuel_bounds` keeps its solves (its ``cache_dir`` argument shadows :func:`cache_dir`)."""
     return cache_dir("bounds")
 
 

@@ -102,13 +102,18 @@ def dominant_failure(cell: dict) -> str:
     return max(fails, key=fails.get).replace("_", " ") if fails else "—"
 
 
+def _in_flight(cell: dict) -> np.ndarray:
+    """Per landing of an engine-out cell: did its thruster fail before the last control period."""
+    return np.array([c == "1" for c in cell["in_flight"]], dtype=bool)
+
+
 def failed_in_flight(cell: dict) -> dict | None:
     """An engine-out cell restricted to the landers whose thruster failed in flight, in a control
     period before the last (a failure drawn later never happens); None for a cell without that record."""
     if "in_flight" not in cell:
         return None
     outcome = np.array([int(o) for o in cell["outcome"]])
-    sel = np.array([c == "1" for c in cell["in_flight"]], dtype=bool)
+    sel = _in_flight(cell)
     landed, n = int((outcome[sel] == Outcome.LANDED).sum()), int(sel.sum())
     return {"episodes": n, "success_rate": landed / max(n, 1), "success_ci95": list(wilson_interval(landed, n)) if n else [0.0, 1.0],
             "outcomes": {name: int((outcome[sel] == o).sum()) for o, name in OUTCOME_NAMES.items()}}
@@ -154,7 +159,7 @@ def engine_out_figure(cells: dict, rows: list[str], out: Path) -> Path | None:
             continue
         t, landed = np.asarray(cell["fail_time"]), np.array([int(o) for o in cell["outcome"]]) == Outcome.LANDED
         if "in_flight" in cell:  # only the failures that came in flight
-            flying = np.array([c == "1" for c in cell["in_flight"]], dtype=bool)
+            flying = _in_flight(cell)
             t, landed = t[flying], landed[flying]
         rates, centres = [], []
         for lo, hi in zip(edges[:-1], edges[1:]):
