@@ -157,6 +157,8 @@ class ObservationConfig:
     mass: bool = False  # append the fuel fraction left, (m - m_dry) / m_fuel
     plan: bool = False  # optimal reference: append (r - r_ref) / plan_error_scale and C_e^b u_ref / g
     plan_error_scale: float = 100.0  # m
+    previous_action: bool = False  # append the action the policy gave in the last period (zeros after a reset)
+    failure: bool = False  # dispersions' engine_out: append a one-hot of the thruster that is out (zeros until it fails)
 
     def __post_init__(self):
         check(self.position_scale > 0, "position_scale", f"must be > 0, got {self.position_scale}")

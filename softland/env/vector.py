@@ -33,17 +33,26 @@ ACT_DIM = 6
 def observation_dim(scenario: ScenarioConfig) -> int:
     """Length of the observation vector for ``scenario``: Eq. (38) plus the configured extras."""
     o = scenario.observation
-    return OBS_DIM + 3 * o.position + o.mass + 6 * o.plan
+    return OBS_DIM + 3 * o.position + o.mass + 6 * o.plan + 6 * o.previous_action + 6 * o.failure
+
+
+def _memory_columns(scenario: ScenarioConfig) -> int:
+    """First column of the extras the env fills from its own memory (previous action, failure flag),
+    after those :func:`observe` computes from the state."""
+    o = scenario.observation
+    return observation_dim(scenario) - 6 * o.previous_action - 6 * o.failure
 
 
 def observation_bound(scenario: ScenarioConfig) -> np.ndarray:
     """|obs_i| <= bound_i for the layout of :func:`observation_dim`: dv_b, (p, q, r), the position
-    and the plan's terms are unbounded; sines, cosines, the quaternion and the fuel fraction lie in [-1, 1]."""
+    and the plan's terms are unbounded; sines, cosines, the quaternion, the fuel fraction, the
+    previous action and the failure flag lie in [-1, 1]."""
     o = scenario.observation
     bound = np.full(observation_dim(scenario), np.inf, dtype=np.float32)
     bound[3:9] = bound[12:OBS_DIM] = 1.0
     if o.mass:
         bound[OBS_DIM + 3 * o.position] = 1.0
+    bound[_memory_columns(scenario):] = 1.0
     return bound
 
 
@@ -95,6 +104,7 @@ def observe(s: np.ndarray, c_eb: np.ndarray, scenario: ScenarioConfig, ref=None,
     if o.plan:
         obs[:, extra : extra + 3] = (s[:, POS] - ref[0]) / o.plan_error_scale
         obs[:, extra + 3 : extra + 6] = np.einsum("nij,nj->ni", c_eb, ref[2]) / scenario.world.gravity
+    obs[:, _memory_columns(scenario) :] = 0.0  # the env's memory, VectorLanderEnv.remember
     return obs, cos, v_err
 
 
@@ -201,6 +211,7 @@ class VectorLanderEnv:
         self._dispersion_rngs: list[np.random.Generator] | None = None  # each lander's own stream for its dispersions
         self.dispersed: disp.Dispersed | None = None  # dispersions: each lander of the current episodes
         self._commands = None  # dispersions.delay_steps: the commands still on their way (N, delay, 6)
+        self.last_action = np.zeros((self.num_envs, ACT_DIM))  # the policy's last action, clipped (zeros after a reset)
         self.plan: PlanReference | None = None  # reference.mode optimal: each lander's plan
         ref = self.scenario.reference
         self._planner = flight_plan_problem(self.scenario, PlanSettings(thrust_margin=ref.plan_thrust_margin)) if ref.mode == "optimal" else None
@@ -256,6 +267,7 @@ class VectorLanderEnv:
         s[idx, 10:12] = rates  # p, q; r = 0
         s[idx, 12] = 0.0
         s[idx, MASS] = cfg.lander.wet_mass
+        self.last_action[idx] = 0.0
         wind = wind_from_uniforms(u[:, n_base:], cfg.wind)
         if self.dispersions is not None:
             self._disperse_where(idx)
@@ -339,6 +351,7 @@ class VectorLanderEnv:
             "dispersion_rngs": [g.bit_generator.state for g in self._dispersion_rngs] if self._dispersion_rngs is not None else None,
             "dispersed": _flatten(_copy_tree(self.dispersed)),
             "commands": None if self._commands is None else self._commands.copy(),
+            "last_action": self.last_action.copy(),
             "plan": [a.copy() for a in self.plan] if self.plan is not None else None,
         }
 
@@ -359,6 +372,8 @@ class VectorLanderEnv:
                 g.bit_generator.state = st
         self.dispersed = _unflatten(d.get("dispersed"))
         self._commands = None if d.get("commands") is None else d["commands"].copy()
+        if d.get("last_action") is not None:
+            self.last_action = d["last_action"].copy()
 
     # ------------------------------------------------------------ observation
     def observe(self, idx=slice(None)) -> np.ndarray:
@@ -370,7 +385,23 @@ class VectorLanderEnv:
             s = disp.observed_state(s, d._replace(nav_noise=None if d.nav_noise is None else d.nav_noise[idx]), self._episode_step()[idx],
                                     self.dispersions)
             dry = d.params.dry_mass[idx]
-        return observe(s, dcm_earth_to_body(s[:, QUAT]), self.scenario, self.reference(idx), dry)[0]
+        return self.remember(observe(s, dcm_earth_to_body(s[:, QUAT]), self.scenario, self.reference(idx), dry)[0], idx)
+
+    def remember(self, obs: np.ndarray, idx=slice(None)) -> np.ndarray:
+        """Fill ``obs``'s last columns for landers ``idx`` from what the env remembers rather than the
+        state: the policy's previous action, and which thruster is out (dispersions' engine_out,
+        from the period the thruster fails in; the flag is exact, like the baseline's knowledge)."""
+        o, col = self.scenario.observation, _memory_columns(self.scenario)
+        if o.previous_action:
+            obs[:, col : col + ACT_DIM] = self.last_action[idx]
+            col += ACT_DIM
+        if o.failure:
+            obs[:, col : col + ACT_DIM] = 0.0
+            if self.dispersed is not None:
+                failed, fail_time = self.dispersed.failed[idx], self.dispersed.fail_time[idx]
+                rows = np.flatnonzero((failed >= 0) & (self.time[idx] >= fail_time))
+                obs[rows, col + failed[rows]] = 1.0
+        return obs
 
     # ------------------------------------------------------------------- step
     def check_action(self, action) -> np.ndarray:
@@ -389,7 +420,7 @@ class VectorLanderEnv:
         if self._rngs is None:
             raise RuntimeError("call reset() before step()")
         if self.kernel == "numba":
-            return self._finish(*self._step_compiled(action))
+            return self._finish(*self._step_compiled(action), np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0))
         action = self.check_action(action)
         cfg = self.scenario
         dt = cfg.sim.dt
@@ -415,7 +446,7 @@ class VectorLanderEnv:
         terms = reward_terms(np.sqrt(np.einsum("ni,ni->n", v_err, v_err)), mass_rate, end.landed, end.failed, cfg.reward,
                              r_err, np.where(touchdown, np.hypot(s[:, 0], s[:, 1]), 0.0))
         reward = sum(terms[k] for k in REWARD_TERMS)
-        return self._finish(obs, reward, end, terms, mass_rate, thrust)
+        return self._finish(obs, reward, end, terms, mass_rate, thrust, action)
 
     def _step_compiled(self, action):
         """:meth:`step`'s arithmetic in one call of :func:`softland.env.kernel.step_kernel`, which also
@@ -442,9 +473,12 @@ class VectorLanderEnv:
         end = Ending(outcome, flags[:, 0], flags[:, 1], flags[:, 2], flags[:, 3], speed)
         return obs, reward, end, dict(zip(REWARD_TERMS, terms.T)), mass_rate, thrust
 
-    def _finish(self, obs, reward, end: Ending, terms: dict, mass_rate, thrust):
-        """The step's info, and the autoreset of the landers whose episode ended."""
+    def _finish(self, obs, reward, end: Ending, terms: dict, mass_rate, thrust, action):
+        """The step's info, and the autoreset of the landers whose episode ended; ``action``: the
+        policy's, clipped, for the observation's memory."""
         s, cfg = self.state, self.scenario
+        self.last_action = action
+        self.remember(obs)
         info = {"reward_terms": terms, "outcome": end.outcome, "mass_rate": mass_rate, "thrust": thrust}
         done = end.terminated | end.truncated
         if done.any():

@@ -1,0 +1,79 @@
+"""The observation's memory (issue 20, item 5): the previous action and the failure flag, filled by
+the env from what it remembers, the same in both kernels, zero after a reset, resumed exactly."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from softland.checkpoint import decode, encode
+from softland.config import ConfigError, from_dict
+from softland.env import kernel as compiled
+from softland.env.vector import OBS_DIM, VectorLanderEnv, observation_bound, observation_dim
+from softland.scenario import DispersionConfig, EngineOutConfig, ObservationConfig
+
+KERNELS = ["numpy", "numba"] if compiled.AVAILABLE else ["numpy"]
+
+
+def _scenario(paper, **dispersions):
+    obs = dataclasses.replace(paper.observation, previous_action=True, failure=True)
+    return dataclasses.replace(paper, observation=obs, dispersions=DispersionConfig(**dispersions))
+
+
+def test_the_memory_adds_twelve_bounded_columns_and_its_keys_are_checked(paper):
+    sc = _scenario(paper)
+    assert observation_dim(sc) == OBS_DIM + 12
+    assert (observation_bound(sc)[OBS_DIM:] == 1.0).all()
+    with pytest.raises(ConfigError, match="previous_actions: unknown key"):
+        from_dict(ObservationConfig, {"previous_actions": True})
+
+
+@pytest.mark.parametrize("kernel", KERNELS)
+def test_the_previous_action_is_observed_clipped_and_zero_after_a_reset(paper, kernel):
+    env = VectorLanderEnv(3, _scenario(paper), kernel=kernel)
+    obs, _ = env.reset(seed=5)
+    assert (obs[:, OBS_DIM:] == 0.0).all()
+    for k in range(4):
+        action = np.full((3, 6), -0.9 + 0.3 * k)
+        action[0] = 7.0  # clipped to 1 by the env, and observed so
+        obs, _, terminated, truncated, _ = env.step(action)
+        assert not (terminated | truncated).any()
+        np.testing.assert_array_equal(obs[:, OBS_DIM : OBS_DIM + 6], np.clip(action, -1, 1).astype(np.float32))
+        assert (obs[:, OBS_DIM + 6 :] == 0.0).all()  # no campaign: no thruster is ever out
+    env.state[1, 2] = -1.0  # lander 1 is below the ground: its next step ends the episode and resets it
+    obs, _, terminated, _, info = env.step(np.full((3, 6), 0.5))
+    assert terminated.tolist() == [False, True, False]
+    assert (obs[1, OBS_DIM:] == 0.0).all() and (obs[[0, 2], OBS_DIM : OBS_DIM + 6] == 0.5).all()
+    assert (info["final_obs"][1, OBS_DIM : OBS_DIM + 6] == 0.5).all()  # the ended episode's last observation keeps it
+
+
+@pytest.mark.parametrize("kernel", KERNELS)
+def test_the_failure_flag_names_the_thruster_from_the_period_it_gives_no_thrust(paper, kernel):
+    env = VectorLanderEnv(6, _scenario(paper, engine_out=EngineOutConfig(probability=1.0, time=(0.1, 0.7))), kernel=kernel)
+    obs, _ = env.reset(seed=11)
+    d, rows = env.dispersed, np.arange(6)
+    assert (d.failed >= 0).all() and len(set(np.round(d.fail_time, 6))) == 6
+    flag = obs[:, OBS_DIM + 6 :]
+    for _ in range(4):  # at T_min: a thruster out tumbles the lander within about a second
+        obs, _, terminated, truncated, info = env.step(np.full((6, 6), -1.0))
+        assert not (terminated | truncated).any()
+        out = info["thrust"][rows, d.failed] == 0.0  # the period just flown, begun where the last flag was drawn
+        np.testing.assert_array_equal(out, flag[rows, d.failed] == 1.0)
+        assert (flag.sum(axis=1) == out).all()  # one-hot or nothing
+        flag = obs[:, OBS_DIM + 6 :]
+        np.testing.assert_array_equal(flag[rows, d.failed] == 1.0, env.time >= d.fail_time)
+    assert (flag.sum(axis=1) == 1).all()
+
+
+def test_the_memory_resumes_exactly_through_a_checkpoint(paper):
+    sc = _scenario(paper, engine_out=EngineOutConfig(probability=1.0, time=(0.0, 1.0)))
+    a = VectorLanderEnv(4, sc, kernel="numpy")
+    a.reset(seed=2)
+    actions = np.random.default_rng(1).uniform(-0.3, 0.3, (8, 4, 6))
+    for k in range(4):
+        a.step(actions[k])
+    b = VectorLanderEnv(4, sc, kernel="numpy")
+    b.load_state_dict(decode(encode(a.state_dict())))
+    np.testing.assert_array_equal(a.observe(), b.observe())
+    for k in range(4, 8):
+        np.testing.assert_array_equal(a.step(actions[k])[0], b.step(actions[k])[0])
