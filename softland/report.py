@@ -11,6 +11,7 @@ import numpy as np
 from softland.checkpoint import write_bytes_atomic, write_json
 from softland.config import from_dict
 from softland.env.vector import OUTCOME_NAMES, Outcome
+from softland.plotting import row_colours
 from softland.scenario import DispersionConfig
 
 PAPER_SUCCESS = {"ddpg": 0.74, "td3": 0.92, "sac": 0.96}  # Table 5
@@ -349,15 +350,6 @@ def fig8_landing_points(data: dict):
         ax.set(xlabel="x (m)", ylabel="y (m)", aspect="equal", xlim=(-reach, reach), ylim=(-reach, reach))
         ax.legend(fontsize=6, loc="upper right")
     return fig
-
-
-def row_colours(names) -> dict:
-    """One colour per row: tab20's ten strong colours, then its ten light ones (matplotlib's
-    default cycle repeats after ten rows)."""
-    import matplotlib
-
-    tab20 = matplotlib.colormaps["tab20"]
-    return {name: tab20((2 * i) % 20 + (2 * i) // 20) for i, name in enumerate(names)}
 
 
 def fuel_against_bound(data: dict, bounds: dict):

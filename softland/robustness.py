@@ -28,6 +28,7 @@ from softland.config import EXPERIMENTS_DIR, to_dict
 from softland.env.vector import OUTCOME_NAMES, Outcome
 from softland.evaluate import baseline_policy, cache_dir, run_episodes
 from softland.optimal import PlanCache
+from softland.plotting import row_colours
 from softland.scenario import DispersionConfig, EngineOutConfig, ScenarioConfig, load_dispersions
 from softland.stats import wilson_interval
 
@@ -152,7 +153,7 @@ def engine_out_figure(cells: dict, rows: list[str], out: Path) -> Path | None:
 
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
     edges = np.arange(0.0, 50.0, 5.0)
-    drawn = False
+    drawn, colours = False, row_colours(rows)
     for r in rows:
         cell = cells.get((r, "engine_out"))
         if cell is None:
@@ -167,7 +168,7 @@ def engine_out_figure(cells: dict, rows: list[str], out: Path) -> Path | None:
             if sel.any():
                 rates.append(100 * landed[sel].mean())
                 centres.append(0.5 * (lo + hi))
-        ax.plot(centres, rates, marker="o", label=r, color=plt.get_cmap("tab20").colors[rows.index(r) % 20])  # the default cycle repeats after 10
+        ax.plot(centres, rates, marker="o", label=r, color=colours[r])
         drawn = True
     if not drawn:
         plt.close(fig)
