@@ -201,8 +201,9 @@ def test_a_plan_memo_gives_the_same_plans_without_solving_again(monkeypatch):
 
 def test_a_plan_memo_serves_every_campaign_that_keeps_the_initial_state(monkeypatch):
     """A plan depends on the nominal lander and the initial state: landers flown nominally lend
-    their plans to the same landers under a campaign that leaves the initial state alone, while
-    a wet-mass dispersion (a different initial mass) solves plans of its own."""
+    their plans to the same landers under a campaign that leaves the initial state alone, or
+    observed and rewarded otherwise, while a wet-mass dispersion (a different initial mass) or
+    another thrust margin solves plans of its own."""
     import dataclasses
 
     from softland.scenario import SCENARIO_DIR, DispersionConfig
@@ -210,15 +211,22 @@ def test_a_plan_memo_serves_every_campaign_that_keeps_the_initial_state(monkeypa
     scenario, memo = load_scenario(SCENARIO_DIR / "precision.yaml"), {}
     nominal = VectorLanderEnv(2, scenario, plan_memo=memo)
     nominal.reset(seed=5)
-    misaligned = VectorLanderEnv(2, dataclasses.replace(scenario, dispersions=DispersionConfig(misalignment_deg=0.5)), plan_memo=memo)
-    with monkeypatch.context() as m:
-        m.setattr(misaligned._planner, "solve_free_time", lambda *a, **k: pytest.fail("solved again"))
-        misaligned.reset(seed=5)
-    for a, b in zip(nominal.plan, misaligned.plan):
-        np.testing.assert_array_equal(a, b)
+    remembering = dataclasses.replace(scenario, observation=dataclasses.replace(scenario.observation, previous_action=True),
+                                      reward=dataclasses.replace(scenario.reward, landing_error=-1.0))
+    for other in (dataclasses.replace(scenario, dispersions=DispersionConfig(misalignment_deg=0.5)), remembering):
+        env = VectorLanderEnv(2, other, plan_memo=memo)
+        with monkeypatch.context() as m:
+            m.setattr(env._planner, "solve_free_time", lambda *a, **k: pytest.fail("solved again"))
+            env.reset(seed=5)
+        for a, b in zip(nominal.plan, env.plan):
+            np.testing.assert_array_equal(a, b)
     heavier = VectorLanderEnv(2, dataclasses.replace(scenario, dispersions=DispersionConfig(wet_mass_pct=5.0)), plan_memo=memo)
     heavier.reset(seed=5)
     assert len(memo) == 4 and not np.array_equal(heavier.plan.position, nominal.plan.position)
+    tighter = VectorLanderEnv(2, dataclasses.replace(scenario, reference=dataclasses.replace(scenario.reference, plan_thrust_margin=(0.12, 0.3))),
+                              plan_memo=memo)
+    tighter.reset(seed=5)
+    assert len(memo) == 6
 
 
 def test_a_plan_cache_on_disk_serves_another_process_the_same_plans(monkeypatch, tmp_path):

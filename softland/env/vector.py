@@ -21,7 +21,7 @@ from softland.env.reference import PlanReference, plan_reference, reference_velo
 from softland.env.reward import REWARD_TERMS, reward_terms
 from softland.env.wind import WindParams, wind_force, wind_from_uniforms, wind_uniforms
 from softland.optimal import PlanSettings, flight_plan_problem
-from softland.scenario import DispersionConfig, ScenarioConfig, load_scenario
+from softland.scenario import DispersionConfig, ObservationConfig, RewardConfig, ScenarioConfig, load_scenario
 from softland.sim.dynamics import MASS, POS, QUAT, RATE, STATE_DIM, VEL, LanderParams, flow, fuel_limited_thrust, make_params, rk4_step
 from softland.sim.rotation import dcm_earth_to_body, euler_trig_from_dcm, quat_from_euler
 from softland.sim.thrusters import thrust_from_action
@@ -217,8 +217,9 @@ class VectorLanderEnv:
         self._planner = flight_plan_problem(self.scenario, PlanSettings(thrust_margin=ref.plan_thrust_margin)) if ref.mode == "optimal" else None
         self.retired = np.zeros(self.num_envs, dtype=bool)  # landers whose next episodes no longer matter
         self.plan_memo = plan_memo  # optional: plans by scenario and initial state, for envs that fly the same landers
-        # a plan depends on the nominal scenario and the initial state (mass included), never on the campaign
-        self._plan_key = dataclasses.replace(self.scenario, dispersions=DispersionConfig())
+        # a plan depends on the nominal lander, the reference and the initial state (mass included),
+        # never on the campaign, the observation or the reward: envs that differ only there share plans
+        self._plan_key = dataclasses.replace(self.scenario, dispersions=DispersionConfig(), observation=ObservationConfig(), reward=RewardConfig())
         if self.kernel == "numba":
             descent = -self._planner.v_target[2] if self._planner is not None else 0.0
             self._constants = compiled.kernel_constants(self.scenario, self.params, descent)
