@@ -58,6 +58,7 @@ def run_episodes(
     out = {k: np.full(n, np.nan) for k in keys}
     out["outcome"] = np.zeros(n, dtype=np.int8)
     out["final_position"] = np.full((n, 3), np.nan)
+    out["final_state"] = np.full((n, lander.state.shape[1]), np.nan)  # the true state at the end
     out["initial_state"] = lander.state.copy()
     if lander.dispersed is not None:  # which thruster fails and when (-1: none), for engine-out studies
         d = lander.dispersed
@@ -81,6 +82,7 @@ def run_episodes(
                 out[k][done] = info[k][done]
             out["outcome"][done] = info["outcome"][done]
             out["final_position"][done] = info["final_position"][done]
+            out["final_state"][done] = info["final_state"][done]
             finished |= done
             if hasattr(policy, "retire"):
                 policy.retire(finished)

@@ -45,3 +45,12 @@ def test_trajectories_are_recorded(paper):
     assert traj.shape[0] == 4 and traj.shape[2] == 3
     assert np.isfinite(traj[:, 0]).all()
     assert np.isnan(traj[:, -1]).all()  # every lander finished before the last row
+
+
+def test_each_landers_final_state_is_returned(paper):
+    res = run_episodes(paper, baseline_policy, episodes=6, seed=3)
+    final = res["final_state"]
+    assert final.shape == (6, 14) and np.isfinite(final).all()
+    np.testing.assert_array_equal(final[:, 0:3], res["final_position"])
+    np.testing.assert_allclose(res["fuel_used"], paper.lander.wet_mass - final[:, 13])
+    assert (res["outcome"] == 1).all() and (final[:, 2] < 0).all()  # every one landed: its episode ended below the ground
