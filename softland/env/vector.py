@@ -421,7 +421,7 @@ class VectorLanderEnv:
         if self._rngs is None:
             raise RuntimeError("call reset() before step()")
         if self.kernel == "numba":
-            return self._finish(*self._step_compiled(action), np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0))
+            return self._finish(*self._step_compiled(action), action)
         action = self.check_action(action)
         cfg = self.scenario
         dt = cfg.sim.dt
@@ -476,9 +476,10 @@ class VectorLanderEnv:
 
     def _finish(self, obs, reward, end: Ending, terms: dict, mass_rate, thrust, action):
         """The step's info, and the autoreset of the landers whose episode ended; ``action``: the
-        policy's, clipped, for the observation's memory."""
+        policy's (valid by now), for the observation's memory."""
         s, cfg = self.state, self.scenario
-        self.last_action = action
+        if cfg.observation.previous_action:
+            self.last_action = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
         self.remember(obs)
         info = {"reward_terms": terms, "outcome": end.outcome, "mass_rate": mass_rate, "thrust": thrust}
         done = end.terminated | end.truncated
