@@ -1,4 +1,4 @@
-"""What the figures share: one colour per row, the same row the same colour in every figure."""
+"""What the figures share: one colour per row of a figure, in the order the figure lists its rows."""
 
 
 def row_colours(names) -> dict:

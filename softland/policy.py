@@ -37,6 +37,12 @@ def save_policy(actor: torch.nn.Module, algo: str, agent_cfg, obs_dim: int, act_
     )
 
 
+def _layout(scenario: ScenarioConfig) -> str:
+    """The optional blocks of a scenario's observation, in their order (``observation.*``)."""
+    o = scenario.observation
+    return ", ".join(k for k in ("position", "mass", "plan", "previous_action", "failure") if getattr(o, k))
+
+
 class LoadedPolicy:
     """Deterministic policy: obs (N, obs_dim) -> action (N, act_dim) in [-1, 1]."""
 
@@ -55,6 +61,11 @@ class LoadedPolicy:
             raise CheckpointError(
                 f"{self.path or 'the policy'} was trained on {what} with {self.obs_dim} observations and {self.act_dim} actions; "
                 f"this scenario gives {obs} observations and takes {ACT_DIM} actions"
+            )
+        if self.scenario is not None and _layout(self.scenario) != _layout(scenario):  # same size, other meaning
+            raise CheckpointError(
+                f"{self.path or 'the policy'} was trained observing {_layout(self.scenario) or 'Eq. (38) alone'}; "
+                f"this scenario's observation has {_layout(scenario) or 'Eq. (38) alone'}"
             )
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:

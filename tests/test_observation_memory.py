@@ -77,3 +77,44 @@ def test_the_memory_resumes_exactly_through_a_checkpoint(paper):
     np.testing.assert_array_equal(a.observe(), b.observe())
     for k in range(4, 8):
         np.testing.assert_array_equal(a.step(actions[k])[0], b.step(actions[k])[0])
+
+
+def test_a_stuck_thruster_is_flagged_once_the_thrust_it_holds_is_set(paper):
+    env = VectorLanderEnv(6, _scenario(paper, engine_out=EngineOutConfig(probability=1.0, time=(0.1, 0.5), mode="stuck")), kernel="numpy")
+    obs, _ = env.reset(seed=11)
+    d, rows, dt = env.dispersed, np.arange(6), paper.sim.dt
+    for k in range(4):
+        start = env.time.copy()  # the period about to be flown
+        obs, _, terminated, truncated, info = env.step(np.full((6, 6), -1.0 + 0.1 * k))
+        assert not (terminated | truncated).any()
+        stuck_since = start - dt >= d.fail_time  # it held its thrust through an earlier period already
+        np.testing.assert_array_equal(obs[rows, OBS_DIM + 6 + d.failed] == 1.0, env.time - dt >= d.fail_time)
+        assert np.isnan(d.stuck[~(start >= d.fail_time)]).all() and np.isfinite(d.stuck[stuck_since]).all()
+
+
+def test_the_memory_follows_every_other_term_and_both_kernels_agree(paper):
+    """The precision task's layout (position, fuel, plan: 26 values) with the memory after it, under
+    the whole nominal campaign with a thruster out and a delay queue: the first 26 columns are the
+    env's without memory, and the NumPy and compiled steps give the same memory."""
+    from softland.scenario import SCENARIO_DIR, load_dispersions, load_scenario
+
+    precision = load_scenario(SCENARIO_DIR / "precision.yaml")
+    campaign = dataclasses.replace(load_dispersions("experiments/dispersions/nominal.yaml"), delay_steps=2,
+                                   engine_out=EngineOutConfig(probability=1.0, time=(0.0, 1.0)))
+    plain = dataclasses.replace(precision, dispersions=campaign)
+    remembering = dataclasses.replace(plain, observation=dataclasses.replace(plain.observation, previous_action=True, failure=True))
+    envs = [VectorLanderEnv(3, sc, kernel=k, plan_memo={}) for sc in (plain, remembering) for k in KERNELS]
+    firsts = [env.reset(seed=4)[0] for env in envs]
+    actions = np.random.default_rng(0).uniform(-0.2, 0.2, (6, 3, 6))
+    for k in range(6):
+        steps = [env.step(actions[k]) for env in envs]
+        outs = [s[0] for s in steps]
+        for obs in firsts + outs:
+            assert obs.shape[1] in (26, 38)
+        for without, with_memory, step in zip(outs[: len(KERNELS)], outs[len(KERNELS) :], steps[len(KERNELS) :]):
+            np.testing.assert_array_equal(without, with_memory[:, :26])
+            ended = step[2] | step[3]  # an ended lander's next observation is its new episode's first: no memory yet
+            np.testing.assert_array_equal(with_memory[:, 26:32], np.where(ended[:, None], 0.0, np.clip(actions[k], -1, 1)).astype(np.float32))
+        memory = [obs[:, 26:] for obs in outs[len(KERNELS) :]]
+        np.testing.assert_array_equal(memory[0], memory[-1])
+        firsts = []

@@ -250,6 +250,22 @@ def test_a_policy_is_refused_on_a_scenario_of_another_observation_size(tmp_path,
     assert evaluate.main(["--policy", str(gym_policy), "--episodes", "1"]) == 0  # flown on its own env
     assert "on Pendulum-v1" in capsys.readouterr().out
 
+    import dataclasses
+
+    from softland.config import to_dict
+    from softland.scenario import load_scenario
+
+    paper = load_scenario()
+    remembering = dataclasses.replace(paper, observation=dataclasses.replace(paper.observation, previous_action=True))
+    flagged = tmp_path / "flagged.yaml"  # the same size (22), another meaning
+    flagged.write_text(yaml.safe_dump(to_dict(dataclasses.replace(paper, observation=dataclasses.replace(paper.observation, failure=True)))))
+    policy = tmp_path / "remembering.pt"
+    save_policy(make_agent("sac", 22, 6, SACConfig(hidden=(8,)), 0).actor, "sac", SACConfig(hidden=(8,)), 22, 6, remembering, None, policy)
+    assert evaluate.main(["--policy", str(policy), "--episodes", "1"]) == 0
+    capsys.readouterr()
+    assert evaluate.main(["--policy", str(policy), "--scenario", str(flagged), "--episodes", "1"]) == 2
+    _one_line_error(capsys, "trained observing previous_action", "has failure")
+
 
 # ----------------------------------------------------------------------------- 4. resume and run directories
 def test_resume_refuses_changed_train_values_and_records_a_longer_run(tmp_path, capsys):

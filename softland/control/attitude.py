@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from softland.control.engine_out import FailedThrusterAllocation
+from softland.env.dispersions import thruster_out
 from softland.env.vector import VectorLanderEnv
 from softland.sim.dynamics import MASS, QUAT, RATE, inertia
 from softland.sim.rotation import dcm_earth_to_body
@@ -46,7 +47,7 @@ class ThrustVectorControl:
         thrust = np.clip(mean[:, None] + delta, self.t_min, self.t_max)
         if self.failure_alloc is not None and env.dispersed is not None:
             d = env.dispersed
-            down = (d.failed >= 0) & (env.time >= d.fail_time)
+            down = thruster_out(d, env.time)
             if down.any():
                 thrust[down] = self.failure_alloc(torque[down, :2], axial[down], d.failed[down])
         return action_from_thrust(thrust, env.scenario.lander)

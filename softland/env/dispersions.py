@@ -76,6 +76,11 @@ def dispersed(u: np.ndarray, cfg: DispersionConfig, scenario: ScenarioConfig, no
     return Dispersed(wet, params, gain, failed, fail_time, np.full(n, np.nan), None, None)
 
 
+def thruster_out(d: Dispersed, time: np.ndarray) -> np.ndarray:
+    """(N,) bool: the lander's failed thruster is out in the control period starting at ``time`` (N,)."""
+    return (d.failed >= 0) & (time >= d.fail_time)
+
+
 def actual_thrust(commanded: np.ndarray, d: Dispersed, step: np.ndarray, time: np.ndarray, cfg: DispersionConfig) -> np.ndarray:
     """What the thrusters give (N, 6) for commands (N, 6) in the episode's control period ``step`` (N,)
     starting at ``time`` (N,): gain x command x (1 + noise); a failed thruster 0 N or, stuck, the
@@ -85,7 +90,7 @@ def actual_thrust(commanded: np.ndarray, d: Dispersed, step: np.ndarray, time: n
         k = np.minimum(step, d.thrust_noise.shape[1] - 1)
         thrust = thrust * (1.0 + cfg.thrust_noise_pct / 100.0 * d.thrust_noise[np.arange(len(k)), k].astype(np.float64))
     np.maximum(thrust, 0.0, out=thrust)
-    down = np.flatnonzero((d.failed >= 0) & (time >= d.fail_time))
+    down = np.flatnonzero(thruster_out(d, time))
     if down.size:
         j = d.failed[down]
         if cfg.engine_out.mode == "off":

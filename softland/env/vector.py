@@ -26,7 +26,7 @@ from softland.sim.dynamics import MASS, POS, QUAT, RATE, STATE_DIM, VEL, LanderP
 from softland.sim.rotation import dcm_earth_to_body, euler_trig_from_dcm, quat_from_euler
 from softland.sim.thrusters import thrust_from_action
 
-OBS_DIM = 16  # Eq. (38); scenario.observation can append position and fuel (obs_dim)
+OBS_DIM = 16  # Eq. (38); scenario.observation can append position, fuel, the plan and the memory (observation_dim)
 ACT_DIM = 6
 
 
@@ -36,9 +36,9 @@ def observation_dim(scenario: ScenarioConfig) -> int:
     return OBS_DIM + 3 * o.position + o.mass + 6 * o.plan + 6 * o.previous_action + 6 * o.failure
 
 
-def _memory_columns(scenario: ScenarioConfig) -> int:
-    """First column of the extras the env fills from its own memory (previous action, failure flag),
-    after those :func:`observe` computes from the state."""
+def _memory_start(scenario: ScenarioConfig) -> int:
+    """The first column of the extras the env fills from its own memory (previous action, failure
+    flag), after those :func:`observe` computes from the state."""
     o = scenario.observation
     return observation_dim(scenario) - 6 * o.previous_action - 6 * o.failure
 
@@ -52,7 +52,7 @@ def observation_bound(scenario: ScenarioConfig) -> np.ndarray:
     bound[3:9] = bound[12:OBS_DIM] = 1.0
     if o.mass:
         bound[OBS_DIM + 3 * o.position] = 1.0
-    bound[_memory_columns(scenario):] = 1.0
+    bound[_memory_start(scenario):] = 1.0
     return bound
 
 
@@ -78,6 +78,8 @@ def episode_steps(scenario: ScenarioConfig) -> int:
 def observe(s: np.ndarray, c_eb: np.ndarray, scenario: ScenarioConfig, ref=None, dry_mass=None):
     """Eq. (38) for states ``s`` (N, 14) with C_e^b ``c_eb``, and what the rest of the step
     reuses: (obs (N, obs_dim) float32, cos of the Euler angles (N, 3), v - v_ref (N, 3)).
+    The memory columns (``observation.previous_action``, ``observation.failure``) come back as
+    zeros: :meth:`VectorLanderEnv.remember` fills them.
     ``ref``: (r_ref, v_ref, u_ref) of an optimal reference; None: v_ref of Eq. (31) or constant.
     ``dry_mass``: each lander's (N,) under dispersions, for the fuel fraction; None: the scenario's."""
     sin, cos = euler_trig_from_dcm(c_eb)
@@ -104,7 +106,7 @@ def observe(s: np.ndarray, c_eb: np.ndarray, scenario: ScenarioConfig, ref=None,
     if o.plan:
         obs[:, extra : extra + 3] = (s[:, POS] - ref[0]) / o.plan_error_scale
         obs[:, extra + 3 : extra + 6] = np.einsum("nij,nj->ni", c_eb, ref[2]) / scenario.world.gravity
-    obs[:, _memory_columns(scenario) :] = 0.0  # the env's memory, VectorLanderEnv.remember
+    obs[:, _memory_start(scenario) :] = 0.0  # the env's memory, VectorLanderEnv.remember
     return obs, cos, v_err
 
 
@@ -211,7 +213,7 @@ class VectorLanderEnv:
         self._dispersion_rngs: list[np.random.Generator] | None = None  # each lander's own stream for its dispersions
         self.dispersed: disp.Dispersed | None = None  # dispersions: each lander of the current episodes
         self._commands = None  # dispersions.delay_steps: the commands still on their way (N, delay, 6)
-        self.last_action = np.zeros((self.num_envs, ACT_DIM))  # the policy's last action, clipped (zeros after a reset)
+        self.last_action = np.zeros((self.num_envs, ACT_DIM))  # observation.previous_action: the policy's last action, clipped; else zeros
         self.plan: PlanReference | None = None  # reference.mode optimal: each lander's plan
         ref = self.scenario.reference
         self._planner = flight_plan_problem(self.scenario, PlanSettings(thrust_margin=ref.plan_thrust_margin)) if ref.mode == "optimal" else None
@@ -373,8 +375,7 @@ class VectorLanderEnv:
                 g.bit_generator.state = st
         self.dispersed = _unflatten(d.get("dispersed"))
         self._commands = None if d.get("commands") is None else d["commands"].copy()
-        if d.get("last_action") is not None:
-            self.last_action = d["last_action"].copy()
+        self.last_action = d["last_action"].copy() if d.get("last_action") is not None else np.zeros_like(self.last_action)
 
     # ------------------------------------------------------------ observation
     def observe(self, idx=slice(None)) -> np.ndarray:
@@ -390,18 +391,20 @@ class VectorLanderEnv:
 
     def remember(self, obs: np.ndarray, idx=slice(None)) -> np.ndarray:
         """Fill ``obs``'s last columns for landers ``idx`` from what the env remembers rather than the
-        state: the policy's previous action, and which thruster is out (dispersions' engine_out,
-        from the period the thruster fails in; the flag is exact, like the baseline's knowledge)."""
-        o, col = self.scenario.observation, _memory_columns(self.scenario)
+        state: the policy's previous action, and which thruster is out (dispersions' engine_out).
+        The flag is exact, like the baseline's knowledge: ``off``, before the first period that starts
+        at or after the failure time (the first without thrust); ``stuck``, one period later, once the
+        thrust it holds is set, so that a policy cannot choose it."""
+        o, col = self.scenario.observation, _memory_start(self.scenario)
         if o.previous_action:
             obs[:, col : col + ACT_DIM] = self.last_action[idx]
             col += ACT_DIM
         if o.failure:
             obs[:, col : col + ACT_DIM] = 0.0
             if self.dispersed is not None:
-                failed, fail_time = self.dispersed.failed[idx], self.dispersed.fail_time[idx]
-                rows = np.flatnonzero((failed >= 0) & (self.time[idx] >= fail_time))
-                obs[rows, col + failed[rows]] = 1.0
+                late = self.scenario.sim.dt if self.dispersions.engine_out.mode == "stuck" else 0.0
+                rows = np.flatnonzero(disp.thruster_out(self.dispersed, self.time - late)[idx])
+                obs[rows, col + self.dispersed.failed[idx][rows]] = 1.0
         return obs
 
     # ------------------------------------------------------------------- step
