@@ -1,18 +1,16 @@
-# Not a study row: the fourth configuration tried for a robust precision row (issue 20), kept
-# because it did not help and says how (docs/experiments-log.md, twelfth session). The
-# sac-precision agent of the same seed (its run's last checkpoint, beside this run's directory)
-# trained on for 60,000 steps, every training and evaluation lander drawn from
-# experiments/dispersions/aligned.yaml (the nominal campaign without the misalignment). Under
-# the whole nominal campaign, on 200 validation landers (seed 31337), it landed 33.5% (seed 0)
-# and 45.5% (seed 1), against 39.5% and 45.5% for the sac-precision policies it started from.
+# SAC on the precision task, robust (issue 20): each seed's sac-precision agent (its run's last
+# checkpoint, beside this run's directory) trained on for 60,000 steps at a tenth of its learning
+# rates, every training and evaluation lander drawn from experiments/dispersions/aligned.yaml (the
+# nominal campaign without the misalignment, whose yaw torque no thrust pattern of a policy
+# cancels; docs/controllability.md). Chosen on validation landers among the configurations of
+# docs/experiments-log.md (twelfth and thirteenth sessions; experiments/trials/).
 #   python -m softland.train --config experiments/sac-precision-robust.yaml --seed 1 --run-dir runs/paper/sac-precision-robust-seed1
-# (needs runs/paper/sac-precision-seed1 from the study). The env mapping is
-# experiments/scenarios/precision.yaml with the campaign added.
+# (needs runs/paper/sac-precision-seed1 from the study).
 algo: sac
 agent:
   hidden: [200, 200, 200]
-  actor_lr: 3.0e-4
-  critic_lr: 3.0e-4
+  actor_lr: 3.0e-5           # a tenth of sac-precision's: small steps from a policy that already lands
+  critic_lr: 3.0e-5
   polyak: 0.995
   alpha: 0.05
   gamma: 0.99

@@ -1,5 +1,5 @@
 # Not a study row: a trial for issue 20 (docs/experiments-log.md, thirteenth session). The fourth
-# configuration tried for a robust precision row (experiments/sac-precision-robust.yaml:
+# configuration tried for a robust precision row (experiments/trials/fine-tune-aligned.yaml:
 # fine-tuning sac-precision's last agent under experiments/dispersions/aligned.yaml) with a tenth
 # of its learning rates, so that the inherited policy moves in small steps.
 #   python -m softland.train --config experiments/trials/fine-tune-slow-aligned.yaml --seed 1 --run-dir runs/trials/fine-tune-slow-aligned-seed1

@@ -1,5 +1,5 @@
 # Not a study row: a trial for issue 20 (docs/experiments-log.md, thirteenth session). The fourth
-# configuration tried for a robust precision row (experiments/sac-precision-robust.yaml:
+# configuration tried for a robust precision row (experiments/trials/fine-tune-aligned.yaml:
 # fine-tuning sac-precision's last agent) under the whole nominal campaign
 # (experiments/dispersions/nominal.yaml) instead of aligned.yaml, and with a tenth of its
 # learning rates, so that the inherited policy moves in small steps.
