@@ -221,13 +221,21 @@ def fuel_bound_problem(scenario: ScenarioConfig, nodes: int = 40) -> FuelOptimal
 
 
 
+def plan_inputs(scenario: ScenarioConfig) -> tuple:
+    """What a precision plan depends on besides the initial state: the nominal lander, gravity, the
+    plan's thrust margin and the flight's time limit. Envs that differ anywhere else (the campaign,
+    the observation, the reward, the initial box) share their landers' plans."""
+    return scenario.lander, scenario.world.gravity, tuple(scenario.reference.plan_thrust_margin), scenario.sim.t_final
+
+
 class PlanCache(dict):
     """A plan memo for :class:`softland.env.vector.VectorLanderEnv` (its ``plan_memo``) that also
     keeps every plan it is given as one ``.npz`` in ``directory``, so another process (a resumed
-    robustness run) finds it there instead of solving again. Keys are the env's (scenario, initial
-    position and velocity bytes, initial mass); files are read with ``allow_pickle=False``."""
+    robustness run) finds it there instead of solving again. Keys are the env's
+    (:func:`plan_inputs`, initial position and velocity bytes, initial mass); files are read with
+    ``allow_pickle=False``."""
 
-    VERSION = "plans-1"  # bump when the planner or its solve changes: old files are then never read
+    VERSION = "plans-2"  # bump when the planner or its solve changes: old files are then never read
 
     def __init__(self, directory: Path):
         super().__init__()
@@ -237,11 +245,12 @@ class PlanCache(dict):
     def _path(self, key) -> Path:
         from softland.config import to_dict
 
-        scenario, state, mass = key
-        if scenario not in self._digests:
-            what = [self.VERSION, repr(PlanSettings()), to_dict(scenario)]
-            self._digests[scenario] = hashlib.sha256(json.dumps(what, sort_keys=True).encode()).digest()
-        return self.directory / f"{hashlib.sha256(self._digests[scenario] + state + struct.pack('<d', mass)).hexdigest()[:32]}.npz"
+        inputs, state, mass = key
+        if inputs not in self._digests:
+            lander, *rest = inputs
+            what = [self.VERSION, repr(PlanSettings()), to_dict(lander), *rest]
+            self._digests[inputs] = hashlib.sha256(json.dumps(what, sort_keys=True).encode()).digest()
+        return self.directory / f"{hashlib.sha256(self._digests[inputs] + state + struct.pack('<d', mass)).hexdigest()[:32]}.npz"
 
     def get(self, key, default=None):
         if dict.__contains__(self, key):

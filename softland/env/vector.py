@@ -8,7 +8,6 @@ new episode's first, and ``info["final_obs"]`` holds the one the episode ended o
 
 from __future__ import annotations
 
-import dataclasses
 import enum
 import math
 from typing import NamedTuple
@@ -20,8 +19,8 @@ from softland.env import kernel as compiled
 from softland.env.reference import PlanReference, plan_reference, reference_velocity
 from softland.env.reward import REWARD_TERMS, reward_terms
 from softland.env.wind import WindParams, wind_force, wind_from_uniforms, wind_uniforms
-from softland.optimal import PlanSettings, flight_plan_problem
-from softland.scenario import DispersionConfig, ObservationConfig, RewardConfig, ScenarioConfig, load_scenario
+from softland.optimal import PlanSettings, flight_plan_problem, plan_inputs
+from softland.scenario import ScenarioConfig, load_scenario
 from softland.sim.dynamics import MASS, POS, QUAT, RATE, STATE_DIM, VEL, LanderParams, flow, fuel_limited_thrust, make_params, rk4_step
 from softland.sim.rotation import dcm_earth_to_body, euler_trig_from_dcm, quat_from_euler
 from softland.sim.thrusters import thrust_from_action
@@ -219,9 +218,7 @@ class VectorLanderEnv:
         self._planner = flight_plan_problem(self.scenario, PlanSettings(thrust_margin=ref.plan_thrust_margin)) if ref.mode == "optimal" else None
         self.retired = np.zeros(self.num_envs, dtype=bool)  # landers whose next episodes no longer matter
         self.plan_memo = plan_memo  # optional: plans by scenario and initial state, for envs that fly the same landers
-        # a plan depends on the nominal lander, the reference and the initial state (mass included),
-        # never on the campaign, the observation or the reward: envs that differ only there share plans
-        self._plan_key = dataclasses.replace(self.scenario, dispersions=DispersionConfig(), observation=ObservationConfig(), reward=RewardConfig())
+        self._plan_key = plan_inputs(self.scenario)  # with the initial state: what a plan depends on
         if self.kernel == "numba":
             descent = -self._planner.v_target[2] if self._planner is not None else 0.0
             self._constants = compiled.kernel_constants(self.scenario, self.params, descent)
