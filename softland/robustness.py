@@ -34,7 +34,7 @@ from softland.stats import wilson_interval
 
 SEED = 20211201  # the Table 5 landers' stream
 DEFAULT_ROWS = ("baseline", "sac", "td3", "ddpg", "sac-tuned", "td3-tuned", "ddpg-tuned", "sac-precision", "td3-precision", "ddpg-precision",
-                "sac-robust")
+                "sac-robust", "sac-precision-robust")
 ENGINE_OUT = EngineOutConfig(probability=1.0, time=(0.0, 45.0), mode="off")
 SCALARS = ("wet_mass_pct", "isp_pct", "thrust_bias_pct", "thrust_noise_pct", "misalignment_deg", "com_offset_m", "inertia_pct",
            "delay_steps")
