@@ -114,3 +114,21 @@ def test_a_failure_counted_after_touchdown_left_the_flight_exactly_nominal(tmp_p
     assert (failed["fail_time"] < failed["flight_time"]).sum() == flying.sum() + 1  # where "before the end" would be one too many
     same = np.all(nominal["final_position"] == failed["final_position"], axis=1)
     np.testing.assert_array_equal(same, ~flying)
+
+
+def test_the_robust_precision_rows_committed_together_cell_is_reproduced():
+    """results/robustness.md's sac-precision-robust row under everything together: its three seeds
+    flown again on the first landers of the cell land exactly as the committed cell records."""
+    import json
+    from pathlib import Path
+
+    from softland.robustness import fly_cell
+    from softland.scenario import load_dispersions
+
+    root = Path(__file__).resolve().parents[1] / "results"
+    committed = json.loads((root / "robustness" / "sac-precision-robust__together__10000.json").read_text())
+    campaign = load_dispersions(root.parent / "experiments" / "dispersions" / "nominal.yaml")
+    again = fly_cell("sac-precision-robust", "together", campaign, 10, root / "policies", None, plan_memo={})
+    assert again["fliers"] == committed["fliers"] == 3
+    expected = "".join(committed["outcome"][k * 10000 : k * 10000 + 10] for k in range(3))
+    assert again["outcome"] == expected and len(set(expected)) > 1  # landings and failures both
