@@ -23,7 +23,7 @@ train:
   selection: {mode: best_eval, episodes: 0}
   checkpoint_every: 10000
   seed: 0
-env:                        # experiments/scenarios/precision.yaml with these changes:
+env:                        # experiments/scenarios/precision.yaml, the memory and the campaign
   reference: {mode: optimal, plan_thrust_margin: [0.12, 0.25], plan_position_gain: 0.2}
   observation: {position: true, mass: true, plan: true, plan_error_scale: 3.0, previous_action: true}
   reward: {velocity: -0.5, position: -0.05, constant: 3.0, landing_error: -20.0}

@@ -217,7 +217,7 @@ class VectorLanderEnv:
         ref = self.scenario.reference
         self._planner = flight_plan_problem(self.scenario, PlanSettings(thrust_margin=ref.plan_thrust_margin)) if ref.mode == "optimal" else None
         self.retired = np.zeros(self.num_envs, dtype=bool)  # landers whose next episodes no longer matter
-        self.plan_memo = plan_memo  # optional: plans by scenario and initial state, for envs that fly the same landers
+        self.plan_memo = plan_memo  # optional: plans by plan_inputs and initial state, for envs that fly the same landers
         self._plan_key = plan_inputs(self.scenario)  # with the initial state: what a plan depends on
         if self.kernel == "numba":
             descent = -self._planner.v_target[2] if self._planner is not None else 0.0
