@@ -240,7 +240,7 @@ class PlanCache(dict):
     def __init__(self, directory: Path):
         super().__init__()
         self.directory = Path(directory)
-        self._digests: dict = {}  # scenario -> sha256 of its JSON and the planner's settings, computed once
+        self._digests: dict = {}  # plan_inputs -> sha256 of them, the version and the planner's settings, computed once
 
     def _path(self, key) -> Path:
         from softland.config import to_dict

@@ -478,9 +478,11 @@ class VectorLanderEnv:
         """The step's info, and the autoreset of the landers whose episode ended; ``action``: the
         policy's (valid by now), for the observation's memory."""
         s, cfg = self.state, self.scenario
-        if cfg.observation.previous_action:
+        o = cfg.observation
+        if o.previous_action:
             self.last_action = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
-        self.remember(obs)
+        if o.previous_action or o.failure:  # nothing to fill otherwise: keep the step's hot path as it was
+            self.remember(obs)
         info = {"reward_terms": terms, "outcome": end.outcome, "mass_rate": mass_rate, "thrust": thrust}
         done = end.terminated | end.truncated
         if done.any():
