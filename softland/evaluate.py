@@ -22,6 +22,7 @@ import numpy as np
 
 from softland.checkpoint import write_json
 from softland.config import to_dict
+from softland.env.dispersions import thruster_out
 from softland.env.vector import OUTCOME_NAMES, Outcome, VectorLanderEnv
 from softland.env.wrappers import EpisodeStatistics, GymnasiumVectorEnv
 from softland.runconfig import MAX_SEED
@@ -60,12 +61,17 @@ def run_episodes(
     out["final_position"] = np.full((n, 3), np.nan)
     out["final_state"] = np.full((n, lander.state.shape[1]), np.nan)  # the true state at the end
     out["initial_state"] = lander.state.copy()
-    if lander.dispersed is not None:  # which thruster fails and when (-1: none), for engine-out studies
-        d = lander.dispersed
+    d = lander.dispersed
+    if d is not None:  # which thruster fails and when (-1: none), for engine-out studies
         out["failed_thruster"], out["fail_time"] = d.failed.copy(), np.where(d.failed >= 0, d.fail_time, np.nan)
+        out["failure_state"] = np.full((n, lander.state.shape[1]), np.nan)  # the true state as the thruster goes out
+    watch = d is not None and bool((d.failed >= 0).any())
     finished = np.zeros(n, dtype=bool)
     traj_pos, traj_dv = [lander.state[:, POS].copy()], [obs[:, 0:3].copy()]
     while not finished.all():
+        if watch:
+            now = thruster_out(d, lander.time) & ~finished & np.isnan(out["failure_state"][:, 0])
+            out["failure_state"][now] = lander.state[now]
         obs, _, terminated, truncated, info = env.step(policy(obs))
         done = (terminated | truncated) & ~finished
         if record:

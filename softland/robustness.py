@@ -25,6 +25,7 @@ import numpy as np
 
 from softland.checkpoint import write_json
 from softland.config import EXPERIMENTS_DIR, to_dict
+from softland.control.engine_out import balanced_thrust_range, vertical_landing_possible
 from softland.env.vector import OUTCOME_NAMES, Outcome
 from softland.evaluate import baseline_policy, cache_dir, run_episodes
 from softland.optimal import PlanCache
@@ -42,7 +43,8 @@ SCALARS = ("wet_mass_pct", "isp_pct", "thrust_bias_pct", "thrust_noise_pct", "mi
 
 def columns(campaign: DispersionConfig) -> dict[str, DispersionConfig]:
     """nominal, each active key of ``campaign`` alone, engine-out (a thruster off at a uniform time in
-    0-45 s), and the whole campaign without engine-out."""
+    0-45 s; once as the row flies it, once handed to the recovery guidance when the thruster goes
+    out), and the whole campaign without engine-out."""
     none = DispersionConfig()
     out = {"nominal": none}
     for key in SCALARS:
@@ -52,7 +54,7 @@ def columns(campaign: DispersionConfig) -> dict[str, DispersionConfig]:
         out["nav_noise"] = dataclasses.replace(none, nav_noise=campaign.nav_noise)
     if campaign.wind_scale != none.wind_scale:
         out["wind_scale"] = dataclasses.replace(none, wind_scale=campaign.wind_scale)
-    out["engine_out"] = dataclasses.replace(none, engine_out=ENGINE_OUT)
+    out["engine_out"] = out["engine_out_recovery"] = dataclasses.replace(none, engine_out=ENGINE_OUT)
     out["together"] = dataclasses.replace(campaign, engine_out=EngineOutConfig())
     return out
 
@@ -73,19 +75,41 @@ def row_policies(row: str, policies_dir: Path) -> list:
     return out
 
 
+def landable(results: dict, scenario: ScenarioConfig) -> np.ndarray:
+    """Per lander: could it still land from the state its thruster went out in (False where it never did)?
+    The envelope of docs/controllability.md with the tilt held within the touchdown attitude limit,
+    so the constant-deceleration descent it finds is itself a legal touchdown."""
+    s, failed, lim = results["failure_state"], results["failed_thruster"], scenario.limits
+    went_out = ~np.isnan(s[:, 0])
+    out = np.zeros(len(failed), dtype=bool)
+    for j in np.unique(failed[went_out]):
+        rows = np.flatnonzero((failed == j) & went_out)
+        band = balanced_thrust_range(scenario.lander, int(j))
+        out[rows] = vertical_landing_possible(s[rows, 2], -s[rows, 5], s[rows, 13], band, scenario.world.gravity,
+                                              lim.touchdown_attitude_deg, lim.touchdown_speed)
+    return out
+
+
 def fly_cell(row: str, column: str, dispersions: DispersionConfig, landers: int, policies_dir: Path, baseline_scenario: ScenarioConfig,
-             plan_memo: dict | None = None) -> dict:
+             plan_memo: dict | None = None, recovery: bool = False) -> dict:
     """One cell: every flier of the row on ``landers`` landers under ``dispersions``, pooled.
-    ``plan_memo``: the precision task's plans, shared by every cell that flies the same landers."""
-    outcome, fail_time, in_flight = [], [], []
+    ``plan_memo``: the precision task's plans, shared by every cell that flies the same landers.
+    ``recovery``: each lander is handed to the guidance of :mod:`softland.control.recovery` once its thruster is out."""
+    from softland.control.recovery import recovering
+
+    outcome, fail_time, in_flight, can_land = [], [], [], []
     for _, make_policy, scenario in row_policies(row, policies_dir):
         scenario = dataclasses.replace(scenario or baseline_scenario, dispersions=dispersions)
+        if recovery:
+            make_policy = recovering(make_policy)
         # the reference kernel, whatever is installed: a chaotic row's landings can turn on the compiled kernel's rounding
         results = run_episodes(scenario, make_policy, landers, SEED, plan_memo=plan_memo, kernel="numpy")
         outcome.append(results["outcome"])
         fail_time.append(results.get("fail_time", np.full(landers, np.nan)))
         # a thruster goes off from the first control period starting at or after its time: the last starts dt before the end
         in_flight.append(fail_time[-1] <= results["flight_time"] - scenario.sim.dt + 1e-9)
+        if "failure_state" in results:
+            can_land.append(landable(results, scenario) & in_flight[-1])
     outcome = np.concatenate(outcome)
     landed = int((outcome == Outcome.LANDED).sum())
     cell = {"row": row, "column": column, "landers": landers, "fliers": len(fail_time), "episodes": int(outcome.size),
@@ -95,6 +119,7 @@ def fly_cell(row: str, column: str, dispersions: DispersionConfig, landers: int,
     if dispersions.engine_out.probability > 0:
         cell["fail_time"] = np.round(np.concatenate(fail_time), 2).tolist()
         cell["in_flight"] = "".join("1" if f else "0" for f in np.concatenate(in_flight))  # did the failure happen before touchdown
+        cell["landable"] = "".join("1" if f else "0" for f in np.concatenate(can_land))  # and in a state a landing is possible from
     return cell
 
 
@@ -103,34 +128,45 @@ def dominant_failure(cell: dict) -> str:
     return max(fails, key=fails.get).replace("_", " ") if fails else "—"
 
 
-def _in_flight(cell: dict) -> np.ndarray:
-    """Per landing of an engine-out cell: did its thruster fail before the last control period."""
-    return np.array([c == "1" for c in cell["in_flight"]], dtype=bool)
+def _in_flight(cell: dict, key: str = "in_flight") -> np.ndarray:
+    """Per landing of an engine-out cell: did its thruster fail before the last control period
+    (``landable``: and in a state a landing is still possible from)."""
+    return np.array([c == "1" for c in cell[key]], dtype=bool)
 
 
-def failed_in_flight(cell: dict) -> dict | None:
+def failed_in_flight(cell: dict, key: str = "in_flight") -> dict | None:
     """An engine-out cell restricted to the landers whose thruster failed in flight, in a control
-    period before the last (a failure drawn later never happens); None for a cell without that record."""
-    if "in_flight" not in cell:
+    period before the last (a failure drawn later never happens), or with ``key="landable"`` to those
+    of them that could still land; None for a cell without that record."""
+    if key not in cell:
         return None
     outcome = np.array([int(o) for o in cell["outcome"]])
-    sel = _in_flight(cell)
+    sel = _in_flight(cell, key)
     landed, n = int((outcome[sel] == Outcome.LANDED).sum()), int(sel.sum())
     return {"episodes": n, "success_rate": landed / max(n, 1), "success_ci95": list(wilson_interval(landed, n)) if n else [0.0, 1.0],
             "outcomes": {name: int((outcome[sel] == o).sum()) for o, name in OUTCOME_NAMES.items()}}
 
 
+# the engine-out cells' landings counted again on a subset: column -> (cell column, subset)
+SUBSETS = {"engine_out_in_flight": ("engine_out", "in_flight"), "engine_out_landable": ("engine_out", "landable"),
+           "recovery_in_flight": ("engine_out_recovery", "in_flight"), "recovery_landable": ("engine_out_recovery", "landable")}
+
+
 def format_table(cells: dict, rows: list[str], cols: list[str]) -> list[str]:
-    """The markdown table; after ``engine_out``, the same landers counted only where the failure came in flight."""
-    cols = [x for c in cols for x in ([c, "engine_out_in_flight"] if c == "engine_out" else [c])]
+    """The markdown table; after ``engine_out``, the same landers counted only where the failure came in
+    flight, and only where it came in a state a landing is possible from; ``engine_out_recovery`` by those two subsets."""
+    expand = {"engine_out": ["engine_out", "engine_out_in_flight", "engine_out_landable"],
+              "engine_out_recovery": ["recovery_in_flight", "recovery_landable"]}
+    cols = [x for c in cols for x in expand.get(c, [c])]
     head = "| row | " + " | ".join(c.replace("_", " ") for c in cols) + " |"
     lines = [head, "|---|" + "---:|" * len(cols)]
     for r in rows:
         out = []
         for c in cols:
             cell = cells.get((r, c))
-            if c == "engine_out_in_flight":
-                cell = failed_in_flight(cells[(r, "engine_out")]) if (r, "engine_out") in cells else None
+            if c in SUBSETS:
+                source, key = SUBSETS[c]
+                cell = failed_in_flight(cells[(r, source)], key) if (r, source) in cells else None
                 if cell is not None:
                     (lo, hi), n = cell["success_ci95"], cell["episodes"]
                     out.append(f"{100 * cell['success_rate']:.1f}% [{100 * lo:.1f}, {100 * hi:.1f}] of {n}<br>{dominant_failure(cell)}")
@@ -145,41 +181,43 @@ def format_table(cells: dict, rows: list[str], cols: list[str]) -> list[str]:
 
 
 def engine_out_figure(cells: dict, rows: list[str], out: Path) -> Path | None:
-    """Success against the failure time, 5 s bins, one line per row."""
+    """Success against the failure time, 5 s bins, one line per row; failures in flight only. Left
+    as the rows fly, right handed to the recovery guidance once the thruster is out."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    fig, axes = plt.subplots(1, 2, figsize=(12.5, 4.2), sharey=True)
     edges = np.arange(0.0, 50.0, 5.0)
     drawn, colours = False, row_colours(rows)
-    for r in rows:
-        cell = cells.get((r, "engine_out"))
-        if cell is None:
-            continue
-        t, landed = np.asarray(cell["fail_time"]), np.array([int(o) for o in cell["outcome"]]) == Outcome.LANDED
-        if "in_flight" in cell:  # only the failures that came in flight
-            flying = _in_flight(cell)
-            t, landed = t[flying], landed[flying]
-        rates, centres = [], []
-        for lo, hi in zip(edges[:-1], edges[1:]):
-            sel = (t >= lo) & (t < hi)
-            if sel.any():
-                rates.append(100 * landed[sel].mean())
-                centres.append(0.5 * (lo + hi))
-        ax.plot(centres, rates, marker="o", label=r, color=colours[r])
-        drawn = True
+    for ax, column, title in zip(axes, ("engine_out", "engine_out_recovery"), ("as the row flies", "handed to the recovery guidance")):
+        for r in rows:
+            cell = cells.get((r, column))
+            if cell is None:
+                continue
+            t, landed = np.asarray(cell["fail_time"]), np.array([int(o) for o in cell["outcome"]]) == Outcome.LANDED
+            if "in_flight" in cell:  # only the failures that came in flight
+                flying = _in_flight(cell)
+                t, landed = t[flying], landed[flying]
+            rates, centres = [], []
+            for lo, hi in zip(edges[:-1], edges[1:]):
+                sel = (t >= lo) & (t < hi)
+                if sel.any():
+                    rates.append(100 * landed[sel].mean())
+                    centres.append(0.5 * (lo + hi))
+            ax.plot(centres, rates, marker="o", label=r, color=colours[r])
+            drawn = True
+        ax.set_xlabel("time of the thruster failure (s)")
+        ax.set_title(f"One thruster off, failures in flight: {title}", fontsize=10)
+        ax.grid(alpha=0.3)
     if not drawn:
         plt.close(fig)
         return None
-    ax.set_xlabel("time of the thruster failure (s)")
-    ax.set_ylabel("landed (%)")
-    ax.set_ylim(-2, 102)
-    ax.set_title("One thruster off from a random time, failures in flight only")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
+    axes[0].set_ylabel("landed (%)")
+    axes[0].set_ylim(-2, 102)
+    fig.tight_layout(rect=(0.0, 0.0, 0.88, 1.0))
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="center right", fontsize=8)
     fig.savefig(out, dpi=110)
     plt.close(fig)
     return out
@@ -217,10 +255,12 @@ def main(argv: list[str] | None = None) -> int:
             n = args.together if c == "together" else args.landers
             path = cache / f"{r}__{c}__{n}.json"
             if path.exists():
-                cells[(r, c)] = json.loads(path.read_text())
-                continue
+                cell = json.loads(path.read_text())
+                if d.engine_out.probability == 0 or "landable" in cell:  # an engine-out cell from before the envelope record is flown again
+                    cells[(r, c)] = cell
+                    continue
             t0 = time.perf_counter()
-            cells[(r, c)] = cell = fly_cell(r, c, d, n, policies_dir, baseline_scenario, plan_memo)
+            cells[(r, c)] = cell = fly_cell(r, c, d, n, policies_dir, baseline_scenario, plan_memo, recovery=c == "engine_out_recovery")
             write_json(path, cell)
             print(f"{r:14s} {c:18s} {100 * cell['success_rate']:5.1f}% of {cell['episodes']} ({time.perf_counter() - t0:.0f} s)", flush=True)
     md = args.results / "robustness.md"
@@ -231,9 +271,14 @@ def main(argv: list[str] | None = None) -> int:
              f"(Eq. 30) with its 95% Wilson interval, and the most frequent failure below it. Every flier of a row (its "
              f"committed seeds, pooled) flies the same {args.landers} landers of the Table 5 stream (seed {SEED}; its first 100 "
              f"are Table 5's), {args.together} for 'together'. Columns: nominal; each dispersion of the campaign alone; "
-             f"engine out (one thruster, uniform, off at a time uniform in 0-45 s; the baseline is told which and when), and "
-             f"the same landers counted only where the thruster failed in flight, in a control period before the last (a "
-             f"failure drawn later never happens, so fast fliers meet fewer; the figure counts only these); "
+             f"engine out (one thruster, uniform, off at a time uniform in 0-45 s; the baseline is told which and when, and "
+             f"recovers), the same landers counted only where the thruster failed in flight, in a control period before the "
+             f"last (a failure drawn later never happens, so fast fliers meet fewer; the figure counts only these), and only "
+             f"where it failed in a state a landing is still possible from (landable: a constant deceleration inside the five "
+             f"thrusters' balanced band, the thrust tilted at most the touchdown attitude limit, reaches the ground below the "
+             f"touchdown speed; docs/controllability.md); recovery: the same failures with each row's lander handed, once its "
+             f"thruster is out, to the recovery guidance of softland.control.recovery (told which thruster and when, as the "
+             f"baseline is: a classical contingency mode, not the policy's own flying); "
              f"together (the whole campaign, engine-out excluded). docs/paper-notes.md, 'Dispersions', defines each key; "
              f"docs/controllability.md says what a lander with a thruster off can still do, and how many misaligned landers "
              f"no controller can land within the touchdown rate limit (for nominal.yaml: 39 of the first 1000 of these landers "

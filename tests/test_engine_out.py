@@ -82,12 +82,12 @@ def test_robustness_table_writes_and_resumes(tmp_path, capsys):
     table = (tmp_path / "robustness.md").read_text()
     assert "| baseline | " in table and "engine out" in table and (tmp_path / "robustness_engine_out.png").exists()
     cells = sorted((tmp_path / "robustness").glob("*.json"))
-    assert len(cells) == 11  # nominal, 8 single keys of nominal.yaml, engine-out, together
+    assert len(cells) == 12  # nominal, 8 single keys of nominal.yaml, engine-out as flown and with the recovery, together
     together = json.loads((tmp_path / "robustness" / "baseline__together__16.json").read_text())
     assert together["episodes"] == 16 and len(together["outcome"]) == 16
     out = json.loads((tmp_path / "robustness" / "baseline__engine_out__12.json").read_text())
-    assert "| engine out | engine out in flight | together |" in table
-    assert f"] of {out['in_flight'].count('1')}<br>" in table
+    assert "| engine out | engine out in flight | engine out landable | recovery in flight | recovery landable | together |" in table
+    assert f"] of {out['in_flight'].count('1')}<br>" in table and f"] of {out['landable'].count('1')}<br>" in table
     capsys.readouterr()
     assert main(args) == 0  # every cell cached: nothing flown again
     assert "% of" not in capsys.readouterr().out
@@ -96,7 +96,7 @@ def test_robustness_table_writes_and_resumes(tmp_path, capsys):
 
 def test_a_failure_counted_after_touchdown_left_the_flight_exactly_nominal(tmp_path):
     """The in-flight record of an engine-out cell: a lander whose failure it counts as after
-    touchdown flies exactly its nominal flight (the thruster never went off), and one counted in
+    touchdown flies its nominal flight (to rounding) (the thruster never went off), and one counted in
     flight does not (its thruster went off for at least one control period)."""
     import dataclasses
 
@@ -112,7 +112,8 @@ def test_a_failure_counted_after_touchdown_left_the_flight_exactly_nominal(tmp_p
     nominal = run_episodes(load_scenario(), baseline_policy, 30, SEED)
     failed = run_episodes(dataclasses.replace(load_scenario(), dispersions=late), baseline_policy, 30, SEED)
     assert (failed["fail_time"] < failed["flight_time"]).sum() == flying.sum() + 1  # where "before the end" would be one too many
-    same = np.all(nominal["final_position"] == failed["final_position"], axis=1)
+    # to rounding: differences of 1e-16 m appear where other landers of the batch are recovering from their failure
+    same = np.all(np.abs(nominal["final_position"] - failed["final_position"]) < 1e-9, axis=1)
     np.testing.assert_array_equal(same, ~flying)
 
 

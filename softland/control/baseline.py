@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from softland.control.attitude import ThrustVectorControl
+from softland.control.recovery import EngineOutRecovery
 from softland.env.reference import reference_velocity
 from softland.env.vector import VectorLanderEnv
 from softland.sim.dynamics import MASS, POS, VEL
@@ -34,6 +35,8 @@ class BaselineController:
         self.env = env
         self.gains = gains or BaselineGains()
         self.attitude = ThrustVectorControl(env, self.gains.attitude_bandwidth, self.gains.attitude_damping)
+        # told of a failed thruster, it stops tracking v_ref, which the five cannot follow, and recovers
+        self.recovery = EngineOutRecovery(env, self.attitude) if self.attitude.failure_alloc is not None else None
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         env, g = self.env, self.gains
@@ -58,4 +61,6 @@ class BaselineController:
         scale = np.where(horiz > max_h, max_h / np.maximum(horiz, 1e-12), 1.0)
         force[:, :2] *= scale[:, None]
         force[:, 2] = vert
+        if self.recovery is not None:
+            force = self.recovery.override(force)
         return self.attitude(force)

@@ -1,0 +1,138 @@
+"""Guidance after a thruster failure: what a GNC stack switches to once it knows a thruster is out.
+
+With a thruster off, the balanced band's floor outweighs the lander (docs/controllability.md):
+upright, it can only brake. The recovery flies two phases against the braking curve of the
+band's floor, ``w^2 - v_td^2 = 2 a_floor h`` (w the descent speed, h the height, a_floor the
+floor's upright deceleration at the mass left when that braking ends). In :class:`RecoveryGains`' terms:
+
+- **below the curve** (too slow for its height: even the floor would stop it above the ground)
+  the thrust tilts by ``max_tilt_deg`` in a held heading, so less of the floor's force is
+  vertical and the lander brakes less; the heading reverses when the horizontal velocity along
+  it passes ``flip_speed``. Below ``upright_height`` it stays upright for the touchdown;
+- **on or above the curve** it brakes upright at the constant deceleration that reaches the ground
+  at ``touchdown_speed``, ``(w^2 - v_td^2) / 2h`` (kept inside the band by the allocation),
+  and damps its horizontal velocity by small tilts.
+
+Both read the true state and are told which thruster failed and when, like the baseline.
+:class:`WithRecovery` hands any policy's landers to it from the control period their thruster is out.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from softland.control.attitude import ThrustVectorControl
+from softland.env.dispersions import thruster_out
+from softland.env.vector import VectorLanderEnv
+from softland.sim.dynamics import MASS, POS, VEL
+
+
+@dataclass(frozen=True)
+class RecoveryGains:
+    touchdown_speed: float = 1.0  # m/s, aimed at (the limit is 2)
+    max_tilt_deg: float = 24.0  # tilt below the braking curve (attitude crash at 30)
+    flip_speed: float = 10.0  # m/s of horizontal velocity along the tilt heading that reverses it
+    upright_height: float = 10.0  # m: below it, no tilt descent
+    velocity_gain: float = 0.5  # 1/s, horizontal velocity damping while braking
+    braking_tilt_deg: float = 20.0  # tilt limit of that damping above 30 m, shrinking to 0 at the ground
+
+
+class EngineOutRecovery:
+    """``recovery.override(force (N, 3)) -> force``: the commanded thrust vectors (surface frame, N)
+    with those of the landers whose thruster is out replaced by the recovery's. ``attitude``: the
+    :class:`ThrustVectorControl` that will allocate them (its five-thruster allocation's band)."""
+
+    def __init__(self, env: VectorLanderEnv, attitude: ThrustVectorControl, gains: RecoveryGains | None = None):
+        if attitude.failure_alloc is None:
+            raise ValueError("EngineOutRecovery needs a scenario whose dispersions.engine_out.probability > 0")
+        self.env, self.gains = env, gains or RecoveryGains()
+        self.band = attitude.failure_alloc.band  # thruster -> (least, most) balanced axial force, N
+        self.flow_per_axial = 1.0 / (env.params.exhaust_velocity * attitude.cos_cant)  # kg/s per N of axial force
+        self.heading = np.full((env.num_envs, 2), np.nan)  # each lander's tilt heading (surface x, y), NaN until it tilts
+        self.clock = np.zeros(env.num_envs)  # each lander's time at the last call
+
+    def floor_deceleration(self, floor: np.ndarray, m: np.ndarray, w: np.ndarray) -> np.ndarray:
+        """The least upright deceleration at the end of a braking from descent speed ``w``: the band's
+        floor against the mass left then (burning lightens the lander, so the floor brakes harder)."""
+        g = self.env.params.gravity
+        a_now = np.maximum(floor / m - g, 0.05)
+        t_brake = np.maximum(w - self.gains.touchdown_speed, 0.0) / a_now
+        m_end = np.maximum(m - floor * self.flow_per_axial * t_brake, 0.5 * m)
+        return floor / m_end - g
+
+    def force(self, rows: np.ndarray) -> np.ndarray:
+        env = self.env
+        s, g = env.state[rows], env.params.gravity
+        m, h, v = s[:, MASS], np.maximum(s[:, POS][:, 2], 0.5), s[:, VEL]
+        floor = np.array([self.band[int(j)][0] for j in env.dispersed.failed[rows]])
+        w, vt, k = -v[:, 2], self.gains.touchdown_speed, self.gains
+        energy = w * np.abs(w) - vt * vt
+        # the floor would stop it above the ground; near the ground it stays upright for the touchdown
+        below = (energy < 2.0 * self.floor_deceleration(floor, m, np.maximum(w, vt)) * h) & (h > k.upright_height)
+        brake = np.maximum(energy / (2.0 * h), 0.0)  # constant deceleration to v_td at the ground
+        v_h = v[:, :2]
+        # braking: the vertical force for the deceleration, the horizontal velocity damped within a tilt that shrinks near the ground
+        vertical = m * (g + brake)
+        horizontal = -k.velocity_gain * m[:, None] * v_h
+        limit = vertical * np.tan(np.deg2rad(k.braking_tilt_deg)) * np.minimum(1.0, h / 30.0)
+        horizontal *= np.minimum(1.0, limit / np.maximum(np.linalg.norm(horizontal, axis=1), 1e-9))[:, None]
+        # below the curve: the floor's force tilted by max_tilt in a fixed heading, so the attitude
+        # holds still (a balanced pattern needs no torque); the heading reverses once the horizontal
+        # velocity along it passes flip_speed, and the braking phase damps what is left
+        heading = self.heading[rows]
+        new = below & np.isnan(heading[:, 0])
+        speed_h = np.linalg.norm(v_h, axis=1)
+        heading[new] = np.where(speed_h[new, None] > 1e-3, -v_h[new] / np.maximum(speed_h[new], 1e-9)[:, None], np.array([1.0, 0.0]))
+        flip = below & (np.einsum("ni,ni->n", np.nan_to_num(heading), v_h) > k.flip_speed)
+        heading[flip] *= -1.0
+        self.heading[rows] = heading
+        direction = np.nan_to_num(heading)
+        tilt = np.deg2rad(k.max_tilt_deg)
+        out = np.empty((len(rows), 3))
+        out[:, :2] = np.where(below[:, None], floor[:, None] * np.sin(tilt) * direction, horizontal)
+        out[:, 2] = np.where(below, floor * np.cos(tilt), vertical)
+        return out
+
+    def override(self, force: np.ndarray) -> np.ndarray:
+        env = self.env
+        out = thruster_out(env.dispersed, env.time)
+        self.heading[~out | (env.time < self.clock)] = np.nan  # not failed yet, or a new episode (its clock went back)
+        self.clock = env.time.copy()
+        down = np.flatnonzero(out)
+        if down.size:
+            force = force.copy()
+            force[down] = self.force(down)
+        return force
+
+
+class WithRecovery:
+    """``policy(obs)`` until a lander's thruster is out, :class:`EngineOutRecovery` from then on
+    (told which thruster and when, as the baseline is): a learned nominal flight with a classical
+    contingency mode."""
+
+    def __init__(self, env: VectorLanderEnv, policy, gains: RecoveryGains | None = None):
+        self.env, self.policy = env, policy
+        self.attitude = ThrustVectorControl(env)
+        self.recovery = EngineOutRecovery(env, self.attitude, gains)
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        action = np.asarray(self.policy(obs), dtype=np.float64)
+        down = thruster_out(self.env.dispersed, self.env.time)
+        if down.any():
+            hover = np.zeros((self.env.num_envs, 3))
+            hover[:, 2] = self.env.state[:, MASS] * self.env.params.gravity
+            action = action.copy()
+            action[down] = self.attitude(self.recovery.override(hover))[down]
+        return action
+
+
+def recovering(make_policy):
+    """A policy factory ``env -> policy`` (as :func:`softland.evaluate.run_episodes` takes) whose
+    landers are handed to the recovery once their thruster is out."""
+
+    def make(env: VectorLanderEnv) -> WithRecovery:
+        return WithRecovery(env, make_policy(env))
+
+    return make
