@@ -119,6 +119,16 @@ def _terminated(exp_dir: Path) -> set:
     return out
 
 
+def _failures(exp_dir: Path) -> dict:
+    """Trial id -> how many times Tune saw it fail (each failure starts it again, up to max_failures)."""
+    out = {}
+    for f in exp_dir.glob("experiment_state-*.json"):
+        for state, metadata in json.loads(f.read_text())["trial_data"]:
+            trial = json.loads(state)["trial_id"]
+            out[trial] = max(out.get(trial, 0), json.loads(metadata).get("num_failures", 0))
+    return out
+
+
 def test_a_sweep_writes_its_table_and_best_config_and_resumes_without_rerunning(tmp_path):
     path = _sweep_file(tmp_path)
     cmd = [sys.executable, "-m", "softland.sweep", str(path)]
@@ -136,8 +146,11 @@ def test_a_sweep_writes_its_table_and_best_config_and_resumes_without_rerunning(
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
     for trial in finished:  # a finished trial was not started again
         assert len((runs / trial / "attempts.log").read_text().splitlines()) == 1
-    attempts = [len(p.read_text().splitlines()) for p in runs.glob("*/attempts.log")]
-    assert len(attempts) == 4 and max(attempts) <= 2  # an interrupted trial started again once
+    attempts = {p.parent.name: len(p.read_text().splitlines()) for p in runs.glob("*/attempts.log")}
+    failures = _failures(tmp_path / "sweeps" / "tiny")
+    assert len(attempts) == 4 and set(failures) == set(attempts)
+    for trial, n in attempts.items():  # an interrupted trial started again once, and once more per failure Tune retried
+        assert n <= 2 + failures[trial] and failures[trial] <= 2, (trial, n, failures, done.stdout[-3000:])
     table = (tmp_path / "sweeps" / "tiny" / "tiny.md").read_text()
     assert table.count("\n| ") == 5  # the header and four trials
     best = yaml.safe_load((tmp_path / "sweeps" / "tiny" / "tiny-best.yaml").read_text())
