@@ -39,8 +39,9 @@ def save_policy(actor: torch.nn.Module, algo: str, agent_cfg, obs_dim: int, act_
 
 def _layout(scenario: ScenarioConfig) -> str:
     """The optional blocks of a scenario's observation, in their order (``observation.*``)."""
-    o = scenario.observation
-    return ", ".join(k for k in ("position", "mass", "plan", "previous_action", "failure") if getattr(o, k))
+    from softland.env.vector import observation_blocks
+
+    return ", ".join(observation_blocks(scenario))
 
 
 class LoadedPolicy:

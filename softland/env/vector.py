@@ -29,10 +29,18 @@ OBS_DIM = 16  # Eq. (38); scenario.observation can append position, fuel, the pl
 ACT_DIM = 6
 
 
+# the optional blocks after Eq. (38), in their order, and their widths (``observation.<name>``)
+OBSERVATION_BLOCKS = (("position", 3), ("mass", 1), ("plan", 6), ("previous_action", 6), ("failure", 6))
+
+
+def observation_blocks(scenario: ScenarioConfig) -> tuple[str, ...]:
+    """The optional blocks ``scenario``'s observation has, in their order."""
+    return tuple(name for name, _ in OBSERVATION_BLOCKS if getattr(scenario.observation, name))
+
+
 def observation_dim(scenario: ScenarioConfig) -> int:
     """Length of the observation vector for ``scenario``: Eq. (38) plus the configured extras."""
-    o = scenario.observation
-    return OBS_DIM + 3 * o.position + o.mass + 6 * o.plan + 6 * o.previous_action + 6 * o.failure
+    return OBS_DIM + sum(width for name, width in OBSERVATION_BLOCKS if getattr(scenario.observation, name))
 
 
 def _memory_start(scenario: ScenarioConfig) -> int:
