@@ -26,6 +26,7 @@ import numpy as np
 from softland.checkpoint import write_json
 from softland.config import EXPERIMENTS_DIR, to_dict
 from softland.control.engine_out import balanced_thrust_range, vertical_landing_possible
+from softland.control.recovery import RecoveryGains, recovering
 from softland.env.vector import OUTCOME_NAMES, Outcome
 from softland.evaluate import baseline_policy, cache_dir, run_episodes
 from softland.optimal import PlanCache
@@ -78,7 +79,8 @@ def row_policies(row: str, policies_dir: Path) -> list:
 def landable(results: dict, scenario: ScenarioConfig) -> np.ndarray:
     """Per lander: could it still land from the state its thruster went out in (False where it never did)?
     The envelope of docs/controllability.md with the tilt held within the touchdown attitude limit,
-    so the constant-deceleration descent it finds is itself a legal touchdown."""
+    so the constant-deceleration descent it finds is itself a legal touchdown. A lander hovering or
+    climbing when its thruster goes out counts as not landable: the band's floor only brakes."""
     s, failed, lim = results["failure_state"], results["failed_thruster"], scenario.limits
     went_out = ~np.isnan(s[:, 0])
     out = np.zeros(len(failed), dtype=bool)
@@ -95,8 +97,6 @@ def fly_cell(row: str, column: str, dispersions: DispersionConfig, landers: int,
     """One cell: every flier of the row on ``landers`` landers under ``dispersions``, pooled.
     ``plan_memo``: the precision task's plans, shared by every cell that flies the same landers.
     ``recovery``: each lander is handed to the guidance of :mod:`softland.control.recovery` once its thruster is out."""
-    from softland.control.recovery import recovering
-
     outcome, fail_time, in_flight, can_land = [], [], [], []
     for _, make_policy, scenario in row_policies(row, policies_dir):
         scenario = dataclasses.replace(scenario or baseline_scenario, dispersions=dispersions)
@@ -106,10 +106,9 @@ def fly_cell(row: str, column: str, dispersions: DispersionConfig, landers: int,
         results = run_episodes(scenario, make_policy, landers, SEED, plan_memo=plan_memo, kernel="numpy")
         outcome.append(results["outcome"])
         fail_time.append(results.get("fail_time", np.full(landers, np.nan)))
-        # a thruster goes off from the first control period starting at or after its time: the last starts dt before the end
-        in_flight.append(fail_time[-1] <= results["flight_time"] - scenario.sim.dt + 1e-9)
-        if "failure_state" in results:
-            can_land.append(landable(results, scenario) & in_flight[-1])
+        if "failure_state" in results:  # a failure drawn after touchdown never happened: no state recorded
+            in_flight.append(~np.isnan(results["failure_state"][:, 0]))
+            can_land.append(landable(results, scenario))
     outcome = np.concatenate(outcome)
     landed = int((outcome == Outcome.LANDED).sum())
     cell = {"row": row, "column": column, "landers": landers, "fliers": len(fail_time), "episodes": int(outcome.size),
@@ -120,6 +119,7 @@ def fly_cell(row: str, column: str, dispersions: DispersionConfig, landers: int,
         cell["fail_time"] = np.round(np.concatenate(fail_time), 2).tolist()
         cell["in_flight"] = "".join("1" if f else "0" for f in np.concatenate(in_flight))  # did the failure happen before touchdown
         cell["landable"] = "".join("1" if f else "0" for f in np.concatenate(can_land))  # and in a state a landing is possible from
+        cell["recovery"] = to_dict(RecoveryGains())  # the guidance the baseline, or every flier of a recovery cell, switched to
     return cell
 
 
@@ -128,7 +128,7 @@ def dominant_failure(cell: dict) -> str:
     return max(fails, key=fails.get).replace("_", " ") if fails else "—"
 
 
-def _in_flight(cell: dict, key: str = "in_flight") -> np.ndarray:
+def _flags(cell: dict, key: str = "in_flight") -> np.ndarray:
     """Per landing of an engine-out cell: did its thruster fail before the last control period
     (``landable``: and in a state a landing is still possible from)."""
     return np.array([c == "1" for c in cell[key]], dtype=bool)
@@ -141,7 +141,7 @@ def failed_in_flight(cell: dict, key: str = "in_flight") -> dict | None:
     if key not in cell:
         return None
     outcome = np.array([int(o) for o in cell["outcome"]])
-    sel = _in_flight(cell, key)
+    sel = _flags(cell, key)
     landed, n = int((outcome[sel] == Outcome.LANDED).sum()), int(sel.sum())
     return {"episodes": n, "success_rate": landed / max(n, 1), "success_ci95": list(wilson_interval(landed, n)) if n else [0.0, 1.0],
             "outcomes": {name: int((outcome[sel] == o).sum()) for o, name in OUTCOME_NAMES.items()}}
@@ -198,7 +198,7 @@ def engine_out_figure(cells: dict, rows: list[str], out: Path) -> Path | None:
                 continue
             t, landed = np.asarray(cell["fail_time"]), np.array([int(o) for o in cell["outcome"]]) == Outcome.LANDED
             if "in_flight" in cell:  # only the failures that came in flight
-                flying = _in_flight(cell)
+                flying = _flags(cell)
                 t, landed = t[flying], landed[flying]
             rates, centres = [], []
             for lo, hi in zip(edges[:-1], edges[1:]):
@@ -256,7 +256,8 @@ def main(argv: list[str] | None = None) -> int:
             path = cache / f"{r}__{c}__{n}.json"
             if path.exists():
                 cell = json.loads(path.read_text())
-                if d.engine_out.probability == 0 or "landable" in cell:  # an engine-out cell from before the envelope record is flown again
+                # an engine-out cell flown before the envelope record or with other recovery gains is flown again
+                if d.engine_out.probability == 0 or ("landable" in cell and cell.get("recovery") == to_dict(RecoveryGains())):
                     cells[(r, c)] = cell
                     continue
             t0 = time.perf_counter()

@@ -112,7 +112,7 @@ def test_a_failure_counted_after_touchdown_left_the_flight_exactly_nominal(tmp_p
     nominal = run_episodes(load_scenario(), baseline_policy, 30, SEED)
     failed = run_episodes(dataclasses.replace(load_scenario(), dispersions=late), baseline_policy, 30, SEED)
     assert (failed["fail_time"] < failed["flight_time"]).sum() == flying.sum() + 1  # where "before the end" would be one too many
-    # to rounding: differences of 1e-16 m appear where other landers of the batch are recovering from their failure
+    # to rounding: the recovery's copy of the batch's force array (for the landers already out) moves the others by ~1e-16 m
     same = np.all(np.abs(nominal["final_position"] - failed["final_position"]) < 1e-9, axis=1)
     np.testing.assert_array_equal(same, ~flying)
 

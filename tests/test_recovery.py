@@ -45,25 +45,50 @@ def test_the_recovery_brakes_upright_or_tilts_by_hand(paper):
     assert recovery.override(np.zeros((2, 3)))[1, 0] < 0
 
 
-def test_the_recovery_needs_an_engine_out_scenario(paper):
+def test_the_recovery_needs_an_engine_out_scenario_with_the_thruster_off(paper):
     env = VectorLanderEnv(2, paper)
     with pytest.raises(ValueError, match="engine_out.probability"):
         EngineOutRecovery(env, ThrustVectorControl(env))
+    stuck = dataclasses.replace(paper, dispersions=DispersionConfig(engine_out=EngineOutConfig(probability=1.0, mode="stuck")))
+    env = VectorLanderEnv(2, stuck)
+    with pytest.raises(ValueError, match="mode 'off'"):
+        EngineOutRecovery(env, ThrustVectorControl(env))
+    assert BaselineController(env).recovery is None  # a stuck thruster still gives thrust: the band does not hold
 
 
 def test_a_policy_flies_until_its_thruster_is_out_and_the_recovery_after(paper):
     env = VectorLanderEnv(6, failing(paper, (1.0, 3.0)))
-    obs, _ = env.reset(seed=4)
     policy = WithRecovery(env, lambda o: np.full((len(o), 6), 0.25))
+    hover = np.zeros((6, 3))
+    np.testing.assert_array_equal(policy.recovery.override(hover), hover)  # before any reset: nothing to recover
+    obs, _ = env.reset(seed=4)
     handed = np.zeros(6, dtype=bool)
     for _ in range(20):
         out = thruster_out(env.dispersed, env.time)
         action = policy(obs)
         np.testing.assert_array_equal(action[~out], 0.25)
-        assert (action[out] != 0.25).any(axis=1).all()
+        hover[:, 2] = env.state[:, 13] * paper.world.gravity
+        np.testing.assert_array_equal(action[out], policy.attitude(policy.recovery.override(hover))[out])  # the recovery's commands
         handed |= out
         obs, *_ = env.step(action)
     assert handed.all()
+
+
+def test_a_new_episode_forgets_the_last_ones_tilt_heading(paper):
+    """A lander below the braking curve tilts in a heading it holds; after a reset (its clock goes
+    back) it picks a new one against its new horizontal velocity."""
+    env = VectorLanderEnv(1, failing(paper))
+    policy = WithRecovery(env, lambda o: np.zeros((len(o), 6)))
+    heading = []
+    for seed, v_x in ((0, -0.5), (1, 0.5)):
+        env.reset(seed=seed)
+        for _ in range(3):
+            env.state[0, 0:6] = [0.0, 0.0, 300.0, v_x, 0.0, -5.0]  # slow and high: tilts
+            env.dispersed.failed[:] = 0
+            policy(np.zeros((1, 1)))
+            env.time = env.time + paper.sim.dt
+        heading.append(policy.recovery.heading[0].copy())
+    np.testing.assert_array_equal(heading, [[1.0, 0.0], [-1.0, 0.0]])
 
 
 def test_the_baseline_told_of_an_early_failure_lands_every_lander(paper):
@@ -74,27 +99,36 @@ def test_the_baseline_told_of_an_early_failure_lands_every_lander(paper):
 
 
 def test_run_episodes_records_the_state_the_thruster_goes_out_in(paper):
-    scenario = failing(paper, (2.0, 6.0))
-    results = run_episodes(scenario, BaselineController, 5, 3, kernel="numpy")
-    env = VectorLanderEnv(5, scenario, kernel="numpy")
+    """The state at the start of the first control period without the thruster's thrust (the
+    period before still had it); NaN where the failure came after touchdown."""
+    scenario = failing(paper, (2.0, 60.0))
+    results = run_episodes(scenario, BaselineController, 8, 3, kernel="numpy")
+    went_out = ~np.isnan(results["failure_state"][:, 0])
+    assert went_out.any() and not went_out.all()  # some landed before their failure time
+    np.testing.assert_array_equal(went_out, results["fail_time"] <= results["flight_time"] - scenario.sim.dt + 1e-9)
+    env = VectorLanderEnv(8, scenario, kernel="numpy")
     obs, _ = env.reset(seed=3)
-    policy, seen = BaselineController(env), np.zeros(5, dtype=bool)
-    for _ in range(40):
-        now = thruster_out(env.dispersed, env.time) & ~seen
-        np.testing.assert_array_equal(results["failure_state"][now], env.state[now])
-        seen |= now
-        obs, *_ = env.step(policy(obs))
-    assert seen.all()
-    np.testing.assert_array_less(results["fail_time"], 6.0 + 1e-9)
+    policy, rows, j = BaselineController(env), np.arange(8), env.dispersed.failed.copy()
+    before, checked, done = np.zeros(8), np.zeros(8, dtype=bool), np.zeros(8, dtype=bool)
+    while not done.all():
+        state = env.state.copy()
+        obs, _, terminated, truncated, info = env.step(policy(obs))
+        now = went_out & ~checked & ~done & (info["thrust"][rows, j] == 0.0)
+        np.testing.assert_array_equal(results["failure_state"][now], state[now])
+        assert (before[now] > 0.0).all()  # it still had thrust the period before
+        before = info["thrust"][rows, j]
+        checked |= now
+        done |= terminated | truncated
+    assert checked[went_out].all()
 
 
-def test_the_landable_record_is_a_subset_of_the_failures_in_flight(tmp_path, paper):
+def test_the_landable_record_marks_some_in_flight_failures_and_they_land(tmp_path, paper):
     from softland.robustness import fly_cell
 
     engine_out = dataclasses.replace(DispersionConfig(), engine_out=EngineOutConfig(probability=1.0, time=(0.0, 45.0)))
     cell = fly_cell("baseline", "engine_out", engine_out, 60, tmp_path, paper)
     flying, landable = (np.array([c == "1" for c in cell[k]]) for k in ("in_flight", "landable"))
     assert landable.any() and (flying & ~landable).any()  # some failures are landable, some (slow, low, late) not
-    assert not (landable & ~flying).any()
     landed = np.array([int(o) for o in cell["outcome"]]) == Outcome.LANDED
     assert landed[landable].mean() >= 0.9  # the recovery lands what the envelope says can land
+    assert landed[flying & ~landable].mean() < 0.5

@@ -105,28 +105,25 @@ def _sweep_file(tmp_path, budget=600):
     return path
 
 
-def _terminated(exp_dir: Path) -> set:
-    """Trial ids that Tune's saved experiment state holds as finished."""
-    out = set()
+def _trials(exp_dir: Path) -> dict:
+    """Trial id -> (status, failures) as Tune's saved experiment state holds them (each failure
+    starts the trial again, up to max_failures)."""
+    out = {}
     for f in exp_dir.glob("experiment_state-*.json"):
         try:
-            for entry in json.loads(f.read_text())["trial_data"]:
-                trial = json.loads(entry[0])
-                if trial.get("status") == "TERMINATED":
-                    out.add(trial["trial_id"])
-        except (ValueError, KeyError, IndexError):
+            for state, metadata in json.loads(f.read_text())["trial_data"]:
+                trial = json.loads(state)
+                seen, failures = out.get(trial["trial_id"], ("", 0))
+                status = seen if seen == "TERMINATED" else trial.get("status")  # finished in any saved state
+                out[trial["trial_id"]] = (status, max(failures, json.loads(metadata).get("num_failures", 0)))
+        except (ValueError, KeyError, IndexError):  # a file Tune is writing
             pass
     return out
 
 
-def _failures(exp_dir: Path) -> dict:
-    """Trial id -> how many times Tune saw it fail (each failure starts it again, up to max_failures)."""
-    out = {}
-    for f in exp_dir.glob("experiment_state-*.json"):
-        for state, metadata in json.loads(f.read_text())["trial_data"]:
-            trial = json.loads(state)["trial_id"]
-            out[trial] = max(out.get(trial, 0), json.loads(metadata).get("num_failures", 0))
-    return out
+def _terminated(exp_dir: Path) -> set:
+    """Trial ids that Tune's saved experiment state holds as finished."""
+    return {t for t, (status, _) in _trials(exp_dir).items() if status == "TERMINATED"}
 
 
 def test_a_sweep_writes_its_table_and_best_config_and_resumes_without_rerunning(tmp_path):
@@ -147,7 +144,7 @@ def test_a_sweep_writes_its_table_and_best_config_and_resumes_without_rerunning(
     for trial in finished:  # a finished trial was not started again
         assert len((runs / trial / "attempts.log").read_text().splitlines()) == 1
     attempts = {p.parent.name: len(p.read_text().splitlines()) for p in runs.glob("*/attempts.log")}
-    failures = _failures(tmp_path / "sweeps" / "tiny")
+    failures = {t: n for t, (_, n) in _trials(tmp_path / "sweeps" / "tiny").items()}
     assert len(attempts) == 4 and set(failures) == set(attempts)
     for trial, n in attempts.items():  # an interrupted trial started again once, and once more per failure Tune retried
         assert n <= 2 + failures[trial] and failures[trial] <= 2, (trial, n, failures, done.stdout[-3000:])

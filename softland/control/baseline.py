@@ -36,7 +36,8 @@ class BaselineController:
         self.gains = gains or BaselineGains()
         self.attitude = ThrustVectorControl(env, self.gains.attitude_bandwidth, self.gains.attitude_damping)
         # told of a failed thruster, it stops tracking v_ref, which the five cannot follow, and recovers
-        self.recovery = EngineOutRecovery(env, self.attitude) if self.attitude.failure_alloc is not None else None
+        out = env.scenario.dispersions.engine_out
+        self.recovery = EngineOutRecovery(env, self.attitude) if out.probability > 0 and out.mode == "off" else None
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         env, g = self.env, self.gains

@@ -8,7 +8,7 @@ floor's upright deceleration at the mass left when that braking ends). In :class
 - **below the curve** (too slow for its height: even the floor would stop it above the ground)
   the thrust tilts by ``max_tilt_deg`` in a held heading, so less of the floor's force is
   vertical and the lander brakes less; the heading reverses when the horizontal velocity along
-  it passes ``flip_speed``. Below ``upright_height`` it stays upright for the touchdown;
+  it passes ``flip_speed``. Below ``upright_height`` it does not tilt to descend;
 - **on or above the curve** it brakes upright at the constant deceleration that reaches the ground
   at ``touchdown_speed``, ``(w^2 - v_td^2) / 2h`` (kept inside the band by the allocation),
   and damps its horizontal velocity by small tilts.
@@ -47,19 +47,22 @@ class EngineOutRecovery:
     def __init__(self, env: VectorLanderEnv, attitude: ThrustVectorControl, gains: RecoveryGains | None = None):
         if attitude.failure_alloc is None:
             raise ValueError("EngineOutRecovery needs a scenario whose dispersions.engine_out.probability > 0")
+        if env.scenario.dispersions.engine_out.mode != "off":
+            raise ValueError(f"EngineOutRecovery needs dispersions.engine_out.mode 'off' (its band has the failed thruster at 0 N), "
+                             f"got {env.scenario.dispersions.engine_out.mode!r}")
         self.env, self.gains = env, gains or RecoveryGains()
         self.band = attitude.failure_alloc.band  # thruster -> (least, most) balanced axial force, N
         self.flow_per_axial = 1.0 / (env.params.exhaust_velocity * attitude.cos_cant)  # kg/s per N of axial force
         self.heading = np.full((env.num_envs, 2), np.nan)  # each lander's tilt heading (surface x, y), NaN until it tilts
         self.clock = np.zeros(env.num_envs)  # each lander's time at the last call
 
-    def floor_deceleration(self, floor: np.ndarray, m: np.ndarray, w: np.ndarray) -> np.ndarray:
+    def floor_deceleration(self, floor: np.ndarray, m: np.ndarray, w: np.ndarray, dry: np.ndarray) -> np.ndarray:
         """The least upright deceleration at the end of a braking from descent speed ``w``: the band's
         floor against the mass left then (burning lightens the lander, so the floor brakes harder)."""
         g = self.env.params.gravity
         a_now = np.maximum(floor / m - g, 0.05)
         t_brake = np.maximum(w - self.gains.touchdown_speed, 0.0) / a_now
-        m_end = np.maximum(m - floor * self.flow_per_axial * t_brake, 0.5 * m)
+        m_end = np.maximum(m - floor * self.flow_per_axial * t_brake, dry)
         return floor / m_end - g
 
     def force(self, rows: np.ndarray) -> np.ndarray:
@@ -70,7 +73,8 @@ class EngineOutRecovery:
         w, vt, k = -v[:, 2], self.gains.touchdown_speed, self.gains
         energy = w * np.abs(w) - vt * vt
         # the floor would stop it above the ground; near the ground it stays upright for the touchdown
-        below = (energy < 2.0 * self.floor_deceleration(floor, m, np.maximum(w, vt)) * h) & (h > k.upright_height)
+        dry = env.dispersed.params.dry_mass[rows]
+        below = (energy < 2.0 * self.floor_deceleration(floor, m, np.maximum(w, vt), dry) * h) & (h > k.upright_height)
         brake = np.maximum(energy / (2.0 * h), 0.0)  # constant deceleration to v_td at the ground
         v_h = v[:, :2]
         # braking: the vertical force for the deceleration, the horizontal velocity damped within a tilt that shrinks near the ground
@@ -96,7 +100,11 @@ class EngineOutRecovery:
         return out
 
     def override(self, force: np.ndarray) -> np.ndarray:
+        """Call it every control period: it also keeps each lander's tilt heading, reset where a new
+        episode has begun (its clock went back) or the thruster is not out."""
         env = self.env
+        if env.dispersed is None:  # not reset yet
+            return force
         out = thruster_out(env.dispersed, env.time)
         self.heading[~out | (env.time < self.clock)] = np.nan  # not failed yet, or a new episode (its clock went back)
         self.clock = env.time.copy()
@@ -118,21 +126,32 @@ class WithRecovery:
         self.recovery = EngineOutRecovery(env, self.attitude, gains)
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
+        env = self.env
         action = np.asarray(self.policy(obs), dtype=np.float64)
-        down = thruster_out(self.env.dispersed, self.env.time)
+        force = np.zeros((env.num_envs, 3))
+        force[:, 2] = env.state[:, MASS] * env.params.gravity
+        force = self.recovery.override(force)  # every period, so that it keeps its headings
+        down = thruster_out(env.dispersed, env.time)
         if down.any():
-            hover = np.zeros((self.env.num_envs, 3))
-            hover[:, 2] = self.env.state[:, MASS] * self.env.params.gravity
             action = action.copy()
-            action[down] = self.attitude(self.recovery.override(hover))[down]
+            action[down] = self.attitude(force)[down]
         return action
+
+    def retire(self, mask: np.ndarray) -> None:
+        """Passed on (:func:`softland.evaluate.run_episodes`): an optimiser stops solving for finished landers."""
+        if hasattr(self.policy, "retire"):
+            self.policy.retire(mask)
 
 
 def recovering(make_policy):
     """A policy factory ``env -> policy`` (as :func:`softland.evaluate.run_episodes` takes) whose
-    landers are handed to the recovery once their thruster is out."""
+    landers are handed to the recovery once their thruster is out; a policy that recovers by
+    itself (the baseline) is left as it is."""
 
-    def make(env: VectorLanderEnv) -> WithRecovery:
-        return WithRecovery(env, make_policy(env))
+    def make(env: VectorLanderEnv):
+        policy = make_policy(env)
+        if isinstance(getattr(policy, "recovery", None), EngineOutRecovery):  # the baseline: it recovers by itself
+            return policy
+        return WithRecovery(env, policy)
 
     return make
