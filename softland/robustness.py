@@ -1,14 +1,16 @@
 """The robustness table (issue 20): every row flown under each dispersion of a campaign alone,
-with a thruster failing, and under everything together; Monte Carlo with Wilson intervals.
+with a thruster failing (as the row flies, and handed to the recovery guidance of
+:mod:`softland.control.recovery` once the thruster is out), and under everything together;
+Monte Carlo with Wilson intervals.
 
     python -m softland.robustness                       # results/robustness.md and its figure
     python -m softland.robustness --rows baseline sac-tuned --landers 200 --together 1000
 
-Rows: ``baseline`` (the Eq. 31 tracker, told of a failed thruster) and the committed policies
+Rows: ``baseline`` (the Eq. 31 tracker; told of a failed thruster, it recovers) and the committed policies
 ``results/policies/{row}_seed{k}.pt``, every seed flying the same landers (pooled, as Table 5).
 The landers are the Table 5 landers' stream (seed 20211201): its first 100 are Table 5's.
 Each cell is cached under ``results/robustness/`` by row, column and lander count, so an
-interrupted run goes on where it stopped.
+interrupted run goes on where it stopped (an engine-out cell flown with other recovery gains is flown again).
 """
 
 from __future__ import annotations
