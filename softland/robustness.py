@@ -270,22 +270,25 @@ def main(argv: list[str] | None = None) -> int:
     fig = engine_out_figure(cells, args.rows, args.results / "robustness_engine_out.png")
     shown = os.path.relpath(args.campaign) if not os.path.relpath(args.campaign).startswith("..") else args.campaign
     lines = ["# Robustness: success under dispersions (issue 20)", "",
-             f"`python -m softland.robustness` with the campaign `{shown}`. Each cell: the share of soft landings "
-             f"(Eq. 30) with its 95% Wilson interval, and the most frequent failure below it. Every flier of a row (its "
-             f"committed seeds, pooled) flies the same {args.landers} landers of the Table 5 stream (seed {SEED}; its first 100 "
-             f"are Table 5's), {args.together} for 'together'. Columns: nominal; each dispersion of the campaign alone; "
-             f"engine out (one thruster, uniform, off at a time uniform in 0-45 s; the baseline is told which and when, and "
-             f"recovers), the same landers counted only where the thruster failed in flight, in a control period before the "
-             f"last (a failure drawn later never happens, so fast fliers meet fewer; the figure counts only these), and only "
-             f"where it failed in a state a landing is still possible from (landable: a constant deceleration inside the five "
-             f"thrusters' balanced band, the thrust tilted at most the touchdown attitude limit, reaches the ground below the "
-             f"touchdown speed; docs/controllability.md); recovery: the same failures with each row's lander handed, once its "
-             f"thruster is out, to the recovery guidance of softland.control.recovery (told which thruster and when, as the "
-             f"baseline is: a classical contingency mode, not the policy's own flying); "
-             f"together (the whole campaign, engine-out excluded). docs/paper-notes.md, 'Dispersions', defines each key; "
-             f"docs/controllability.md says what a lander with a thruster off can still do, and how many misaligned landers "
-             f"no controller can land within the touchdown rate limit (for nominal.yaml: 39 of the first 1000 of these landers "
-             f"under the misalignment alone and 42 under everything together, so no row can pass about 96% in either column).", ""]
+             f"`python -m softland.robustness` with the campaign `{shown}`. Each cell: the share of soft landings (Eq. 30) with "
+             f"its 95% Wilson interval, and the most frequent failure below it. Every flier of a row (its committed seeds, pooled) "
+             f"flies the same {args.landers} landers of the Table 5 stream (seed {SEED}; its first 100 are Table 5's), "
+             f"{args.together} for 'together'. The columns:", "",
+             "- *nominal*, then each dispersion of the campaign alone (docs/paper-notes.md, 'Dispersions', defines each key);",
+             "- *engine out*: one thruster, uniform, off at a time uniform in 0-45 s. The baseline is told which and when, and "
+             "recovers;",
+             "- *engine out in flight*: the same landers, counted only where the thruster failed in flight, in a control period "
+             "before the last. A failure drawn later never happens, so fast fliers meet fewer. The figure counts only these;",
+             "- *engine out landable*: counted only where the thruster failed in a state a landing is still possible from: a "
+             "constant deceleration inside the five thrusters' balanced band, the thrust tilted at most the touchdown attitude "
+             "limit, reaches the ground below the touchdown speed (docs/controllability.md);",
+             "- *recovery in flight* and *recovery landable*: the same failures, with each row's lander handed, once its thruster "
+             "is out, to the recovery guidance of softland.control.recovery. It is told which thruster and when, as the baseline "
+             "is: a classical contingency mode, not the policy's own flying;",
+             "- *together*: the whole campaign, engine-out excluded.", "",
+             "docs/controllability.md also says how many misaligned landers no controller can land within the touchdown rate "
+             "limit: for nominal.yaml, 39 of the first 1000 of these landers under the misalignment alone and 42 under everything "
+             "together, so no row can pass about 96% in either column.", ""]
     lines += format_table(cells, args.rows, list(cols))
     if fig is not None:
         lines += ["", f"![success against the failure time]({fig.name})"]
