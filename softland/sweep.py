@@ -148,6 +148,23 @@ def validations(run_dir: Path) -> dict:
     return json.loads(path.read_text()) if path.exists() else {}
 
 
+def clear_unresumable(run_dir: Path) -> bool:
+    """A seed's start killed before its first checkpoint leaves run files but nothing to resume, and a
+    fresh Trainer refuses a directory holding them: clear them (no live process holds the directory,
+    its lock says). Return whether there is a checkpoint to resume from."""
+    import shutil
+
+    from softland.rundir import DirectoryLock
+
+    with DirectoryLock(run_dir):
+        if (run_dir / "checkpoint.pt").exists():
+            return True
+        for p in run_dir.iterdir():
+            if p.name != ".lock":
+                shutil.rmtree(p) if p.is_dir() else p.unlink()
+        return False
+
+
 def train_trial(params: dict, sweep: dict, base: dict, runs: str) -> None:
     """One Ray Tune trial: its seeds trained in lockstep, one evaluation interval at a time, each
     interval ending in a report of the seeds' mean validation success (what ASHA compares).
@@ -181,7 +198,7 @@ def train_trial(params: dict, sweep: dict, base: dict, runs: str) -> None:
             done = {int(k): v for k, v in validations(run_dir).items() if int(k) >= target}
             if not done:
                 hook = ValidationHook(run_dir, sw.validation.episodes, sw.validation.seed, target)
-                Trainer(cfg, run_dir, resume=(run_dir / "checkpoint.pt").exists(), progress=False, hooks=[hook]).run()
+                Trainer(cfg, run_dir, resume=clear_unresumable(run_dir), progress=False, hooks=[hook]).run()
                 done = {int(k): v for k, v in validations(run_dir).items() if int(k) >= target}
             step = min(done)
             successes.append(done[step])

@@ -155,3 +155,31 @@ def test_a_sweep_writes_its_table_and_best_config_and_resumes_without_rerunning(
     from softland.runconfig import from_mapping
 
     from_mapping(best)  # ready to run
+
+
+def test_a_seed_killed_before_its_first_checkpoint_starts_again_from_nothing(tmp_path):
+    """The start of a trial's seed killed after its first run files but before its first checkpoint
+    (the sweep's kill, at the wrong moment): the next attempt clears them instead of being refused."""
+    from softland.sweep import clear_unresumable
+
+    run = tmp_path / "seed0"
+    (run / "tb").mkdir(parents=True)
+    (run / "episodes.csv").write_text("step,return\n")
+    (run / "evals.csv").write_text("step,success\n")
+    assert clear_unresumable(run) is False
+    assert [p.name for p in run.iterdir()] == [".lock"]
+    (run / "checkpoint.pt").write_bytes(b"x")
+    (run / "episodes.csv").write_text("step,return\n")
+    assert clear_unresumable(run) is True and (run / "episodes.csv").exists()  # a checkpoint: resumed, nothing cleared
+    lock = subprocess.Popen([sys.executable, "-c", "import sys, time; from softland.rundir import DirectoryLock; "
+                             f"DirectoryLock({str(run)!r}).acquire(); print('held', flush=True); time.sleep(30)"],
+                            stdout=subprocess.PIPE, text=True, env=ENV)
+    try:
+        assert lock.stdout.readline().strip() == "held"
+        (run / "checkpoint.pt").unlink()
+        with pytest.raises(Exception, match="in use by another process"):
+            clear_unresumable(run)  # a live attempt's files are never cleared
+        assert (run / "episodes.csv").exists()
+    finally:
+        lock.kill()
+        lock.wait()
