@@ -24,3 +24,12 @@ def test_the_custom_hook_example_runs_and_its_hook_is_called(tmp_path, monkeypat
     assert [line.split(":")[0] for line in lines] == ["step 1000", "step 2000"]
     assert all(float(line.split()[-2]) > 0 for line in lines)
     assert (tmp_path / "runs" / "fuel-log" / "policy.pt").exists()
+
+
+def test_the_recovery_example_prints_what_the_readme_says(monkeypatch):
+    code = _block_after("<!-- recovery-example")
+    monkeypatch.chdir(ROOT)
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        exec(compile(code, "README.md", "exec"), {"__name__": "readme"})
+    assert out.getvalue().splitlines() == ["the policy alone: 0 of 30 landed", "handed to the recovery: 27 of 30 landed"]
