@@ -51,7 +51,7 @@ class EngineOutRecovery:
             raise ValueError(f"EngineOutRecovery needs dispersions.engine_out.mode 'off' (its band has the failed thruster at 0 N), "
                              f"got {env.scenario.dispersions.engine_out.mode!r}")
         self.env, self.gains = env, gains or RecoveryGains()
-        self.band = attitude.failure_alloc.band  # thruster -> (least, most) balanced axial force, N
+        self.floor = np.array([attitude.failure_alloc.band[j][0] for j in range(6)])  # least balanced axial force by failed thruster, N
         self.flow_per_axial = 1.0 / (env.params.exhaust_velocity * attitude.cos_cant)  # kg/s per N of axial force
         self.heading = np.full((env.num_envs, 2), np.nan)  # each lander's tilt heading (surface x, y), NaN until it tilts
         self.clock = np.zeros(env.num_envs)  # each lander's time at the last call
@@ -69,7 +69,7 @@ class EngineOutRecovery:
         env = self.env
         s, g = env.state[rows], env.params.gravity
         m, h, v = s[:, MASS], np.maximum(s[:, POS][:, 2], 0.5), s[:, VEL]
-        floor = np.array([self.band[int(j)][0] for j in env.dispersed.failed[rows]])
+        floor = self.floor[env.dispersed.failed[rows]]
         w, vt, k = -v[:, 2], self.gains.touchdown_speed, self.gains
         energy = w * np.abs(w) - vt * vt
         # the floor would stop it above the ground; near the ground it stays upright for the touchdown

@@ -45,9 +45,9 @@ def observation_dim(scenario: ScenarioConfig) -> int:
 
 def _memory_start(scenario: ScenarioConfig) -> int:
     """The first column of the extras the env fills from its own memory (previous action, failure
-    flag), after those :func:`observe` computes from the state."""
-    o = scenario.observation
-    return observation_dim(scenario) - 6 * o.previous_action - 6 * o.failure
+    flag: the last blocks of the table), after those :func:`observe` computes from the state."""
+    memory = sum(width for name, width in OBSERVATION_BLOCKS if name in ("previous_action", "failure") and getattr(scenario.observation, name))
+    return observation_dim(scenario) - memory
 
 
 def observation_bound(scenario: ScenarioConfig) -> np.ndarray:
