@@ -19,6 +19,8 @@ import hashlib
 import io
 import json
 import os
+import secrets
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -67,20 +69,23 @@ def decode(obj):
 def write_bytes_atomic(path: Path, chunks: list[bytes]) -> None:
     """Write to a temporary file next to ``path``, fsync, then rename over it; on failure the
     temporary file is removed and ``path`` keeps what it held."""
-    tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")  # one per process: two writers never share a temporary
+    tmp = None
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        with open(tmp, "wb") as f:
+        # a new file of a fresh name (O_EXCL): two writers never share a temporary, and a link planted
+        # at a temporary's name is never followed
+        name = path.with_name(f"{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
+        fd = os.open(name, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o644)
+        tmp = name
+        with os.fdopen(fd, "wb") as f:
             for chunk in chunks:
                 f.write(chunk)
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
     except OSError as e:
-        try:
-            tmp.unlink()
-        except OSError:
-            pass
+        if tmp is not None:
+            tmp.unlink(missing_ok=True)
         raise WriteError(f"cannot write {path}: {e.strerror or e}") from None
 
 
@@ -143,3 +148,71 @@ def load_file(path: str | Path, kind: str) -> dict:
 def write_json(path: str | Path, obj) -> None:
     """Write ``obj`` as indented JSON through a temporary file, so a reader never sees half a file."""
     write_bytes_atomic(Path(path), [(json.dumps(obj, indent=2) + "\n").encode()])
+
+
+def as_data(obj):
+    """``obj`` as JSON would give it back (tuples as lists, keys as strings): how inputs are compared."""
+    return json.loads(json.dumps(obj, sort_keys=True))
+
+
+def sha256_of(path: str | Path) -> str:
+    """The SHA-256 of a file's bytes, read in chunks."""
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+class KeyedRecords:
+    """A cache of results as JSON files, each kept beside the inputs it was made from.
+
+    The file name is a digest of (``kind``, ``version``, inputs); a reader compares the stored
+    inputs with its own before using the result and checks that the result is plausible, so a
+    record of other inputs, a record whose name was copied, or a damaged one is never used: it
+    is computed again. A record that cannot be written costs nothing but a warning.
+    ``version``: bump it when what the result means changes (older records are then recomputed).
+    """
+
+    def __init__(self, directory: str | Path, kind: str, version: int):
+        self.directory, self.kind, self.version = Path(directory), kind, version
+
+    def path(self, inputs, name: str | None = None) -> Path:
+        """``NAME.json`` where the caller names its records (one per name: a record of other inputs is
+        replaced), else a digest of the inputs."""
+        if name is None:
+            name = hashlib.sha256(json.dumps([self.kind, self.version, as_data(inputs)], sort_keys=True).encode()).hexdigest()[:24]
+        return self.directory / f"{name}.json"
+
+    def load(self, inputs, check=None, name: str | None = None):
+        """The stored result for ``inputs``, or None (none yet, or one that does not answer them).
+        ``check(result)`` returns what is implausible about a result (None: nothing)."""
+        path = self.path(inputs, name)
+        try:
+            stored = json.loads(path.read_text(encoding="utf-8"))
+        except FileNotFoundError:
+            return None
+        except (OSError, ValueError) as e:
+            return self._refuse(path, f"unreadable ({e})")
+        if not isinstance(stored, dict) or (stored.get("kind"), stored.get("version")) != (self.kind, self.version):
+            return self._refuse(path, f"not a {self.kind} record of version {self.version}")
+        if stored.get("inputs") != as_data(inputs):
+            return self._refuse(path, "made from other inputs")
+        problem = check(stored.get("result")) if check is not None else None
+        if problem:
+            return self._refuse(path, f"implausible: {problem}")
+        return stored["result"]
+
+    def save(self, inputs, result, name: str | None = None) -> bool:
+        """Keep ``result`` for ``inputs``; False (and a warning) where it cannot be written."""
+        path = self.path(inputs, name)
+        try:
+            write_json(path, {"kind": self.kind, "version": self.version, "inputs": as_data(inputs), "result": result})
+        except OSError as e:
+            warnings.warn(f"softland: could not keep the {self.kind} record ({e}); the result is used, not cached", stacklevel=2)
+            return False
+        return True
+
+    def _refuse(self, path: Path, why: str):
+        warnings.warn(f"softland: ignoring {path}: {why}; computing it again", stacklevel=3)
+        return None

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 import types
 import typing
 from pathlib import Path
@@ -52,6 +53,16 @@ def check(condition: bool, key: str, message: str) -> None:
     """Raise :class:`ConfigError` for ``key`` unless ``condition`` holds."""
     if not condition:
         raise ConfigError(key, message)
+
+
+_PLAIN_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._+-]*")
+
+
+def check_plain_name(name: Any, key: str) -> None:
+    """A name that becomes a file or directory name: letters, digits and ``._+-``, not starting
+    with a dot, so it can never point outside the directory it is joined to (``../x``, ``/x``, ``a/b``)."""
+    check(isinstance(name, str) and _PLAIN_NAME.fullmatch(name) is not None, key,
+          f"must be a plain name (letters, digits, '.', '_', '+', '-'; not starting with '.'), got {name!r}")
 
 
 def check_bounds(obj, **bounds: tuple[float, float]) -> None:
@@ -167,6 +178,41 @@ def to_dict(obj: Any) -> Any:
     return obj
 
 
+class _StrictLoader(yaml.SafeLoader):
+    """YAML as plain data, with three traps of YAML 1.1 closed:
+
+    - aliases are refused: a few hundred bytes of nested aliases expand to gigabytes (the
+      "billion laughs"), and no softland config needs one;
+    - a key given twice is refused instead of the last one silently winning;
+    - only ``true`` and ``false`` are booleans (YAML 1.2), so ``mode: off`` stays the string "off".
+    """
+
+    def compose_node(self, parent, index):
+        if self.check_event(yaml.AliasEvent):
+            event = self.peek_event()
+            raise yaml.constructor.ConstructorError(None, None, f"aliases (*{event.anchor}) are not accepted in softland configs", event.start_mark)
+        return super().compose_node(parent, index)
+
+    def construct_mapping(self, node, deep=False):
+        seen = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=True)
+            if key in seen:
+                raise yaml.constructor.ConstructorError(None, None, f"key {key!r} is given twice", key_node.start_mark)
+            seen.add(key)
+        return super().construct_mapping(node, deep)
+
+
+_BOOL = "tag:yaml.org,2002:bool"
+_StrictLoader.yaml_implicit_resolvers = {c: [r for r in rs if r[0] != _BOOL] for c, rs in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+_StrictLoader.add_implicit_resolver(_BOOL, re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"), list("tTfF"))
+
+
+def load_yaml(text: str):
+    """Parse YAML text as plain data (see :class:`_StrictLoader`); raises yaml.YAMLError."""
+    return yaml.load(text, Loader=_StrictLoader)  # noqa: S506 - a SafeLoader subclass
+
+
 def read_yaml(path: str | Path) -> dict:
     """Read a YAML mapping; a missing file or malformed YAML raises ConfigError naming the file."""
     path = Path(path)
@@ -177,7 +223,7 @@ def read_yaml(path: str | Path) -> dict:
     except UnicodeDecodeError as e:
         raise ConfigError("", f"config file {path} is not UTF-8 text (byte {e.start}: {e.reason}); is it a YAML file?") from None
     try:
-        data = yaml.safe_load(text)
+        data = load_yaml(text)
     except yaml.YAMLError as e:
         raise ConfigError("", f"malformed YAML in {path}: {' '.join(str(e).split())}") from None
     if data is None:
@@ -199,7 +245,7 @@ def apply_overrides(data: dict, overrides: list[str]) -> dict:
         key, raw = item.split("=", 1)
         key = key.strip()
         try:
-            value = yaml.safe_load(raw)
+            value = load_yaml(raw)
         except yaml.YAMLError as e:
             raise ConfigError(key, f"cannot parse value {raw!r}: {' '.join(str(e).split())}") from None
         node = data
@@ -211,6 +257,8 @@ def apply_overrides(data: dict, overrides: list[str]) -> dict:
             if not isinstance(child, dict):
                 raise ConfigError(".".join(parts[: i + 1]), "is not a section; cannot set a key below it")
             node = child
+        if isinstance(node.get(parts[-1]), dict) and not isinstance(value, dict):
+            raise ConfigError(key, f"is a section; set a key below it (e.g. {key}.NAME=VALUE), not {raw!r}")
         node[parts[-1]] = value
     return data
 

@@ -11,8 +11,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import hashlib
-import json
 import os
 import sys
 from collections.abc import Callable
@@ -20,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from softland.checkpoint import write_json
+from softland.checkpoint import KeyedRecords, write_json
 from softland.config import to_dict
 from softland.env.dispersions import thruster_out
 from softland.env.vector import OUTCOME_NAMES, Outcome, VectorLanderEnv
@@ -40,14 +38,15 @@ def run_episodes(
     seed: int,
     record: bool = False,
     plan_memo: dict | None = None,
-    kernel: str = "auto",
+    kernel: str | None = None,
 ) -> dict:
     """Fly ``episodes`` landers once each; return per-episode arrays (and trajectories if ``record``).
 
     A policy with a ``retire(mask)`` method is told which landers' episodes are recorded, so it
     can stop spending effort (an optimiser's solves) on the episodes that follow them.
     ``plan_memo``: a dict that keeps the precision task's plans for the next evaluation of the same landers.
-    ``kernel``: the env's (:class:`VectorLanderEnv`); the compiled one equals the reference to rounding.
+    ``kernel``: the env's (:class:`VectorLanderEnv`; default ``scenario.sim.kernel``); the compiled one
+    equals the reference to rounding. ``kernel`` of the result names the one that ran.
     """
     lander = VectorLanderEnv(episodes, scenario, plan_memo=plan_memo, kernel=kernel)
     policy = make_policy(lander)
@@ -58,6 +57,7 @@ def run_episodes(
     keys = ("episode_return", "episode_length", "landing_error", "touchdown_speed", "fuel_used", "flight_time")
     out = {k: np.full(n, np.nan) for k in keys}
     out["outcome"] = np.zeros(n, dtype=np.int8)
+    out["kernel"] = lander.kernel
     out["final_position"] = np.full((n, 3), np.nan)
     out["final_state"] = np.full((n, lander.state.shape[1]), np.nan)  # the true state at the end
     out["initial_state"] = lander.state.copy()
@@ -117,6 +117,8 @@ def summarize_landings(results: dict) -> dict:
         "flight_time_s": summarize(results["flight_time"]),
         "episode_return": summarize(results["episode_return"]),
     }
+    if "kernel" in results:
+        rep["kernel"] = results["kernel"]  # the step kernel that flew these landings (docs/reproducibility.md)
     if "fuel_bound" in results:  # propellant against each lander's convex optimum, over soft landings
         rep["fuel_bound_kg"] = summarize(results["fuel_bound"])
         rep["fuel_ratio"] = summarize((results["fuel_used"] / results["fuel_bound"])[landed])
@@ -183,6 +185,7 @@ CONTROLLERS = {"baseline": baseline_policy, "lcvx": lcvx_policy}
 
 
 BOUND_NODES = 40  # converged to ~0.1% of the optimum (tests/test_optimal.py)
+BOUNDS_VERSION = 1  # of the fuel-bound records (KeyedRecords): bump when the bound's problem changes
 
 
 def cache_dir(kind: str) -> Path:
@@ -205,12 +208,20 @@ def fuel_bounds(scenario: ScenarioConfig, episodes: int, seed: int, cache_dir: P
     relevant["t_final"] = scenario.sim.t_final
     for name in ("plan_thrust_margin", "plan_position_gain"):  # how landers track their plans: neither initial states nor the bound
         relevant["reference"].pop(name)
-    key = hashlib.sha256(json.dumps([relevant, seed, episodes, BOUND_NODES], sort_keys=True).encode()).hexdigest()[:24]
-    path = (cache_dir or bound_cache_dir()) / f"{key}.json"
-    try:
-        return np.array([np.nan if b is None else b for b in json.loads(path.read_text())["fuel_bound_kg"]], dtype=float)
-    except (OSError, ValueError, KeyError, TypeError):  # no cache yet, or an unreadable one: solve again
-        pass
+    # no kernel among the inputs: the initial states come from the NumPy reset whatever steps them
+    inputs = {"scenario": relevant, "seed": seed, "episodes": episodes, "nodes": BOUND_NODES}
+    records = KeyedRecords(cache_dir or bound_cache_dir(), "fuel-bounds", BOUNDS_VERSION)
+
+    def implausible(result) -> str | None:
+        b = result.get("fuel_bound_kg") if isinstance(result, dict) else None
+        if not isinstance(b, list) or len(b) != episodes:
+            return f"expected {episodes} bounds, got {len(b) if isinstance(b, list) else type(b).__name__}"
+        bad = [x for x in b if x is not None and not (isinstance(x, (int, float)) and 0.0 < x <= scenario.lander.fuel_mass)]
+        return f"bounds outside (0, fuel mass {scenario.lander.fuel_mass} kg]: {bad[:3]}" if bad else None
+
+    stored = records.load(inputs, implausible)
+    if stored is not None:
+        return np.array([np.nan if b is None else b for b in stored["fuel_bound_kg"]], dtype=float)
     # the initial states, drawn about Eq. (31)'s field in every reference mode, without any plan solved
     draw = ScenarioConfig(lander=scenario.lander, world=scenario.world, sim=scenario.sim, wind=scenario.wind,
                           reference=dataclasses.replace(scenario.reference, mode="guidance", plan_position_gain=0.0), initial=scenario.initial)
@@ -219,8 +230,7 @@ def fuel_bounds(scenario: ScenarioConfig, episodes: int, seed: int, cache_dir: P
     problem = fuel_bound_problem(scenario, BOUND_NODES)
     plans = [problem.solve_free_time(s[POS], s[VEL], s[MASS], (2.0, scenario.sim.t_final)) for s in env.state]
     bounds = np.array([p.fuel if p is not None else np.nan for p in plans])
-    write_json(path, {"seed": seed, "episodes": episodes, "scenario": relevant, "nodes": BOUND_NODES,
-                      "fuel_bound_kg": [None if np.isnan(b) else b for b in bounds]})
+    records.save(inputs, {"fuel_bound_kg": [None if np.isnan(b) else float(b) for b in bounds]})
     return bounds
 
 

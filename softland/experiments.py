@@ -32,10 +32,10 @@ from pathlib import Path
 import numpy as np
 
 from softland.checkpoint import CheckpointError, write_json
-from softland.config import EXPERIMENTS_DIR, ConfigError, apply_overrides, check, check_bounds, from_dict, read_yaml, to_dict
+from softland.config import EXPERIMENTS_DIR, ConfigError, apply_overrides, check, check_bounds, check_plain_name, from_dict, read_yaml, to_dict
 from softland.report import FIG7_LANDERS
 from softland.runconfig import MAX_SEED
-from softland.rundir import DirectoryBusy, DirectoryLock
+from softland.rundir import DirectoryBusy, DirectoryLock, clear_run_files
 
 
 @dataclass(frozen=True)
@@ -48,6 +48,7 @@ class TrialEntry:
     overrides: tuple[str, ...] = ()
 
     def __post_init__(self):
+        check_plain_name(self.name, "name")  # it names the trial's run, record and policy files
         check((self.config is None) != (self.controller is None), "config", "give exactly one of config and controller")
         check(self.controller in (None, "baseline", "lcvx"), "controller", f"baseline or lcvx, got {self.controller!r}")
 
@@ -236,9 +237,7 @@ def train_and_evaluate(spec: TrialSpec, run_dir: Path) -> TrialOutput:
     torch.set_num_threads(1)
     run_dir.mkdir(parents=True, exist_ok=True)
     if not (run_dir / "checkpoint.pt").exists():  # scratch of a trial killed before its first checkpoint
-        for p in run_dir.iterdir():
-            if p.name not in (".lock", ".worker_pid"):  # the lock file stays: it is what other processes lock
-                shutil.rmtree(p) if p.is_dir() else p.unlink()
+        clear_run_files(run_dir, keep=(".lock", ".worker_pid"))  # the lock file stays: it is what other processes lock
     train_info = None
     if spec.controller is not None:
         make_policy = CONTROLLERS[spec.controller]

@@ -228,6 +228,24 @@ def plan_inputs(scenario: ScenarioConfig) -> tuple:
     return scenario.lander, scenario.world.gravity, tuple(scenario.reference.plan_thrust_margin), scenario.sim.t_final
 
 
+def implausible_plan(plan: Plan, key) -> str | None:
+    """What makes ``plan`` no plan of the lander that ``key`` (a :class:`PlanCache` key) names, or None:
+    shapes, finite values, times from 0 increasing, and its start at the key's initial state and mass."""
+    _, state, mass = key
+    k, vectors = plan.t.shape, (plan.position, plan.velocity, plan.acceleration)
+    if not (len(k) == 1 and k[0] >= 2 and plan.mass.shape == k and all(a.shape == (k[0], 3) for a in vectors)):
+        return "arrays of the wrong shapes"
+    if not all(np.isfinite(a).all() for a in (plan.t, plan.mass, *vectors)):
+        return "values that are not finite"
+    if plan.t[0] != 0.0 or not (np.diff(plan.t) > 0).all():
+        return "times that do not start at 0 and increase"
+    start = np.frombuffer(state, dtype=float)
+    if start.shape != (6,) or not (np.allclose(plan.position[0], start[:3], rtol=0, atol=1e-3)
+                                   and np.allclose(plan.velocity[0], start[3:], rtol=0, atol=1e-3) and abs(plan.mass[0] - mass) <= 1e-3):
+        return "a start that is not its lander's initial state"
+    return None
+
+
 class PlanCache(dict):
     """A plan memo for :class:`softland.env.vector.VectorLanderEnv` (its ``plan_memo``) that also
     keeps every plan it is given as one ``.npz`` in ``directory``, so another process (a resumed
@@ -261,9 +279,9 @@ class PlanCache(dict):
                             float(np.array(f["fuel"], dtype=float).item()))
         except Exception:  # noqa: BLE001 - not solved yet, or any file that is not a plan: solve again
             return default
-        k, vectors = plan.t.shape, (plan.position, plan.velocity, plan.acceleration)
-        if not (len(k) == 1 and k[0] >= 2 and plan.mass.shape == k and all(a.shape == (k[0], 3) for a in vectors)
-                and all(np.isfinite(a).all() for a in (plan.t, plan.mass, *vectors))):
+        problem = implausible_plan(plan, key)
+        if problem:
+            warnings.warn(f"softland: ignoring the cached plan {self._path(key)}: {problem}; solving it again", stacklevel=2)
             return default
         dict.__setitem__(self, key, plan)
         return plan
@@ -275,5 +293,7 @@ class PlanCache(dict):
         buf = io.BytesIO()
         np.savez(buf, t=plan.t, position=plan.position, velocity=plan.velocity, mass=plan.mass, acceleration=plan.acceleration,
                  fuel=np.float64(plan.fuel))
-        self.directory.mkdir(parents=True, exist_ok=True)
-        write_bytes_atomic(self._path(key), [buf.getvalue()])
+        try:
+            write_bytes_atomic(self._path(key), [buf.getvalue()])
+        except OSError as e:  # the plan is used all the same; only the next process solves it again
+            warnings.warn(f"softland: could not keep a plan in {self.directory} ({e})", stacklevel=2)

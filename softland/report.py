@@ -391,6 +391,7 @@ def trajectories_against_optimum(data: dict, study, landers: int = 3):
     env = VectorLanderEnv(study.eval_episodes, scenario)
     env.reset(seed=study.eval_seed)
     problem = fuel_bound_problem(scenario)
+    landers = min(landers, study.eval_episodes)  # a study may fly fewer
     fig, axes = _grid(landers, panel=(4.2, 3.6), sharey=True)
     colours = row_colours(data)
     for j, ax in enumerate(axes):

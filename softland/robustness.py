@@ -9,15 +9,15 @@ Monte Carlo with Wilson intervals.
 Rows: ``baseline`` (the Eq. 31 tracker; told of a failed thruster, it recovers) and the committed policies
 ``results/policies/{row}_seed{k}.pt``, every seed flying the same landers (pooled, as Table 5).
 The landers are the Table 5 landers' stream (seed 20211201): its first 100 are Table 5's.
-Each cell is cached under ``results/robustness/`` by row, column and lander count, so an
-interrupted run goes on where it stopped (an engine-out cell flown with other recovery gains is flown again).
+Each cell is kept under ``results/robustness/`` (``ROW__COLUMN__N.json``) beside what it was flown from
+(the policy files' SHA-256, the campaign, the landers, the kernel, the recovery gains), so an interrupted
+run goes on where it stopped and a cell of anything else is flown again.
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import os
 import sys
 import time
@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from softland.checkpoint import write_json
+from softland.checkpoint import KeyedRecords, sha256_of
 from softland.config import EXPERIMENTS_DIR, to_dict
 from softland.control.engine_out import balanced_thrust_range, vertical_landing_possible
 from softland.control.recovery import RecoveryGains, recovering
@@ -94,6 +94,19 @@ def landable(results: dict, scenario: ScenarioConfig) -> np.ndarray:
     return out
 
 
+CELL_VERSION = 1  # of the cell records (KeyedRecords): bump when what a cell holds or how it is flown changes
+KERNEL = "numpy"  # the reference kernel flies every cell, whatever is installed (docs/reproducibility.md)
+
+
+def cell_inputs(row: str, column: str, dispersions: DispersionConfig, landers: int, policies_dir: Path) -> dict:
+    """What a cell is made from: the row's fliers (each policy file's SHA-256), the column's campaign
+    as data, the landers (count and seed), the kernel, and the recovery gains an engine-out cell flies."""
+    files = [] if row == "baseline" else sorted(policies_dir.glob(f"{row}_seed*.pt"))
+    return {"row": row, "column": column, "landers": landers, "seed": SEED, "kernel": KERNEL, "dispersions": to_dict(dispersions),
+            "policies": {f.name: sha256_of(f) for f in files},
+            "recovery": to_dict(RecoveryGains()) if dispersions.engine_out.probability > 0 else None}
+
+
 def fly_cell(row: str, column: str, dispersions: DispersionConfig, landers: int, policies_dir: Path, baseline_scenario: ScenarioConfig,
              plan_memo: dict | None = None, recovery: bool = False) -> dict:
     """One cell: every flier of the row on ``landers`` landers under ``dispersions``, pooled.
@@ -104,8 +117,7 @@ def fly_cell(row: str, column: str, dispersions: DispersionConfig, landers: int,
         scenario = dataclasses.replace(scenario or baseline_scenario, dispersions=dispersions)
         if recovery:
             make_policy = recovering(make_policy)
-        # the reference kernel, whatever is installed: a chaotic row's landings can turn on the compiled kernel's rounding
-        results = run_episodes(scenario, make_policy, landers, SEED, plan_memo=plan_memo, kernel="numpy")
+        results = run_episodes(scenario, make_policy, landers, SEED, plan_memo=plan_memo, kernel=KERNEL)
         outcome.append(results["outcome"])
         fail_time.append(results.get("fail_time", np.full(landers, np.nan)))
         if "failure_state" in results:  # a failure drawn after touchdown never happened: no state recorded
@@ -116,7 +128,7 @@ def fly_cell(row: str, column: str, dispersions: DispersionConfig, landers: int,
     cell = {"row": row, "column": column, "landers": landers, "fliers": len(fail_time), "episodes": int(outcome.size),
             "success_rate": landed / outcome.size, "success_ci95": list(wilson_interval(landed, outcome.size)),
             "outcomes": {name: int((outcome == o).sum()) for o, name in OUTCOME_NAMES.items()},
-            "dispersions": to_dict(dispersions), "outcome": "".join(map(str, outcome.tolist()))}  # one Outcome digit per landing
+            "dispersions": to_dict(dispersions), "kernel": KERNEL, "outcome": "".join(map(str, outcome.tolist()))}  # one Outcome digit per landing
     if dispersions.engine_out.probability > 0:
         cell["fail_time"] = np.round(np.concatenate(fail_time), 2).tolist()
         cell["in_flight"] = "".join("1" if f else "0" for f in np.concatenate(in_flight))  # did the failure happen before touchdown
@@ -249,22 +261,20 @@ def main(argv: list[str] | None = None) -> int:
 
     baseline_scenario = load_scenario()
     cols = columns(campaign)
-    cache = args.results / "robustness"
+    records = KeyedRecords(args.results / "robustness", "robustness-cell", CELL_VERSION)
     cells = {}
     plan_memo = PlanCache(cache_dir("plans"))  # the precision rows' plans: one solve per lander and initial mass, kept on disk
     for r in args.rows:
         for c, d in cols.items():
             n = args.together if c == "together" else args.landers
-            path = cache / f"{r}__{c}__{n}.json"
-            if path.exists():
-                cell = json.loads(path.read_text())
-                # an engine-out cell flown before the envelope record or with other recovery gains is flown again
-                if d.engine_out.probability == 0 or ("landable" in cell and cell.get("recovery") == to_dict(RecoveryGains())):
-                    cells[(r, c)] = cell
-                    continue
+            inputs, name = cell_inputs(r, c, d, n, policies_dir), f"{r}__{c}__{n}"
+            cell = records.load(inputs, name=name)
+            if cell is not None:
+                cells[(r, c)] = cell
+                continue
             t0 = time.perf_counter()
             cells[(r, c)] = cell = fly_cell(r, c, d, n, policies_dir, baseline_scenario, plan_memo, recovery=c == "engine_out_recovery")
-            write_json(path, cell)
+            records.save(inputs, cell, name=name)
             print(f"{r:14s} {c:18s} {100 * cell['success_rate']:5.1f}% of {cell['episodes']} ({time.perf_counter() - t0:.0f} s)", flush=True)
     md = args.results / "robustness.md"
     fig = engine_out_figure(cells, args.rows, args.results / "robustness_engine_out.png")

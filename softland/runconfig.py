@@ -12,7 +12,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Literal
 
@@ -167,3 +167,11 @@ def load_run_config(path: str | Path | None = None, overrides: list[str] = (), a
         data["algo"] = algo
     return from_mapping(apply_overrides(data, list(overrides)))
 
+
+
+def with_resolved_kernel(cfg: RunConfig) -> RunConfig:
+    """``cfg`` with ``env.sim.kernel`` the kernel this machine runs it with ("auto" resolved): what a
+    run records in its config.yaml, and what its resume must run again to stay bit-exact."""
+    from softland.env.vector import resolve_kernel, with_kernel
+
+    return cfg if cfg.env is None else replace(cfg, env=with_kernel(cfg.env, resolve_kernel(cfg.env.sim.kernel)))

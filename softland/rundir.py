@@ -65,3 +65,41 @@ class DirectoryLock:
 
     def __exit__(self, *exc) -> None:
         self.release()
+
+
+# What a training run, a study's trial and a sweep's seed write in their run directory (the
+# trainer, its hooks, softland.sweep's validation), and so the only names softland ever removes
+# there: a user's own files in a directory they point a run at are never touched.
+# tests/test_safety.py trains into a directory and checks that it holds nothing else.
+RUN_DIR_FILES = frozenset({
+    ".lock", ".worker_pid", "checkpoint.pt", "policy.pt", "policy_last.pt", "policy_best.pt", "episodes.csv", "evals.csv",
+    "summary.json", "config.yaml", "progress.json", "resume.log", "init_from.json", "validation.json", "selection.csv",
+})
+RUN_DIR_FOLDERS = frozenset({"tb", "candidates"})
+
+
+def written_by_a_run(path: Path) -> bool:
+    """Whether ``path`` (an entry of a run directory) is one softland's runs write: a run file, a run
+    folder, or the temporary of an atomic write of a run file (``NAME.*.tmp``)."""
+    name = path.name
+    if name.endswith(".tmp"):
+        return path.is_file() and not path.is_symlink() and any(name.startswith(f + ".") for f in RUN_DIR_FILES)
+    return (name in RUN_DIR_FILES and not path.is_dir()) or (name in RUN_DIR_FOLDERS and path.is_dir() and not path.is_symlink())
+
+
+def clear_run_files(directory: Path, keep: tuple[str, ...] = (".lock",)) -> list[Path]:
+    """Remove what an earlier run left in ``directory`` (see :data:`RUN_DIR_FILES`) and nothing else;
+    return what was left because softland did not write it."""
+    import shutil
+
+    foreign = []
+    for p in Path(directory).iterdir():
+        if p.name in keep:
+            continue
+        if not written_by_a_run(p):
+            foreign.append(p)
+        elif p.is_dir() and not p.is_symlink():
+            shutil.rmtree(p)
+        else:
+            p.unlink()
+    return foreign

@@ -40,8 +40,9 @@ from typing import Any
 import yaml
 
 from softland.checkpoint import write_json
-from softland.config import ConfigError, apply_overrides, check, from_dict, read_yaml, to_dict
+from softland.config import ConfigError, apply_overrides, check, check_plain_name, from_dict, read_yaml, to_dict
 from softland.hooks import Hook
+from softland.runconfig import MAX_SEED
 
 SPACES = ("uniform", "loguniform", "choice", "int")
 
@@ -53,6 +54,7 @@ class ValidationConfig:
 
     def __post_init__(self):
         check(1 <= self.episodes <= 100_000, "episodes", f"must be in [1, 100000], got {self.episodes}")
+        check(0 <= self.seed <= MAX_SEED, "seed", f"must be in [0, {MAX_SEED}], got {self.seed}")
         check(self.seed not in (20211201, 1000003), "seed", "must differ from the Table 5 (20211201) and in-training (1000003) seeds")
 
 
@@ -71,9 +73,11 @@ class SweepConfig:
     storage: str = "../../runs/sweeps"  # Ray Tune's storage, relative to the sweep file
 
     def __post_init__(self):
-        check(bool(self.name) and "/" not in self.name, "name", f"a plain name, got {self.name!r}")
+        check_plain_name(self.name, "name")
         check(bool(self.space), "space", "name at least one dotted config key to search")
         for key, spec in self.space.items():
+            check(not any(key == k or key.startswith(k + ".") for k in SET_BY_THE_SWEEP), f"space.{key}",
+                  f"is set by the sweep itself ({', '.join(SET_BY_THE_SWEEP)}: budget, eval_every and seeds say them)")
             check(len(spec) == 1 and next(iter(spec)) in SPACES, f"space.{key}", f"exactly one of {list(SPACES)}, got {sorted(spec)}")
             kind, values = next(iter(spec.items()))
             if kind == "choice":
@@ -82,6 +86,8 @@ class SweepConfig:
                 check(len(values) == 2 and values[0] < values[1], f"space.{key}.{kind}", f"needs [low, high] with low < high, got {values}")
                 check(kind != "loguniform" or values[0] > 0, f"space.{key}.loguniform", "needs low > 0")
                 check(kind != "int" or all(isinstance(v, int) for v in values), f"space.{key}.int", "needs integer bounds")
+                check(kind == "int" or all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values),
+                      f"space.{key}.{kind}", f"needs numbers, got {values}")
         check(1 <= self.trials <= 100_000, "trials", f"must be in [1, 100000], got {self.trials}")
         check(1 <= self.seeds <= 100, "seeds", f"must be in [1, 100], got {self.seeds}")
         check(1 <= self.eval_every <= self.budget, "eval_every", f"must be in [1, budget {self.budget}], got {self.eval_every}")
@@ -106,7 +112,25 @@ def load_sweep(path: Path) -> tuple[SweepConfig, dict]:
                 from_mapping(with_params(base, sweep, {key: v}, seed=0))
             except ConfigError as e:
                 raise ConfigError(f"space.{key}", f"{v!r} does not fit the base config: {e}") from None
+    _check_types(sweep, base)
     return sweep, base
+
+
+def _check_types(sweep: SweepConfig, base: dict) -> None:
+    """A uniform or loguniform range over a key that takes integers samples fractions no trial can take."""
+    from softland.runconfig import from_mapping
+
+    for key, spec in sweep.space.items():
+        kind, values = next(iter(spec.items()))
+        if kind in ("uniform", "loguniform"):
+            v = values[0] + 0.37 * (values[1] - values[0])  # a value such a range draws
+            try:
+                from_mapping(with_params(base, sweep, {key: float(v)}, seed=0))
+            except ConfigError as e:
+                raise ConfigError(f"space.{key}.{kind}", f"draws fractions such as {v!r}, which the base config refuses ({e}); use int") from None
+
+
+SET_BY_THE_SWEEP = ("train.total_steps", "train.eval_every", "train.seed", "train.selection")  # see with_params
 
 
 def with_params(base: dict, sweep: SweepConfig, params: dict, seed: int) -> dict:
@@ -152,16 +176,12 @@ def clear_unresumable(run_dir: Path) -> bool:
     """A seed's start killed before its first checkpoint leaves run files but nothing to resume, and a
     fresh Trainer refuses a directory holding them: clear them (no live process holds the directory,
     its lock says). Return whether there is a checkpoint to resume from."""
-    import shutil
-
-    from softland.rundir import DirectoryLock
+    from softland.rundir import DirectoryLock, clear_run_files
 
     with DirectoryLock(run_dir):
         if (run_dir / "checkpoint.pt").exists():
             return True
-        for p in run_dir.iterdir():
-            if p.name != ".lock":
-                shutil.rmtree(p) if p.is_dir() else p.unlink()
+        clear_run_files(run_dir)
         return False
 
 
@@ -252,6 +272,9 @@ def write_outputs(sweep: SweepConfig, base: dict, grid, exp_dir: Path) -> Path:
         best = float(history["success"].max()) if history is not None and "success" in history else math.nan
         params = {k: r.config[k] for k in sweep.space}
         rows.append((best, int(r.metrics.get("env_steps", 0)) if r.metrics else 0, params, r.error is not None, r.path))
+    if not rows or all(failed for _, _, _, failed, _ in rows):
+        raise RuntimeError(f"every trial of sweep {sweep.name} failed ({len(rows)} trials; Ray Tune's error.txt in each trial's "
+                           f"directory under {exp_dir} says why): no table and no best config")
     rows.sort(key=lambda row: (-(row[0] if row[0] == row[0] else -1.0), row[1]))
     keys = list(sweep.space)
     lines = [f"# Sweep {sweep.name}", "",
@@ -291,6 +314,12 @@ def main(argv: list[str] | None = None) -> int:
     except (ConfigError, OSError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    except RuntimeError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"interrupted: the sweep is not finished; python -m softland.sweep {args.sweep} --resume goes on", file=sys.stderr)
+        return 130
     print(md.read_text())
     print(f"table: {md}\nbest config: {md.with_name(md.stem + '-best.yaml')}")
     return 0

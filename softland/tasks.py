@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from softland.env.reward import REWARD_TERMS
-from softland.env.vector import Outcome, VectorLanderEnv
+from softland.env.vector import Outcome, VectorLanderEnv, with_kernel
 from softland.env.wrappers import EpisodeStatistics, GymnasiumVectorEnv
 from softland.evaluate import gym_returns, rollout_returns
 from softland.scenario import ScenarioConfig
@@ -91,7 +91,8 @@ class LanderTask(Task):
         return int(info["outcome"][i]) == Outcome.LANDED
 
     def policy_metadata(self) -> dict:
-        return {"scenario": self.scenario, "gym_env": None}
+        # the task, not how this machine computed it: a policy flies with any kernel (the run's config.yaml names the one that trained it)
+        return {"scenario": with_kernel(self.scenario, "auto"), "gym_env": None}
 
 
 class GymTask(Task):

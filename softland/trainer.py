@@ -31,7 +31,7 @@ from softland.buffers import ReplayBuffer
 from softland.checkpoint import CheckpointError, load_file, save_file, write_bytes_atomic, write_json
 from softland.config import ConfigError, to_dict
 from softland.hooks import BestEvaluation, CsvLog, Episode, FreshSelection, Hook, Progress, RecentEpisodes, Tensorboard, deliver, write_rows
-from softland.runconfig import RunConfig, from_mapping
+from softland.runconfig import RunConfig, from_mapping, with_resolved_kernel
 from softland.rundir import DirectoryLock
 from softland.tasks import EnvTask, make_task
 
@@ -53,7 +53,7 @@ class Trainer:
 
     def __init__(self, cfg: RunConfig, run_dir: str | Path, resume: bool = False, progress: bool = True,
                  env=None, agent=None, hooks: tuple[Hook, ...] | list[Hook] = (), device: str = "cpu"):
-        self.cfg, self.run_dir, self.resumed = cfg, Path(run_dir), resume
+        self.cfg, self.run_dir, self.resumed = with_resolved_kernel(cfg), Path(run_dir), resume
         self.device = resolve_device(device)  # before the lock: a bad device costs nothing
         self.lock = DirectoryLock(self.run_dir).acquire()  # refuses a directory another live process trains in
         try:
@@ -282,6 +282,10 @@ class Trainer:
 def resume_changes(saved: RunConfig, wanted: RunConfig, run_dir: Path) -> dict[str, tuple]:
     """``{key: (saved, wanted)}`` of the train.* values a resume of ``run_dir`` changes; raises
     for a change a resume cannot make (anything but :data:`RESUMABLE_KEYS`)."""
+    saved, wanted = with_resolved_kernel(saved), with_resolved_kernel(wanted)
+    if saved.env is not None and wanted.env is not None and saved.env.sim.kernel != wanted.env.sim.kernel:
+        raise ConfigError("env.sim.kernel", f"the run in {run_dir} was trained with the {saved.env.sim.kernel} kernel, not "
+                                            f"{wanted.env.sim.kernel}; a resume runs the same kernel to stay exact")
     if (saved.algo, saved.agent, saved.env, saved.gym_env) != (wanted.algo, wanted.agent, wanted.env, wanted.gym_env):
         raise CheckpointError(f"the run in {run_dir} was trained with a different algorithm, agent or scenario config")
     changes = {f.name: (getattr(saved.train, f.name), getattr(wanted.train, f.name)) for f in dataclasses.fields(saved.train)

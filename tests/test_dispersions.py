@@ -58,10 +58,11 @@ def test_draws_are_reproducible_and_independent_of_the_batch_size(paper):
     small, big, again = _env(paper, 3, **cfg), _env(paper, 8, **cfg), _env(paper, 3, **cfg)
     for a, b, c in zip(small.dispersed, big.dispersed, again.dispersed):
         for x, y, z in zip(*(v if isinstance(v, tuple) else (v,) for v in (a, b, c))):
-            if isinstance(x, np.ndarray):
-                np.testing.assert_array_equal(x, y[:3])
+            if isinstance(x, np.ndarray):  # docs/reproducibility.md: exact for the same batch, to rounding across batches
+                np.testing.assert_allclose(x, y[:3], rtol=1e-12, atol=1e-12)
                 np.testing.assert_array_equal(x, z)
-    np.testing.assert_array_equal(small.state, big.state[:3])
+    np.testing.assert_allclose(small.state, big.state[:3], rtol=1e-12, atol=1e-12)
+    np.testing.assert_array_equal(small.state, again.state)
     # the nominal draws (initial state, wind) do not move when dispersions are switched on
     nominal = VectorLanderEnv(3, paper, kernel="numpy")
     nominal.reset(seed=7)

@@ -83,9 +83,9 @@ def test_robustness_table_writes_and_resumes(tmp_path, capsys):
     assert "| baseline | " in table and "engine out" in table and (tmp_path / "robustness_engine_out.png").exists()
     cells = sorted((tmp_path / "robustness").glob("*.json"))
     assert len(cells) == 12  # nominal, 8 single keys of nominal.yaml, engine-out as flown and with the recovery, together
-    together = json.loads((tmp_path / "robustness" / "baseline__together__16.json").read_text())
+    together = json.loads((tmp_path / "robustness" / "baseline__together__16.json").read_text())["result"]
     assert together["episodes"] == 16 and len(together["outcome"]) == 16
-    out = json.loads((tmp_path / "robustness" / "baseline__engine_out__12.json").read_text())
+    out = json.loads((tmp_path / "robustness" / "baseline__engine_out__12.json").read_text())["result"]
     assert "| engine out | engine out in flight | engine out landable | recovery in flight | recovery landable | together |" in table
     assert f"] of {out['in_flight'].count('1')}<br>" in table and f"] of {out['landable'].count('1')}<br>" in table
     capsys.readouterr()
@@ -119,7 +119,8 @@ def test_a_failure_counted_after_touchdown_left_the_flight_exactly_nominal(tmp_p
 
 def test_the_robust_precision_rows_committed_together_cell_is_reproduced():
     """results/robustness.md's sac-precision-robust row under everything together: its three seeds
-    flown again on the first landers of the cell land exactly as the committed cell records."""
+    flown again on the first landers of the cell land as the committed cell records, within the
+    outcome tolerance of docs/reproducibility.md (level 3: landed within 2, each failure within 5)."""
     import json
     from pathlib import Path
 
@@ -127,9 +128,12 @@ def test_the_robust_precision_rows_committed_together_cell_is_reproduced():
     from softland.scenario import load_dispersions
 
     root = Path(__file__).resolve().parents[1] / "results"
-    committed = json.loads((root / "robustness" / "sac-precision-robust__together__10000.json").read_text())
+    committed = json.loads((root / "robustness" / "sac-precision-robust__together__10000.json").read_text())["result"]
     campaign = load_dispersions(root.parent / "experiments" / "dispersions" / "nominal.yaml")
     again = fly_cell("sac-precision-robust", "together", campaign, 10, root / "policies", None, plan_memo={})
     assert again["fliers"] == committed["fliers"] == 3
     expected = "".join(committed["outcome"][k * 10000 : k * 10000 + 10] for k in range(3))
-    assert again["outcome"] == expected and len(set(expected)) > 1  # landings and failures both
+    assert len(set(expected)) > 1  # landings and failures both
+    for digit in set(expected) | set(again["outcome"]):
+        tolerance = 2 if digit == "0" else 5  # Outcome.LANDED is 0
+        assert abs(again["outcome"].count(digit) - expected.count(digit)) <= tolerance, (digit, again["outcome"], expected)

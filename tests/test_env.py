@@ -127,7 +127,7 @@ def test_same_seed_same_numbers_and_lander_streams_independent_of_batch(paper):
     np.testing.assert_array_equal(roll(4, 7), roll(4, 7))
     assert not np.array_equal(roll(4, 7), roll(4, 8))
     e1, e4 = VectorLanderEnv(1, paper), VectorLanderEnv(4, paper)
-    np.testing.assert_array_equal(e1.reset(seed=5)[0][0], e4.reset(seed=5)[0][0])
+    np.testing.assert_allclose(e1.reset(seed=5)[0][0], e4.reset(seed=5)[0][0], rtol=1e-6, atol=1e-6)  # docs/reproducibility.md, level 2
 
 
 def test_reward_is_the_sum_of_its_terms(paper):

@@ -32,4 +32,11 @@ def test_the_recovery_example_prints_what_the_readme_says(monkeypatch):
     out = io.StringIO()
     with contextlib.redirect_stdout(out):
         exec(compile(code, "README.md", "exec"), {"__name__": "readme"})
-    assert out.getvalue().splitlines() == ["the policy alone: 0 of 30 landed", "handed to the recovery: 27 of 30 landed"]
+    # what the README prints, within docs/reproducibility.md's outcome tolerance (landed within 2) on another CPU
+    text = (ROOT / "README.md").read_text()
+    lines = out.getvalue().splitlines()
+    assert [line.split(":")[0] for line in lines] == ["the policy alone", "handed to the recovery"]
+    for line in lines:
+        landed = int(re.search(r": (\d+) of 30 landed", line).group(1))
+        stated = int(re.search(re.escape(line.split(":")[0]) + r": (\d+) of 30 landed", text).group(1))
+        assert abs(landed - stated) <= 2, (line, stated)

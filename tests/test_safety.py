@@ -344,17 +344,28 @@ def test_sigint_during_the_final_choice_stops_and_a_resume_chooses_the_same(tmp_
     assert (tmp_path / "split" / "selection.csv").read_text() == (tmp_path / "straight" / "selection.csv").read_text()
 
 
-def test_a_full_disk_gives_one_line_and_loses_nothing(tmp_path, capsys):
+def test_a_full_disk_gives_one_line_and_loses_nothing(tmp_path, capsys, monkeypatch):
+    import errno
+
+    from softland import checkpoint
+
     run = tmp_path / "run"
     assert train.main(["--algo", "sac", "--steps", "300", "--run-dir", str(run), *TINY]) == 0
     before = (run / "checkpoint.pt").read_bytes()
-    tmp = run / f"checkpoint.pt.{os.getpid()}.tmp"  # the temporary file this process writes first
-    tmp.symlink_to("/dev/full")  # the kernel answers every write with ENOSPC
+
+    real = os.fsync
+
+    def full(fd):  # the disk fills up as the checkpoint's temporary file is flushed
+        if "checkpoint.pt" in os.readlink(f"/proc/self/fd/{fd}"):
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        real(fd)
+
+    monkeypatch.setattr(checkpoint.os, "fsync", full)
     capsys.readouterr()
     assert train.main(["--resume", str(run), "--steps", "400", "--no-progress"]) == 1
     _one_line_error(capsys, "cannot write", "checkpoint.pt", "No space left on device")
     assert (run / "checkpoint.pt").read_bytes() == before
-    assert not tmp.exists() and not tmp.is_symlink()
+    assert not list(run.glob("*.tmp"))
     assert load_file(run / "checkpoint.pt", "softland-checkpoint")["trainer"]["step"] == 300
 
 

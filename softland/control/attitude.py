@@ -39,7 +39,7 @@ class ThrustVectorControl:
         wn, zeta = self.bandwidth, self.damping
         torque = inertia(m, env.params) * (wn * wn * err_b - 2.0 * zeta * wn * w)
         axial = np.maximum(np.einsum("ni,ni->n", force, z_body), 0.0)
-        delta = torque[:, :2] @ self.alloc.T
+        delta = torque[:, 0:1] * self.alloc[:, 0] + torque[:, 1:2] * self.alloc[:, 1]  # alloc (Mx, My), no BLAS: see sim.rotation
         spread = delta.max(axis=1) - delta.min(axis=1)
         shrink = np.minimum(1.0, (self.t_max - self.t_min) / np.maximum(spread, 1e-12))
         delta *= shrink[:, None]

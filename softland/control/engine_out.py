@@ -93,8 +93,8 @@ class FailedThrusterAllocation:
             s = np.clip((force / self.cos_cant - 3.0 * t_min) / 4.0, t_min, t_max - t_min)[:, None]
             start = np.where(away == 1, s + t_min, np.where(away == 2, s, t_min))  # (n, 5)
             room = np.minimum(start - t_min, t_max - start) + 50.0
-            gap = np.column_stack([torque_xy[rows], force]) - start @ a.T  # (n, 3)
+            gap = np.column_stack([torque_xy[rows], force]) - np.einsum("nk,ik->ni", start, a)  # (n, 3); einsum, not BLAS: see sim.rotation
             m = np.einsum("ik,nk,jk->nij", a, room, a)
             lam = np.linalg.solve(m, gap[:, :, None])[:, :, 0]
-            thrust[np.ix_(rows, w)] = np.clip(start + room * (lam @ a), t_min, t_max)
+            thrust[np.ix_(rows, w)] = np.clip(start + room * np.einsum("ni,ik->nk", lam, a), t_min, t_max)
         return thrust

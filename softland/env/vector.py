@@ -8,12 +8,14 @@ new episode's first, and ``info["final_obs"]`` holds the one the episode ended o
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 import math
 from typing import NamedTuple
 
 import numpy as np
 
+from softland.config import ConfigError
 from softland.env import dispersions as disp
 from softland.env import kernel as compiled
 from softland.env.reference import PlanReference, plan_reference, reference_velocity
@@ -187,6 +189,20 @@ def _base_uniforms() -> int:
     return 3 + 3 + 3 + 2  # position, dv_body, euler, (p, q)
 
 
+def resolve_kernel(kernel: str) -> str:
+    """The step kernel that ``sim.kernel`` names: "auto" is numba where installed, else NumPy."""
+    if kernel not in ("auto", "numpy", "numba"):
+        raise ConfigError("sim.kernel", f"must be 'auto', 'numpy' or 'numba', got {kernel!r}")
+    if kernel == "numba" and not compiled.AVAILABLE:
+        raise ConfigError("sim.kernel", "numba needs numba: pip install numba (the fast extra), or set sim.kernel: numpy")
+    return ("numba" if compiled.AVAILABLE else "numpy") if kernel == "auto" else kernel
+
+
+def with_kernel(scenario: ScenarioConfig, kernel: str) -> ScenarioConfig:
+    """``scenario`` with ``sim.kernel`` set to the kernel that runs it (what records name)."""
+    return scenario if scenario.sim.kernel == kernel else dataclasses.replace(scenario, sim=dataclasses.replace(scenario.sim, kernel=kernel))
+
+
 class VectorLanderEnv:
     """N landers stepped together. Arrays in, arrays out; no Gymnasium needed.
 
@@ -194,22 +210,20 @@ class VectorLanderEnv:
     truncated (N,), info. Actions outside [-1, 1] are clipped; NaN/inf or a wrong
     shape raise ValueError.
 
-    ``kernel``: how a step is computed. ``"numpy"``: the array functions of :mod:`softland.sim`
-    and this module, the reference; ``"numba"``: the same arithmetic compiled into one loop
-    (:mod:`softland.env.kernel`, the ``fast`` extra), equal to rounding and several times faster;
-    ``"auto"``: numba where installed. The committed records were made with ``"numpy"``.
+    ``kernel``: how a step is computed (``scenario.sim.kernel`` unless given). ``"numpy"``: the
+    array functions of :mod:`softland.sim` and this module, the reference; ``"numba"``: the same
+    arithmetic compiled into one loop (:mod:`softland.env.kernel`, the ``fast`` extra), equal to
+    rounding and several times faster; ``"auto"``: numba where installed. ``self.kernel`` and
+    ``self.scenario.sim.kernel`` say which one runs.
     """
 
-    def __init__(self, num_envs: int = 1, scenario: ScenarioConfig | None = None, plan_memo: dict | None = None, kernel: str = "auto"):
+    def __init__(self, num_envs: int = 1, scenario: ScenarioConfig | None = None, plan_memo: dict | None = None, kernel: str | None = None):
         if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
-        if kernel not in ("auto", "numpy", "numba"):
-            raise ValueError(f"kernel must be 'auto', 'numpy' or 'numba', got {kernel!r}")
-        if kernel == "numba" and not compiled.AVAILABLE:
-            raise ValueError("kernel='numba' needs numba: pip install 'softland[fast]'")
-        self.scenario = scenario if scenario is not None else load_scenario()
+        scenario = scenario if scenario is not None else load_scenario()
+        self.kernel = resolve_kernel(scenario.sim.kernel if kernel is None else kernel)
+        self.scenario = with_kernel(scenario, self.kernel)
         self.dispersions = self.scenario.dispersions if self.scenario.dispersions.active else None
-        self.kernel = "numba" if kernel == "auto" and compiled.AVAILABLE else ("numpy" if kernel == "auto" else kernel)
         self.num_envs = int(num_envs)
         self.params = make_params(self.scenario)
         self.obs_dim, self.act_dim = observation_dim(self.scenario), ACT_DIM

@@ -125,14 +125,25 @@ def rk4_step(
 
 
 def body_force(thrust: np.ndarray, matrix: np.ndarray) -> np.ndarray:
-    """F T or G T (N, 3) for thrusts (N, 6) and a matrix (3, 6) shared by the batch or (N, 3, 6) per lander."""
-    return thrust @ matrix.T if matrix.ndim == 2 else np.einsum("nij,nj->ni", matrix, thrust)
+    """F T or G T (N, 3) for thrusts (N, 6) and a matrix (3, 6) shared by the batch or (N, 3, 6) per lander.
+
+    Summed thruster by thruster, in the compiled step's order, not by a BLAS product, whose
+    rounding for a lander would depend on the batch size and the CPU (docs/reproducibility.md)."""
+    columns = matrix.T if matrix.ndim == 2 else np.moveaxis(matrix, -1, 0)  # (6, 3) or (6, N, 3)
+    out = thrust[:, 0:1] * columns[0]
+    for j in range(1, thrust.shape[1]):
+        out = out + thrust[:, j : j + 1] * columns[j]
+    return out
 
 
 def flow(thrust: np.ndarray, exhaust_velocity, dt: float = 1.0) -> np.ndarray:
     """Propellant burnt per ``dt`` (N,), Eq. (8): sum(T_i) dt / (I_sp g0), one I_sp g0 or (N,)."""
     if np.ndim(exhaust_velocity) == 0:
-        return thrust @ np.full(thrust.shape[1], dt / exhaust_velocity)
+        k = dt / exhaust_velocity
+        out = thrust[:, 0] * k
+        for j in range(1, thrust.shape[1]):
+            out = out + thrust[:, j] * k
+        return out
     return thrust.sum(axis=1) * (dt / exhaust_velocity)
 
 

@@ -5,9 +5,9 @@ into the body frame; C_b^e = (C_e^b)^T. The quaternion Q = (q0, q1, q2, q3)
 rotates body vectors into the surface frame, v_e = Q v_b Q*, and evolves as
 Q' = 1/2 Q (0, omega_b). All batch functions take a leading batch axis.
 
-C_e^b is quadratic in Q, so the batched code evaluates it as one matrix product
-of the outer product Q Q^T with a constant tensor; the tensor is derived once
-from the textbook formula in :func:`dcm_single` (polarisation identity).
+Every function works element by element (no BLAS product): a lander's numbers are then the
+same whatever the batch size and whichever OpenBLAS kernel the CPU gets (docs/reproducibility.md),
+and the same as the compiled step's (softland.env.kernel), which evaluates the same formulas.
 """
 
 from __future__ import annotations
@@ -42,30 +42,20 @@ def dcm_single(q: np.ndarray) -> np.ndarray:
     )
 
 
-def _dcm_tensor() -> np.ndarray:
-    """D (16, 9) with C_e^b(q).ravel() = (q q^T).ravel() @ D, by polarisation of dcm_single."""
-    e = np.eye(4)
-    d = np.zeros((4, 4, 9))
-    for k in range(4):
-        d[k, k] = dcm_single(e[k]).ravel()
-    for k in range(4):
-        for j in range(k + 1, 4):
-            cross = (dcm_single(e[k] + e[j]) - dcm_single(e[k]) - dcm_single(e[j])).ravel()
-            d[k, j] = d[j, k] = 0.5 * cross
-    return d.reshape(16, 9)
-
-
-DCM_TENSOR = _dcm_tensor()
-
-
-def quat_outer(q: np.ndarray) -> np.ndarray:
-    """(q q^T) flattened, (N, 16)."""
-    return (q[:, :, None] * q[:, None, :]).reshape(q.shape[0], 16)
-
-
 def dcm_earth_to_body(q: np.ndarray) -> np.ndarray:
-    """C_e^b (N, 3, 3) from quaternions (N, 4)."""
-    return (quat_outer(q) @ DCM_TENSOR).reshape(q.shape[0], 3, 3)
+    """C_e^b (N, 3, 3) from quaternions (N, 4): :func:`dcm_single`'s formula, element by element."""
+    q0, q1, q2, q3 = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+    c = np.empty((q.shape[0], 3, 3))
+    c[:, 0, 0] = q0 * q0 + q1 * q1 - q2 * q2 - q3 * q3
+    c[:, 0, 1] = 2 * (q1 * q2 + q0 * q3)
+    c[:, 0, 2] = 2 * (q1 * q3 - q0 * q2)
+    c[:, 1, 0] = 2 * (q1 * q2 - q0 * q3)
+    c[:, 1, 1] = q0 * q0 - q1 * q1 + q2 * q2 - q3 * q3
+    c[:, 1, 2] = 2 * (q2 * q3 + q0 * q1)
+    c[:, 2, 0] = 2 * (q1 * q3 + q0 * q2)
+    c[:, 2, 1] = 2 * (q2 * q3 - q0 * q1)
+    c[:, 2, 2] = q0 * q0 - q1 * q1 - q2 * q2 + q3 * q3
+    return c
 
 
 def quat_from_euler(phi: np.ndarray, theta: np.ndarray, psi: np.ndarray) -> np.ndarray:

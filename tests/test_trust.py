@@ -1,0 +1,184 @@
+"""The adversarial pass of issue 30: each defect it found, refused in one line before any work or
+handled, and never a user's file deleted."""
+
+import os
+import shutil
+from pathlib import Path
+
+import pytest
+import yaml
+
+from softland import experiments
+from softland.checkpoint import write_json
+from softland.config import ConfigError, apply_overrides, read_yaml
+from softland.rundir import clear_run_files
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _one_line_error(capsys, *needles):
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("error:") and "Traceback" not in err, err
+    for n in needles:
+        assert n in err, (n, err)
+
+
+def _study(tmp_path, trials, **keys) -> Path:
+    exp = tmp_path / "experiments"
+    shutil.copytree(ROOT / "experiments", exp)
+    study = {"name": "s", "trials": trials, "seeds": [0], "workers": 1, "runs_dir": str(tmp_path / "runs"),
+             "results_dir": str(tmp_path / "results"), **keys}
+    (exp / "s.yaml").write_text(yaml.safe_dump(study))
+    return exp / "s.yaml"
+
+
+@pytest.mark.parametrize("name", ["../../victim", "/abs/path", "a/b", "", ".", "..", ".hidden"])
+def test_a_trial_name_that_is_no_plain_name_is_refused_and_deletes_nothing(tmp_path, capsys, name):
+    victim = tmp_path / "victim"
+    victim.mkdir()
+    (victim / "thesis.tex").write_text("years of work")
+    path = _study(tmp_path / "study", [{"name": name, "config": "sac.yaml", "overrides": ["train.total_steps=10"]}])
+    assert experiments.main([str(path), "--no-progress"]) == 2
+    _one_line_error(capsys, "name", "plain name")
+    assert (victim / "thesis.tex").read_text() == "years of work"
+
+
+def test_a_sweep_name_that_is_no_plain_name_is_refused(tmp_path):
+    pytest.importorskip("ray")
+    from softland.sweep import load_sweep
+
+    base = (ROOT / "experiments" / "sweeps" / "sac-precision.yaml").read_text()
+    for bad in ("../x", "a/b"):
+        p = tmp_path / "s.yaml"
+        data = yaml.safe_load(base)
+        data["name"], data["base"] = bad, str(ROOT / "experiments" / "sac-precision.yaml")
+        p.write_text(yaml.safe_dump(data))
+        with pytest.raises(ConfigError, match="name: must be a plain name"):
+            load_sweep(p)
+
+
+def test_clearing_a_run_directory_removes_only_what_runs_write(tmp_path):
+    run = tmp_path / "run"
+    (run / "tb").mkdir(parents=True)
+    for name in ("episodes.csv", "progress.json", "checkpoint.pt.abc123.tmp", ".lock"):
+        (run / name).write_text("x")
+    (run / "thesis.tex").write_text("mine")
+    (run / "data").mkdir()
+    (run / "data" / "raw.csv").write_text("mine")
+    outside = tmp_path / "elsewhere"
+    outside.mkdir()
+    (outside / "keep.txt").write_text("mine")
+    (run / "candidates").symlink_to(outside, target_is_directory=True)  # a link named as a run folder is not followed
+    left = clear_run_files(run)
+    assert sorted(p.name for p in run.iterdir()) == [".lock", "candidates", "data", "thesis.tex"]
+    assert {p.name for p in left} == {"candidates", "data", "thesis.tex"} and (outside / "keep.txt").exists()
+
+
+def test_every_file_a_run_writes_is_one_softland_may_clear(tmp_path):
+    from softland.rundir import written_by_a_run
+    from softland.runconfig import from_mapping
+    from softland.trainer import Trainer
+
+    cfg = from_mapping({"algo": "sac", "agent": {"hidden": [8], "batch_size": 8},
+                        "train": {"total_steps": 60, "warmup_steps": 20, "eval_every": 30, "eval_episodes": 2, "checkpoint_every": 30,
+                                  "selection": {"mode": "best_eval"}}})
+    Trainer(cfg, tmp_path / "run", progress=False).run()
+    entries = list((tmp_path / "run").iterdir())
+    assert len(entries) >= 6 and all(written_by_a_run(p) for p in entries), [p.name for p in entries if not written_by_a_run(p)]
+
+
+def test_a_study_evaluating_one_or_two_landers_reports(tmp_path, capsys):
+    pytest.importorskip("cvxpy")
+    pytest.importorskip("matplotlib")
+    for n in (1, 2):
+        path = _study(tmp_path / str(n), [{"name": "baseline", "controller": "baseline"}], eval_episodes=n)
+        assert experiments.main([str(path), "--no-progress"]) == 0
+        assert (tmp_path / str(n) / "results" / "report.md").exists()
+        assert experiments.main([str(path), "--report-only", "--no-progress"]) == 0
+
+
+# ----------------------------------------------------------------------------- YAML
+def test_yaml_aliases_are_refused_in_one_line_before_any_expansion(tmp_path, capsys):
+    from softland import train
+
+    bomb = "a: &a [x, x, x, x, x, x, x, x, x]\n" + "".join(
+        f"{c}: &{c} [*{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}]\n" for p, c in zip("abcdefgh", "bcdefghi"))
+    assert len(bomb) < 600
+    path = tmp_path / "bomb.yaml"
+    path.write_text(bomb)
+    with pytest.raises(ConfigError, match="aliases"):
+        read_yaml(path)
+    assert train.main(["--config", str(path), "--run-dir", str(tmp_path / "run")]) == 2
+    _one_line_error(capsys, "aliases", str(path))
+
+
+def test_duplicated_keys_are_refused_and_off_stays_a_string(tmp_path):
+    path = tmp_path / "c.yaml"
+    path.write_text("algo: sac\nalgo: td3\n")
+    with pytest.raises(ConfigError, match="given twice"):
+        read_yaml(path)
+    path.write_text("mode: off\nflag: true\nother: no\n")
+    assert read_yaml(path) == {"mode": "off", "flag": True, "other": "no"}
+    from softland.scenario import load_dispersions
+
+    path.write_text("engine_out: {probability: 0.5, mode: off}\n")
+    assert load_dispersions(path).engine_out.mode == "off"
+
+
+# ----------------------------------------------------------------------------- sweeps
+def _sweep(tmp_path, **keys) -> Path:
+    data = yaml.safe_load((ROOT / "experiments" / "sweeps" / "sac-precision.yaml").read_text())
+    data["base"] = str(ROOT / "experiments" / "sac-precision.yaml")
+    for k, v in keys.items():
+        data[k] = v
+    p = tmp_path / "s.yaml"
+    p.write_text(yaml.safe_dump(data))
+    return p
+
+
+@pytest.mark.parametrize("key", ["train.total_steps", "train.seed", "train.eval_every", "train.selection.mode"])
+def test_a_sweep_refuses_the_keys_it_sets_itself(tmp_path, key):
+    pytest.importorskip("ray")
+    from softland.sweep import load_sweep
+
+    with pytest.raises(ConfigError, match=f"space.{key}: is set by the sweep itself"):
+        load_sweep(_sweep(tmp_path, space={key: {"choice": [1, 2]}}))
+
+
+def test_a_sweep_refuses_a_negative_validation_seed_and_fractions_for_an_integer_key(tmp_path):
+    pytest.importorskip("ray")
+    from softland.sweep import load_sweep
+
+    with pytest.raises(ConfigError, match="validation.seed: must be in"):
+        load_sweep(_sweep(tmp_path, validation={"episodes": 10, "seed": -1}))
+    with pytest.raises(ConfigError, match="space.agent.batch_size.uniform: draws fractions"):
+        load_sweep(_sweep(tmp_path, space={"agent.batch_size": {"uniform": [64, 256]}}))
+
+
+def test_a_sweep_whose_trials_all_failed_exits_non_zero(tmp_path):
+    pytest.importorskip("ray")
+    from softland import sweep
+
+    class Failed:
+        metrics_dataframe, metrics, error, path = None, {}, RuntimeError("x"), "p"
+        config = {"agent.actor_lr": 1e-3, "agent.critic_lr": 1e-3, "agent.alpha": 0.1, "agent.batch_size": 64, "train.n_step": 1, "env.observation.plan_error_scale": 3.0}
+
+    cfg, base = sweep.load_sweep(_sweep(tmp_path))
+    with pytest.raises(RuntimeError, match="every trial of sweep .* failed"):
+        sweep.write_outputs(cfg, base, [Failed(), Failed()], tmp_path)
+    assert not list(tmp_path.glob("*-best.yaml"))
+
+
+# ----------------------------------------------------------------------------- writes
+def test_an_atomic_write_never_follows_a_link_planted_at_a_temporary_name(tmp_path):
+    target = tmp_path / "victim.txt"
+    target.write_text("mine")
+    for name in (f"out.json.{os.getpid()}.tmp", "out.json.tmp"):
+        (tmp_path / name).symlink_to(target)
+    write_json(tmp_path / "out.json", {"a": 1})
+    assert target.read_text() == "mine" and read_yaml(tmp_path / "out.json") == {"a": 1}
+
+
+def test_an_override_that_empties_a_section_is_refused():
+    with pytest.raises(ConfigError, match="agent: is a section"):
+        apply_overrides({"agent": {"lr": 1.0}}, ["agent="])
