@@ -71,8 +71,8 @@ def test_the_kernel_is_a_config_value_and_the_env_says_which_ran(paper):
 def test_evaluations_and_run_configs_record_the_kernel(tmp_path):
     from softland import evaluate
     from softland.config import read_yaml
-    from softland.trainer import Trainer
     from softland.runconfig import from_mapping
+    from softland.trainer import Trainer
 
     out = tmp_path / "eval.json"
     assert evaluate.main(["--controller", "baseline", "--episodes", "2", "--json", str(out)]) == 0

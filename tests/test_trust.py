@@ -75,8 +75,8 @@ def test_clearing_a_run_directory_removes_only_what_runs_write(tmp_path):
 
 
 def test_every_file_a_run_writes_is_one_softland_may_clear(tmp_path):
-    from softland.rundir import written_by_a_run
     from softland.runconfig import from_mapping
+    from softland.rundir import written_by_a_run
     from softland.trainer import Trainer
 
     cfg = from_mapping({"algo": "sac", "agent": {"hidden": [8], "batch_size": 8},
@@ -161,7 +161,8 @@ def test_a_sweep_whose_trials_all_failed_exits_non_zero(tmp_path):
 
     class Failed:
         metrics_dataframe, metrics, error, path = None, {}, RuntimeError("x"), "p"
-        config = {"agent.actor_lr": 1e-3, "agent.critic_lr": 1e-3, "agent.alpha": 0.1, "agent.batch_size": 64, "train.n_step": 1, "env.observation.plan_error_scale": 3.0}
+        config = {"agent.actor_lr": 1e-3, "agent.critic_lr": 1e-3, "agent.alpha": 0.1, "agent.batch_size": 64, "train.n_step": 1,
+                  "env.observation.plan_error_scale": 3.0}
 
     cfg, base = sweep.load_sweep(_sweep(tmp_path))
     with pytest.raises(RuntimeError, match="every trial of sweep .* failed"):
