@@ -257,7 +257,8 @@ def apply_overrides(data: dict, overrides: list[str]) -> dict:
             if not isinstance(child, dict):
                 raise ConfigError(".".join(parts[: i + 1]), "is not a section; cannot set a key below it")
             node = child
-        if isinstance(node.get(parts[-1]), dict) and not isinstance(value, dict):
+        if isinstance(node.get(parts[-1]), dict) and not isinstance(value, dict) and not (value is None and raw.strip()):
+            # an explicit null may drop a section (--env sets env=null); an empty or scalar value is a slip
             raise ConfigError(key, f"is a section; set a key below it (e.g. {key}.NAME=VALUE), not {raw!r}")
         node[parts[-1]] = value
     return data

@@ -143,5 +143,5 @@ def test_numba_kernel_is_refused_without_numba(monkeypatch, paper):
     with pytest.raises(ValueError, match=r"pip install 'softland\[fast\]'"):
         VectorLanderEnv(1, paper, kernel="numba")
     assert VectorLanderEnv(1, paper).kernel == "numpy"
-    with pytest.raises(ValueError, match="kernel must be"):
+    with pytest.raises(ValueError, match="sim.kernel: must be"):
         VectorLanderEnv(1, paper, kernel="c")

@@ -36,7 +36,8 @@ def test_the_recovery_example_prints_what_the_readme_says(monkeypatch):
     text = (ROOT / "README.md").read_text()
     lines = out.getvalue().splitlines()
     assert [line.split(":")[0] for line in lines] == ["the policy alone", "handed to the recovery"]
-    for line in lines:
+    stated = [int(k) for k in re.search(r"this prints (\d+) and (\d+) of 30", text).groups()]
+    assert stated == [0, 27]
+    for line, k in zip(lines, stated):
         landed = int(re.search(r": (\d+) of 30 landed", line).group(1))
-        stated = int(re.search(re.escape(line.split(":")[0]) + r": (\d+) of 30 landed", text).group(1))
-        assert abs(landed - stated) <= 2, (line, stated)
+        assert abs(landed - k) <= 2, (line, k)
