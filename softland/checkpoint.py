@@ -216,3 +216,19 @@ class KeyedRecords:
     def _refuse(self, path: Path, why: str):
         warnings.warn(f"softland: ignoring {path}: {why}; computing it again", stacklevel=3)
         return None
+
+
+def check_output_path(path: str | Path, what: str, inputs: tuple = (), directory: bool = False) -> None:
+    """Refuse, before any work, an output that could not be written or that would overwrite one of
+    ``inputs``: its nearest existing parent must be a writable directory (a ``directory`` output
+    may exist already, as a directory)."""
+    path = Path(path)
+    if any(Path(i).resolve() == path.resolve() for i in inputs if i is not None):
+        raise ValueError(f"{what} {path} is also an input: it would be overwritten; write it elsewhere")
+    if path.exists() and path.is_dir() != directory:
+        raise ValueError(f"{what} {path} is {'not ' if directory else ''}a directory")
+    parent = path if directory and path.exists() else path.parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
+        raise ValueError(f"{what} {path} cannot be written: {parent} is not a writable directory")

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from softland.checkpoint import KeyedRecords, write_json
+from softland.checkpoint import KeyedRecords, check_output_path, write_json
 from softland.config import to_dict
 from softland.env.dispersions import thruster_out
 from softland.env.vector import OUTCOME_NAMES, Outcome, VectorLanderEnv
@@ -293,6 +293,8 @@ def main(argv: list[str] | None = None) -> int:
     if not 0 <= args.seed <= MAX_SEED:
         ap.error(f"--seed must be in [0, {MAX_SEED}], got {args.seed}")
     try:
+        if args.json is not None:
+            check_output_path(args.json, "--json", inputs=(args.policy,))
         if args.dispersions and args.fuel_bound:
             raise ValueError("--fuel-bound solves the nominal lander's optimum: it does not combine with --dispersions")
         if args.controller or args.fuel_bound:
@@ -339,4 +341,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    try:
+        sys.exit(main())
+    except KeyboardInterrupt:
+        print("interrupted: nothing was written", file=sys.stderr)
+        sys.exit(130)

@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from softland.checkpoint import CheckpointError, write_json
+from softland.checkpoint import CheckpointError, check_output_path, write_json
 from softland.config import EXPERIMENTS_DIR, ConfigError, apply_overrides, check, check_bounds, check_plain_name, from_dict, read_yaml, to_dict
 from softland.report import FIG7_LANDERS
 from softland.runconfig import MAX_SEED
@@ -505,7 +505,12 @@ def main(argv: list[str] | None = None) -> int:
         if args.seeds:  # seeds outside the study's list join it; the report keeps every finished trial
             study = replace(study, seeds=tuple(study.seeds) + tuple(s for s in dict.fromkeys(args.seeds) if s not in study.seeds))
         specs = plan_trials(study, base)
-    except ConfigError as e:
+        if not args.report_only:  # where the records, the runs and (Ray) the shared run directories go: writable, before any work
+            check_output_path(base / study.results_dir, "results_dir", directory=True)
+            check_output_path(base / study.runs_dir, "runs_dir", directory=True)
+            if args.storage is not None:
+                check_output_path(args.storage, "--storage", directory=True)
+    except (ConfigError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     unknown = set(args.trials or ()) - {s.name for s in specs}
@@ -546,4 +551,8 @@ def table5_section(report: str) -> str:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    try:
+        sys.exit(main())
+    except KeyboardInterrupt:
+        print("interrupted: finished trials keep their records and the others their checkpoints; the same command goes on", file=sys.stderr)
+        sys.exit(130)

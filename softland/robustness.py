@@ -308,4 +308,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    try:
+        sys.exit(main())
+    except KeyboardInterrupt:
+        print("interrupted: the cells flown so far are kept; the same command goes on", file=sys.stderr)
+        sys.exit(130)

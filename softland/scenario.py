@@ -298,6 +298,9 @@ class ScenarioConfig:
 
     def __post_init__(self):
         lander, g, dt = self.lander, self.world.gravity, self.sim.dt
+        out = self.dispersions.engine_out
+        check(out.probability == 0 or out.time[1] <= self.sim.t_final, "dispersions.engine_out.time",
+              f"reaches {out.time[1]} s, past the episode's end (sim.t_final {self.sim.t_final} s): such a draw is no failure at all")
         dry = lander.wet_mass * (1 - self.dispersions.wet_mass_pct / 100) - lander.fuel_mass
         check(dry > 0, "dispersions.wet_mass_pct", f"the lightest dispersed lander ({dry + lander.fuel_mass:.6g} kg) would not hold "
               f"its {lander.fuel_mass:g} kg of fuel")

@@ -42,6 +42,9 @@ def parse_args(argv):
         ap.error("give --algo, --config or --resume")
     if args.paper and (args.config or args.resume):
         ap.error("--paper picks experiments/{algo}.yaml: give it with --algo, not with --config or --resume")
+    if args.resume and (args.config or args.algo or args.run_dir or args.env):
+        ap.error("--resume continues the run's own config.yaml in RUN_DIR: --config, --algo, --run-dir and --env do not combine "
+                 "with it (--steps and --set change what a resume may change)")
     return args
 
 
@@ -66,6 +69,10 @@ def main(argv: list[str] | None = None) -> int:
         from softland.trainer import Trainer
 
         trainer = Trainer(cfg, run_dir, resume=bool(args.resume), progress=not args.no_progress, device=args.device)
+        if args.resume and cfg.train.total_steps < trainer.step:
+            trainer.lock.release()
+            raise ConfigError("train.total_steps", f"{cfg.train.total_steps} is below the run's step {trainer.step}: "
+                                                   f"a resume can only go on (--steps {trainer.step} or more)")
     except (ConfigError, CheckpointError, DirectoryBusy, OSError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -313,7 +313,7 @@ def _crossed(prev: int, now: int, every: int) -> bool:
 
 def _check_buffer_memory(tc, obs_dim: int, act_dim: int) -> None:
     """Refuse a replay buffer that would not fit in this machine's memory, before allocating it."""
-    rows = min(tc.buffer_size, tc.total_steps)  # the buffer never holds more than one row per env step
+    rows = tc.buffer_size  # allocated whole at the start, however few steps the run takes
     need = rows * (4 * (2 * obs_dim + act_dim + 2) + 1)
     have = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
     if need > have:

@@ -183,3 +183,81 @@ def test_an_atomic_write_never_follows_a_link_planted_at_a_temporary_name(tmp_pa
 def test_an_override_that_empties_a_section_is_refused():
     with pytest.raises(ConfigError, match="agent: is a section"):
         apply_overrides({"agent": {"lr": 1.0}}, ["agent="])
+
+
+# ----------------------------------------------------------------------------- refused before any work
+def test_an_engine_out_time_past_the_episode_is_refused():
+    import dataclasses
+
+    from softland.scenario import DispersionConfig, EngineOutConfig, load_scenario
+
+    late = DispersionConfig(engine_out=EngineOutConfig(probability=1.0, time=(10.0, 60.0)))
+    with pytest.raises(ConfigError, match="dispersions.engine_out.time: reaches 60.0 s, past the episode's end"):
+        dataclasses.replace(load_scenario(), dispersions=late)
+
+
+def test_resume_refuses_other_configs_and_a_total_below_its_step(tmp_path, capsys):
+    from softland import train
+
+    tiny = ["--set", "agent.hidden=[8]", "--set", "agent.batch_size=8", "--set", "train.warmup_steps=20", "--set", "train.eval_every=0",
+            "--no-progress"]
+    run = tmp_path / "run"
+    assert train.main(["--algo", "sac", "--paper", "--steps", "60", "--run-dir", str(run), *tiny]) == 0
+    capsys.readouterr()
+    for extra in (["--config", "x.yaml"], ["--algo", "td3"], ["--run-dir", str(tmp_path / "other")]):
+        with pytest.raises(SystemExit):
+            train.main(["--resume", str(run), *extra])
+        assert "--resume continues the run's own config.yaml" in capsys.readouterr().err
+    assert train.main(["--resume", str(run), "--steps", "30", "--no-progress"]) == 2
+    _one_line_error(capsys, "train.total_steps", "below the run's step 60")
+
+
+def test_a_buffer_that_would_not_fit_is_refused_however_short_the_run(tmp_path):
+    from softland.runconfig import from_mapping
+    from softland.trainer import Trainer
+
+    cfg = from_mapping({"algo": "sac", "train": {"total_steps": 10, "buffer_size": 10**9}})
+    with pytest.raises(ConfigError, match="train.buffer_size"):
+        Trainer(cfg, tmp_path / "run", progress=False)
+
+
+def test_evaluate_refuses_a_json_it_could_not_write_or_that_is_its_policy_before_flying(tmp_path, capsys):
+    from softland import evaluate
+
+    policy = ROOT / "results" / "policies" / "sac-tuned_seed0.pt"
+    copy = tmp_path / "p.pt"
+    copy.write_bytes(policy.read_bytes())
+    assert evaluate.main(["--policy", str(copy), "--episodes", "100000", "--json", str(copy)]) == 2
+    _one_line_error(capsys, "--json", "is also an input")
+    assert copy.read_bytes() == policy.read_bytes()
+    blocked = tmp_path / "file"
+    blocked.write_text("")
+    assert evaluate.main(["--controller", "baseline", "--episodes", "100000", "--json", str(blocked / "out.json")]) == 2
+    _one_line_error(capsys, "--json", "not a writable directory")
+
+
+def test_a_study_refuses_a_results_dir_it_could_not_write_before_training(tmp_path, capsys):
+    blocked = tmp_path / "file"
+    blocked.write_text("")
+    path = _study(tmp_path, [{"name": "sac", "config": "sac.yaml"}], results_dir=str(blocked / "results"))
+    assert experiments.main([str(path), "--no-progress"]) == 2
+    _one_line_error(capsys, "results_dir", "not a writable directory")
+
+
+@pytest.mark.parametrize("program", ["softland.evaluate", "softland.experiments"])
+def test_ctrl_c_ends_a_program_in_one_line(tmp_path, program):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    args = {"softland.evaluate": ["--controller", "baseline", "--episodes", "200000"],
+            "softland.experiments": [str(_study(tmp_path, [{"name": "sac", "config": "sac.yaml"}])), "--no-progress"]}[program]
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    proc = subprocess.Popen([sys.executable, "-m", program, *args], cwd=tmp_path, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL,
+                            text=True, env=env, start_new_session=True)
+    time.sleep(8)
+    os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: to the program and its workers
+    _, err = proc.communicate(timeout=60)
+    assert "Traceback" not in err and "interrupted" in err, err
+    assert proc.returncode == 130
