@@ -101,6 +101,9 @@ def save_file(path: str | Path, kind: str, payload: dict) -> None:
     write_bytes_atomic(Path(path), [MAGIC, line, data])
 
 
+_HEADER_MAX = 4096  # bytes: a softland header is about 150
+
+
 def load_file(path: str | Path, kind: str) -> dict:
     """The payload of a file written by :func:`save_file` as ``kind``, checked before it is read."""
     import torch
@@ -109,27 +112,30 @@ def load_file(path: str | Path, kind: str) -> dict:
     if not path.is_file():
         raise CheckpointError(f"{kind} file {path} does not exist")
     try:
-        raw = path.read_bytes()
+        with open(path, "rb") as f:  # the header first: a foreign or oversized file is refused unread
+            head = f.read(len(MAGIC) + _HEADER_MAX)
+            if not head.startswith(MAGIC):
+                raise CheckpointError(
+                    f"{path} is not a softland {kind} file (no softland header; softland never unpickles foreign or pre-0.2 files)"
+                )
+            end = head.find(b"\n", len(MAGIC))
+            try:
+                header = json.loads(head[len(MAGIC) : end].decode("ascii")) if end > 0 else None
+            except (UnicodeDecodeError, ValueError):
+                header = None
+            if not isinstance(header, dict) or set(header) != _HEADER_KEYS or not isinstance(header["bytes"], int):
+                raise CheckpointError(f"{path} is corrupt (unreadable softland header)")
+            if header["format"] != kind:
+                raise CheckpointError(f"{path} is a {header['format']!r} file, not a softland {kind} file")
+            if header["version"] != VERSION:
+                raise CheckpointError(f"{path} has format version {header['version']!r}; this softland reads version {VERSION}")
+            size = os.fstat(f.fileno()).st_size - (end + 1)
+            if size != header["bytes"]:
+                raise CheckpointError(f"{path} is truncated or corrupt ({size} payload bytes, the header says {header['bytes']})")
+            f.seek(end + 1)
+            data = f.read()
     except OSError as e:
         raise CheckpointError(f"cannot read {kind} file {path}: {e.strerror}") from None
-    if not raw.startswith(MAGIC):
-        raise CheckpointError(
-            f"{path} is not a softland {kind} file (no softland header; softland never unpickles foreign or pre-0.2 files)"
-        )
-    end = raw.find(b"\n", len(MAGIC))
-    try:
-        header = json.loads(raw[len(MAGIC) : end].decode("ascii")) if end > 0 else None
-    except (UnicodeDecodeError, ValueError):
-        header = None
-    if not isinstance(header, dict) or set(header) != _HEADER_KEYS:
-        raise CheckpointError(f"{path} is corrupt (unreadable softland header)")
-    if header["format"] != kind:
-        raise CheckpointError(f"{path} is a {header['format']!r} file, not a softland {kind} file")
-    if header["version"] != VERSION:
-        raise CheckpointError(f"{path} has format version {header['version']!r}; this softland reads version {VERSION}")
-    data = raw[end + 1 :]
-    if len(data) != header["bytes"]:
-        raise CheckpointError(f"{path} is truncated or corrupt ({len(data)} payload bytes, the header says {header['bytes']})")
     if hashlib.sha256(data).hexdigest() != header["sha256"]:
         raise CheckpointError(f"{path} is corrupt (its payload does not match the SHA-256 in its header)")
     try:

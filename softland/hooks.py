@@ -21,6 +21,7 @@ import csv
 import io
 import shutil
 import time
+import warnings
 from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
@@ -108,8 +109,12 @@ class CsvLog(Hook):
             write_rows(self.episodes_csv, [self.header], "w")
             write_rows(self.evals_csv, [EVAL_FIELDS], "w")
         else:
-            truncate_csv(self.episodes_csv, trainer.step)
-            truncate_csv(self.evals_csv, trainer.step)
+            for path, header in ((self.episodes_csv, self.header), (self.evals_csv, EVAL_FIELDS)):
+                if path.exists() and path.stat().st_size > 0:
+                    truncate_csv(path, trainer.step)
+                else:  # deleted since: its rows up to the checkpoint are gone, but it starts again with its header
+                    warnings.warn(f"softland: {path} is missing; it starts again at step {trainer.step}, with its header", stacklevel=2)
+                    write_rows(path, [header], "w")
 
     def on_episode_end(self, trainer, episode: Episode) -> None:
         self.pending.append([episode.step, episode.index, episode.episode_return, episode.length, *episode.values])

@@ -88,8 +88,15 @@ def load_policy(path: str | Path) -> LoadedPolicy:
     try:
         cfg = from_dict(ALGORITHMS[algo].config, data["agent"], "agent")
         scenario = from_dict(ScenarioConfig, data["scenario"], "scenario") if data["scenario"] is not None else None
+        build = lambda: ALGORITHMS[algo].agent.actor_network(data["obs_dim"], data["act_dim"], cfg, torch.Generator().manual_seed(0))  # noqa: E731
+        with torch.device("meta"):  # the shapes the config implies, allocated nowhere: a file may not ask for gigabytes
+            wanted = {k: tuple(v.shape) for k, v in build().state_dict().items()}
+        given = {k: tuple(v.shape) for k, v in data["actor"].items()} if isinstance(data["actor"], dict) else None
+        if given != wanted:
+            odd = sorted(set(wanted.items()) ^ set((given or {}).items()))[:2]
+            raise CheckpointError(f"{path}: its actor's tensors do not match its agent config (first differences: {odd})")
         # a generator of its own: loading a policy leaves torch's global RNG as it was
-        actor = ALGORITHMS[algo].agent.actor_network(data["obs_dim"], data["act_dim"], cfg, torch.Generator().manual_seed(0))
+        actor = build()
         actor.load_state_dict(data["actor"])
     except (ConfigError, KeyError, RuntimeError, TypeError, ValueError) as e:
         raise CheckpointError(f"{path}: cannot rebuild the policy ({e})") from None

@@ -81,6 +81,7 @@ class Trainer:
         self.step = self.episodes = 0
         self.update_credit = 0.0
         self.wall_s = 0.0  # training wall-clock, summed over resumed attempts
+        self.evaluated_at: int | None = None  # the step of the last in-training evaluation
         self.stop_requested = False
         recent = RecentEpisodes()
         self.selection = _make_selection(tc.selection, self.run_dir)
@@ -110,6 +111,8 @@ class Trainer:
                     self.evaluate()  # every eval_every steps, and the policy it delivers
                 if tc.checkpoint_every and _crossed(prev, self.step, tc.checkpoint_every):
                     self.save_checkpoint()
+            if tc.eval_every and self.step >= tc.total_steps and self.evaluated_at != self.step and not self.stop_requested:
+                self.evaluate()  # a run stopped just before its end and resumed to that step: its delivered policy's evaluation
             self.save_checkpoint()
             return self._finish()
 
@@ -149,6 +152,7 @@ class Trainer:
         """A deterministic evaluation on the fixed landers of ``train.eval_seed``."""
         tc = self.cfg.train
         evaluation = self.task.evaluate(self.act_deterministic, tc.eval_episodes, tc.eval_seed)
+        self.evaluated_at = self.step
         self._emit("on_evaluate", evaluation)
         return evaluation
 
@@ -217,7 +221,7 @@ class Trainer:
         self.wall_s = self._clock[1] + time.perf_counter() - self._clock[0]
         self._emit("on_checkpoint")
         trainer = {"step": self.step, "episodes": self.episodes, "update_credit": self.update_credit, "wall_s": self.wall_s,
-                   "rng": self.rng.bit_generator.state, "obs": self.obs}
+                   "rng": self.rng.bit_generator.state, "obs": self.obs, "evaluated_at": self.evaluated_at}
         save_file(self.run_dir / "checkpoint.pt", CHECKPOINT_FORMAT, {
             "config": to_dict(self.cfg), "agent": self.agent.state_dict(), "buffer": self.buffer.state_dict(),
             "env": self.env.state_dict(), "trainer": trainer, "hooks": {h.name: h.state_dict() for h in self.hooks if h.name}})
@@ -254,15 +258,28 @@ class Trainer:
         path = self.run_dir / "checkpoint.pt"
         ck = load_file(path, CHECKPOINT_FORMAT)
         try:
-            saved = from_mapping(ck["config"])
+            saved = from_mapping(ck["config"] if isinstance(ck.get("config"), dict) else {})
         except ConfigError as e:
             raise CheckpointError(f"{path} was written by another softland version ({e}); start a new run") from None
         changes = resume_changes(saved, self.cfg, self.run_dir)
+        try:
+            self._restore(ck)
+        except (KeyError, IndexError, TypeError, ValueError, RuntimeError, AttributeError) as e:
+            raise CheckpointError(f"{path} is not a checkpoint this run can resume ({type(e).__name__}: "
+                                  f"{' '.join(str(e).split())[:200]}); start a new run") from None
+        if changes:
+            self._write_config()
+        note = "; ".join(f"train.{k}: {a!r} -> {b!r}" for k, (a, b) in changes.items()) or "no change"
+        write_rows(self.run_dir / "resume.log", [[f"step {self.step}: resumed ({note})"]])
+
+    def _restore(self, ck: dict) -> None:
+        """The run's state from a checkpoint's payload."""
         self.agent.load_state_dict(ck["agent"])
         self.buffer.load_state_dict(ck["buffer"])
         t = ck["trainer"]
         self.step, self.episodes, self.update_credit, self.wall_s = t["step"], t["episodes"], t["update_credit"], t["wall_s"]
         self.rng.bit_generator.state = t["rng"]
+        self.evaluated_at = t.get("evaluated_at")  # absent from checkpoints written before it was kept
         if ck["env"]["env"] is not None:
             self.env.load_state_dict(ck["env"])
             self.obs = t["obs"]
@@ -273,10 +290,6 @@ class Trainer:
         for hook in self.hooks:
             if hook.name in ck["hooks"]:
                 hook.load_state_dict(ck["hooks"][hook.name])
-        if changes:
-            self._write_config()
-        note = "; ".join(f"train.{k}: {a!r} -> {b!r}" for k, (a, b) in changes.items()) or "no change"
-        write_rows(self.run_dir / "resume.log", [[f"step {self.step}: resumed ({note})"]])
 
 
 def resume_changes(saved: RunConfig, wanted: RunConfig, run_dir: Path) -> dict[str, tuple]:

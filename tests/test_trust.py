@@ -261,3 +261,94 @@ def test_ctrl_c_ends_a_program_in_one_line(tmp_path, program):
     _, err = proc.communicate(timeout=60)
     assert "Traceback" not in err and "interrupted" in err, err
     assert proc.returncode == 130
+
+
+# ----------------------------------------------------------------------------- run files
+def test_a_foreign_file_is_refused_without_being_read(tmp_path):
+    import subprocess
+    import sys
+
+    big = tmp_path / "big.pt"
+    with open(big, "wb") as f:  # 2 GB, sparse: reading it whole would take 2 GB of memory
+        f.write(b"PK\x03\x04")
+        f.truncate(2 * 2**30)
+    code = ("import resource, sys; from softland.checkpoint import load_file, CheckpointError\n"
+            "before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n"
+            f"try: load_file({str(big)!r}, 'softland-policy')\n"
+            "except CheckpointError as e: print(e)\n"
+            "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=60).stdout.splitlines()
+    assert "not a softland softland-policy file" in out[0]
+    assert int(out[1]) < 100_000  # kB: the file was not read
+
+
+def test_a_policy_file_asking_for_a_huge_network_is_refused_before_building_it(tmp_path):
+    from softland.checkpoint import CheckpointError, save_file
+    from softland.policy import POLICY_FORMAT, load_policy
+
+    path = tmp_path / "p.pt"
+    save_file(path, POLICY_FORMAT, {"algo": "sac", "agent": {"hidden": [8192] * 8}, "obs_dim": 16, "act_dim": 6, "scenario": None,
+                                    "gym_env": None, "actor": {}})
+    assert path.stat().st_size < 10_000
+    with pytest.raises(CheckpointError, match="do not match its agent config"):
+        load_policy(path)
+
+
+def _tiny_run(tmp_path, steps=60, **train):
+    from softland.runconfig import from_mapping
+    from softland.trainer import Trainer
+
+    cfg = from_mapping({"algo": "sac", "agent": {"hidden": [8], "batch_size": 8},
+                        "train": {"total_steps": steps, "warmup_steps": 20, "eval_every": 0, "checkpoint_every": 0, **train}})
+    return Trainer(cfg, tmp_path / "run", progress=False)
+
+
+def test_a_checkpoint_of_the_right_header_and_the_wrong_structure_is_refused_in_one_line(tmp_path, capsys):
+    from softland import train
+    from softland.checkpoint import load_file, save_file
+
+    _tiny_run(tmp_path).run()
+    path = tmp_path / "run" / "checkpoint.pt"
+    ck = load_file(path, "softland-checkpoint")
+    for broken in ({**ck, "agent": {"actor": 3}}, {**ck, "trainer": {}}, {**ck, "buffer": []}):
+        save_file(path, "softland-checkpoint", broken)
+        assert train.main(["--resume", str(tmp_path / "run"), "--steps", "80", "--no-progress"]) == 2
+        _one_line_error(capsys, "is not a checkpoint this run can resume")
+
+
+def test_a_deleted_episodes_csv_comes_back_with_its_header_on_resume(tmp_path):
+    import csv
+    import dataclasses
+
+    from softland.trainer import Trainer
+
+    trainer = _tiny_run(tmp_path)
+    trainer.run()
+    (tmp_path / "run" / "episodes.csv").unlink()
+    cfg = dataclasses.replace(trainer.cfg, train=dataclasses.replace(trainer.cfg.train, total_steps=400))
+    with pytest.warns(UserWarning, match="episodes.csv is missing"):
+        Trainer(cfg, tmp_path / "run", resume=True, progress=False).run()
+    rows = list(csv.reader((tmp_path / "run" / "episodes.csv").open()))
+    assert rows[0][:3] == ["step", "episode", "return"] and len(rows) > 1
+
+
+@pytest.mark.parametrize("mode", ["last", "best_eval", "fresh"])
+def test_a_run_stopped_before_its_first_evaluation_resumes_to_that_step(tmp_path, capsys, mode):
+    from softland import train
+    from softland.hooks import Hook
+    from softland.runconfig import from_mapping
+    from softland.trainer import Trainer
+
+    class Stop(Hook):
+        def on_step(self, trainer):
+            if trainer.step >= 150:
+                trainer.request_stop()
+
+    selection = {"mode": mode, **({"episodes": 2} if mode == "fresh" else {})}
+    cfg = from_mapping({"algo": "sac", "agent": {"hidden": [8], "batch_size": 8},
+                        "train": {"total_steps": 1000, "warmup_steps": 100, "eval_every": 500, "eval_episodes": 2, "checkpoint_every": 0,
+                                  "selection": selection}})
+    summary = Trainer(cfg, tmp_path / "run", progress=False, hooks=[Stop()]).run()
+    assert not summary["finished"]
+    assert train.main(["--resume", str(tmp_path / "run"), "--steps", str(summary["step"]), "--no-progress"]) == 0
+    assert (tmp_path / "run" / "policy.pt").exists()
