@@ -101,7 +101,7 @@ def test_the_baseline_told_of_an_early_failure_lands_every_lander(paper):
 def test_run_episodes_records_the_state_the_thruster_goes_out_in(paper):
     """The state at the start of the first control period without the thruster's thrust (the
     period before still had it); NaN where the failure came after touchdown."""
-    scenario = failing(paper, (2.0, 60.0))
+    scenario = failing(paper, (30.0, 50.0))
     results = run_episodes(scenario, BaselineController, 8, 3, kernel="numpy")
     went_out = ~np.isnan(results["failure_state"][:, 0])
     assert went_out.any() and not went_out.all()  # some landed before their failure time

@@ -43,13 +43,14 @@ def test_the_quick_study_on_ray_writes_the_local_executors_records(tmp_path):
         study["quick"]["results_dir"] = str(tmp_path / executor / "results")
         paths[executor] = exp / f"paper-{executor}.yaml"
         paths[executor].write_text(yaml.safe_dump(study))
-    assert experiments.main([str(paths["local"]), "--quick", "--no-progress", "--workers", "2"]) == 0
+    trials = ["sac", "td3", "ddpg", "baseline"]  # each algorithm and a controller: what an executor can change (the rest only costs time)
+    assert experiments.main([str(paths["local"]), "--quick", "--no-progress", "--workers", "2", "--trials", *trials]) == 0
     try:
-        assert experiments.main([str(paths["ray"]), "--quick", "--no-progress", "--workers", "2", "--executor", "ray"]) == 0
+        assert experiments.main([str(paths["ray"]), "--quick", "--no-progress", "--workers", "2", "--executor", "ray", "--trials", *trials]) == 0
     finally:
         ray.shutdown()
     local, remote = _records(tmp_path / "local" / "results"), _records(tmp_path / "ray" / "results")
-    assert len(local) == len(study["trials"]) and local == remote  # the same outcome counts and the same training logs, trial by trial
+    assert len(local) == len(trials) and local == remote  # the same outcome counts and the same training logs, trial by trial
     assert not (tmp_path / "ray" / "runs").exists()  # without --storage the workers trained in their own scratch
 
 

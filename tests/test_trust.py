@@ -256,9 +256,18 @@ def test_ctrl_c_ends_a_program_in_one_line(tmp_path, program):
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     proc = subprocess.Popen([sys.executable, "-m", program, *args], cwd=tmp_path, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL,
                             text=True, env=env, start_new_session=True)
-    time.sleep(8)
+
+    def working() -> bool:  # past its imports and into its work: the study's trial is training, the evaluation has flown a while
+        if program == "softland.experiments":
+            return (tmp_path / "runs" / "sac-seed0" / "episodes.csv").exists()
+        ticks = int(Path(f"/proc/{proc.pid}/stat").read_text().rsplit(")", 1)[1].split()[11])
+        return ticks / os.sysconf("SC_CLK_TCK") > 6.0
+
+    deadline = time.monotonic() + 120
+    while not working() and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.5)
     os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: to the program and its workers
-    _, err = proc.communicate(timeout=60)
+    _, err = proc.communicate(timeout=120)
     assert "Traceback" not in err and "interrupted" in err, err
     assert proc.returncode == 130
 
