@@ -259,7 +259,15 @@ def run_sweep(path: Path, resume: bool = False, address: str | None = None) -> P
             run_config=tune.RunConfig(name=sweep.name, storage_path=str(storage), verbose=0,
                                       failure_config=tune.FailureConfig(max_failures=sweep.max_failures)))
     grid = tuner.fit()
+    if interrupted(grid, sweep):
+        raise KeyboardInterrupt  # Tune stopped on Ctrl-C and handed back what it had: no table that looks final
     return write_outputs(sweep, base, grid, exp_dir)
+
+
+def interrupted(grid, sweep: SweepConfig) -> bool:
+    """Whether Tune's ``fit`` came back before every trial ended (a Ctrl-C): trials missing, or some
+    neither terminated (finished or stopped by ASHA) nor failed."""
+    return len(grid) < sweep.trials or grid.num_terminated + grid.num_errors < len(grid)
 
 
 def write_outputs(sweep: SweepConfig, base: dict, grid, exp_dir: Path) -> Path:

@@ -18,7 +18,7 @@ pytest.importorskip("optuna")
 from softland import experiments  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
-pytestmark = pytest.mark.xdist_group("quick")  # with the quick study's worker: one Ray at a time on two cores
+pytestmark = pytest.mark.xdist_group("ray")  # one worker runs these: one Ray at a time (the quick study runs beside them)
 ENV = {**os.environ, "RAY_ACCEPT_CLUSTER_VERSION_MISMATCH": "1", "PYTHONPATH": str(ROOT)}
 
 
@@ -98,7 +98,9 @@ def test_a_worker_killed_mid_trial_is_retried_and_resumes_exactly(tmp_path):
 
 
 def _sweep_file(tmp_path, budget=600):
-    sweep = {"name": "tiny", "base": str(ROOT / "experiments" / "sac-tuned.yaml"), "trials": 4, "seeds": 1, "budget": budget,
+    base = tmp_path / "base.yaml"  # small networks: the sweep's machinery is under test, not its learning
+    base.write_text(yaml.safe_dump({"algo": "sac", "agent": {"hidden": [16], "batch_size": 16}, "train": {"warmup_steps": 100}}))
+    sweep = {"name": "tiny", "base": str(base), "trials": 4, "seeds": 1, "budget": budget,
              "eval_every": 200, "validation": {"episodes": 4, "seed": 31337}, "storage": str(tmp_path / "sweeps"),
              "space": {"agent.actor_lr": {"loguniform": [1e-4, 1e-3]}, "agent.batch_size": {"choice": [16, 32]}}}
     path = tmp_path / "tiny.yaml"

@@ -361,3 +361,20 @@ def test_a_run_stopped_before_its_first_evaluation_resumes_to_that_step(tmp_path
     assert not summary["finished"]
     assert train.main(["--resume", str(tmp_path / "run"), "--steps", str(summary["step"]), "--no-progress"]) == 0
     assert (tmp_path / "run" / "policy.pt").exists()
+
+
+def test_a_sweep_that_tune_handed_back_unfinished_counts_as_interrupted(tmp_path):
+    pytest.importorskip("ray")
+    from softland import sweep
+
+    class Grid:
+        def __init__(self, n, terminated, errors):
+            self.n, self.num_terminated, self.num_errors = n, terminated, errors
+
+        def __len__(self):
+            return self.n
+
+    cfg, _ = sweep.load_sweep(_sweep(tmp_path, trials=4))
+    assert not sweep.interrupted(Grid(4, 3, 1), cfg)
+    assert sweep.interrupted(Grid(4, 2, 1), cfg)  # one trial still running when Tune stopped
+    assert sweep.interrupted(Grid(3, 3, 0), cfg)  # one never started
