@@ -196,7 +196,7 @@ class KeyedRecords:
         path = self.path(inputs, name)
         try:
             stored = json.loads(path.read_text(encoding="utf-8"))
-        except FileNotFoundError:
+        except (FileNotFoundError, NotADirectoryError):  # none yet (or no cache directory can exist there)
             return None
         except (OSError, ValueError) as e:
             return self._refuse(path, f"unreadable ({e})")

@@ -23,7 +23,7 @@ import numpy as np
 import torch
 
 from softland.agents.networks import DeterministicActor, GaussianActor
-from softland.checkpoint import CheckpointError, WriteError, write_bytes_atomic
+from softland.checkpoint import CheckpointError, WriteError, check_output_path, write_bytes_atomic
 from softland.policy import LoadedPolicy, load_policy
 
 CHECK_OBSERVATIONS = 1000
@@ -112,8 +112,9 @@ def main(argv: list[str] | None = None) -> int:
             print(f"error: --format onnx needs the export extra (pip install 'softland[export]'): {e}", file=sys.stderr)
             return 2
     try:
+        check_output_path(args.out, "--out", inputs=(args.policy, args.policy / "policy.pt" if args.policy.is_dir() else None))
         policy = load_policy(args.policy)
-    except (CheckpointError, OSError) as e:
+    except (CheckpointError, OSError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     try:

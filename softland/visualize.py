@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from softland.checkpoint import CheckpointError, WriteError, write_bytes_atomic
+from softland.checkpoint import CheckpointError, WriteError, check_output_path, write_bytes_atomic
 from softland.env.vector import OUTCOME_NAMES, VectorLanderEnv
 from softland.scenario import ScenarioConfig
 from softland.sim.dynamics import QUAT, VEL
@@ -170,6 +170,7 @@ def main(argv: list[str] | None = None) -> int:
     from softland.scenario import load_scenario
 
     try:
+        check_output_path(args.out, "--out", inputs=(args.policy, args.scenario))
         scenario = load_scenario(args.scenario) if args.scenario else None
         if args.policy:
             from softland.policy import load_policy

@@ -1,6 +1,7 @@
 """The adversarial pass of issue 30: each defect it found, refused in one line before any work or
 handled, and never a user's file deleted."""
 
+import json
 import os
 import shutil
 from pathlib import Path
@@ -94,6 +95,8 @@ def test_a_study_evaluating_one_or_two_landers_reports(tmp_path, capsys):
         path = _study(tmp_path / str(n), [{"name": "baseline", "controller": "baseline"}], eval_episodes=n)
         assert experiments.main([str(path), "--no-progress"]) == 0
         assert (tmp_path / str(n) / "results" / "report.md").exists()
+        record = json.loads((tmp_path / str(n) / "results" / "trials" / "baseline-seed0" / "result.json").read_text())
+        assert record["table5"]["kernel"] in ("numpy", "numba")  # what flew the landings
         assert experiments.main([str(path), "--report-only", "--no-progress"]) == 0
 
 
@@ -378,3 +381,35 @@ def test_a_sweep_that_tune_handed_back_unfinished_counts_as_interrupted(tmp_path
     assert not sweep.interrupted(Grid(4, 3, 1), cfg)
     assert sweep.interrupted(Grid(4, 2, 1), cfg)  # one trial still running when Tune stopped
     assert sweep.interrupted(Grid(3, 3, 0), cfg)  # one never started
+
+
+def test_an_export_refuses_to_overwrite_its_policy(tmp_path, capsys):
+    from softland import export
+
+    copy = tmp_path / "p.pt"
+    copy.write_bytes((ROOT / "results" / "policies" / "sac-tuned_seed0.pt").read_bytes())
+    before = copy.read_bytes()
+    assert export.main([str(copy), "--format", "npz", "--out", str(tmp_path / "." / "p.pt")]) == 2
+    _one_line_error(capsys, "--out", "is also an input")
+    assert copy.read_bytes() == before
+
+
+def test_a_fuel_bound_cache_that_cannot_be_written_costs_only_a_warning(tmp_path, capsys, monkeypatch):
+    pytest.importorskip("cvxpy")
+    from softland import evaluate
+
+    blocked = tmp_path / "file"
+    blocked.write_text("")
+    monkeypatch.setenv("SOFTLAND_CACHE", str(blocked))  # no directory can be made below a file
+    with pytest.warns(UserWarning, match="could not keep the fuel-bounds record"):
+        assert evaluate.main(["--controller", "baseline", "--episodes", "2", "--fuel-bound"]) == 0
+    assert "fuel" in capsys.readouterr().out
+
+
+def test_a_ray_study_refuses_a_storage_it_could_not_write_before_starting(tmp_path, capsys):
+    pytest.importorskip("ray")
+    blocked = tmp_path / "file"
+    blocked.write_text("")
+    path = _study(tmp_path, [{"name": "sac", "config": "sac.yaml"}])
+    assert experiments.main([str(path), "--executor", "ray", "--storage", str(blocked / "s"), "--no-progress"]) == 2
+    _one_line_error(capsys, "--storage", "not a writable directory")
