@@ -5,6 +5,8 @@
                                                          against LunarLanderContinuous-v3
     python -m softland.bench update [--algo ...] [--json OUT]   gradient updates/s, FLOPs, matmul fraction
     python -m softland.bench train [--steps N] [--json OUT]     end-to-end SAC env-steps/s vs Stable-Baselines3
+    python -m softland.bench train --config FILE [--json OUT]   one run of FILE: env-steps/s, updates/s, and the
+                                                         wall-clock until it lands 95% of validation landers
     python -m softland.bench bound [--landers N] [--json OUT]   convex fuel-bound solve times (median, p95)
 
 Each figure is the median of several repeats in one process, single thread.
@@ -20,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from softland.checkpoint import write_json
+from softland.checkpoint import check_output_path, write_json
 
 
 def _median_rate(fn, count: int, repeats: int) -> float:
@@ -137,9 +139,12 @@ def main(argv: list[str] | None = None) -> int:
     p = sub.add_parser("update", help="gradient updates/s of each algorithm")
     p.add_argument("--algo", nargs="+", default=["ddpg", "td3", "sac"], choices=["ddpg", "td3", "sac"])
     p.add_argument("--json", type=Path)
-    p = sub.add_parser("train", help="end-to-end SAC training env-steps/s, softland vs Stable-Baselines3")
+    p = sub.add_parser("train", help="end-to-end SAC training env-steps/s, softland vs Stable-Baselines3; or one run of --config")
     p.add_argument("--steps", type=int, default=3000)
     p.add_argument("--env", default="softland/Lander6DOF-v0")
+    p.add_argument("--config", type=Path, help="a run config file: time it to 95%% of validation landers")
+    p.add_argument("--episodes", type=int, default=100, help="with --config: validation landers per check (seed 31337)")
+    p.add_argument("--run-dir", type=Path, help="with --config: where it trains (default: a temporary directory)")
     p.add_argument("--json", type=Path)
     p = sub.add_parser("bound", help="convex fuel-bound solve times")
     p.add_argument("--landers", type=int, default=50)
@@ -157,6 +162,20 @@ def main(argv: list[str] | None = None) -> int:
         from softland.bench_agents import bench_update
 
         result = bench_update(args.algo)
+    elif args.config is not None:
+        import tempfile
+
+        from softland.bench_agents import bench_config
+        from softland.config import ConfigError
+
+        try:
+            if args.json is not None:
+                check_output_path(args.json, "--json")
+            with tempfile.TemporaryDirectory(prefix="softland-bench-") as tmp:
+                result = bench_config(args.config, args.run_dir or Path(tmp) / "run", args.episodes)
+        except (ConfigError, ValueError, OSError) as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
     else:
         from softland.bench_agents import bench_train
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import statistics
 import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -12,6 +13,7 @@ from torch.utils.flop_counter import FlopCounterMode
 
 from softland.agents import ALGORITHMS, make_agent
 from softland.buffers import ReplayBuffer
+from softland.hooks import Hook
 
 
 def matmul_rate(batch: int = 256, width: int = 200, repeats: int = 5, count: int = 200) -> float:
@@ -133,4 +135,53 @@ def bench_train(env_id: str, steps: int = 3000, warmup: int = 500) -> dict:
     print(f"Stable-Baselines3 SAC:               {out['sb3']:.1f} env-steps/s")
     out["speedup_same_networks"] = out["softland_shared_trunk"] / out["sb3"]
     print(f"speed-up with the same networks: {out['speedup_same_networks']:.2f}x")
+    return out
+
+
+VALIDATION_SEED = 31337  # the validation landers (softland.sweep's default): never Table 5's
+
+
+class _TimeToTarget(Hook):
+    """After each in-training evaluation: the success on ``episodes`` validation landers, and the
+    training wall-clock (the validations' own time left out) when it first reaches ``target``."""
+
+    def __init__(self, episodes: int, target: float):
+        self.episodes, self.target, self.spent, self.curve, self.reached = episodes, target, 0.0, [], None
+
+    def on_evaluate(self, trainer, evaluation) -> None:
+        t0 = time.perf_counter()
+        success = trainer.task.evaluate(trainer.act_deterministic, self.episodes, VALIDATION_SEED).success_rate or 0.0
+        self.spent += time.perf_counter() - t0
+        wall = time.perf_counter() - self.start - self.spent
+        self.curve.append({"env_steps": trainer.step, "wall_s": wall, "validation_success": success})
+        print(f"step {trainer.step}: {100 * success:.1f}% of {self.episodes} validation landers, {wall:.0f} s", flush=True)
+        if self.reached is None and success >= self.target:
+            self.reached = {"env_steps": trainer.step, "wall_s": wall}
+
+    def on_start(self, trainer) -> None:
+        self.start = time.perf_counter()
+
+
+def bench_config(config: Path, run_dir: Path, episodes: int = 100, target: float = 0.95) -> dict:
+    """One training run of a run config on this machine: env steps/s, gradient updates/s, and the
+    wall-clock until its policy first lands ``target`` of ``episodes`` validation landers (checked
+    at each of the config's in-training evaluations; the checks' own time is not counted)."""
+    from softland.runconfig import load_run_config
+    from softland.trainer import Trainer
+
+    cfg = load_run_config(config, [])
+    if not cfg.train.eval_every:
+        raise ValueError(f"{config}: train.eval_every is 0, so there is no moment to check the validation landers at")
+    clock = _TimeToTarget(episodes, target)
+    trainer = Trainer(cfg, run_dir, progress=False, hooks=[clock])
+    t0 = time.perf_counter()
+    summary = trainer.run()
+    wall = time.perf_counter() - t0 - clock.spent
+    out = {"config": str(config), "num_envs": cfg.train.num_envs, "env_steps": summary["step"], "wall_s": wall,
+           "env_steps_per_s": summary["step"] / wall, "updates": trainer.agent.updates, "updates_per_s": trainer.agent.updates / wall,
+           "batch_size": cfg.agent.batch_size, "target": target, "validation_episodes": episodes,
+           "time_to_target": clock.reached, "curve": clock.curve}
+    reached = "never" if clock.reached is None else f"after {clock.reached['wall_s']:.0f} s ({clock.reached['env_steps']} env steps)"
+    print(f"{config}: {out['env_steps_per_s']:.0f} env steps/s, {out['updates_per_s']:.1f} updates/s of batch {cfg.agent.batch_size}; "
+          f"{100 * target:.0f}% of validation landers {reached}")
     return out
