@@ -265,22 +265,23 @@ def test_each_algorithm_learns_the_double_integrator(algo, tmp_path):
     zero = mean_return(lambda o: np.zeros((len(o), 1), dtype=np.float32))
     learned = []
     steps = {"sac": 3000, "td3": 4000, "ddpg": 5000}[algo]  # where all of seeds 0-4 had learned (below)
-    for seed in (0, 1):
+    for seed, num_envs in ((0, 1), (1, 8)):  # one lander at a time, and eight collected together (one update per env step)
         cfg = from_mapping(
             {
                 "algo": algo,
                 "agent": agent,
                 "train": {"total_steps": steps, "warmup_steps": 500, "eval_every": 0, "checkpoint_every": 0, "log_every": 1000,
-                          "seed": seed},
+                          "seed": seed, "num_envs": num_envs},
             }
         )
-        trainer = Trainer(cfg, tmp_path / f"seed{seed}", progress=False, env=DoubleIntegrator())
+        trainer = Trainer(cfg, tmp_path / f"seed{seed}", progress=False, env=DoubleIntegrator(num_envs))
         trainer.run()
         learned.append(mean_return(lambda o, learner=trainer.agent: learner.act(o, deterministic=True)))
     # Doing nothing scores about -14, a tuned PD law about -3.0, and an update that does not learn
     # (a wrong sign, a detached loss) scores -14 or far worse. Seeds 0-4 on the 2-core machine
     # (2026-12-16): SAC at 3000 steps -3.3 to -4.0, TD3 at 4000 -3.0 to -4.0, DDPG at 5000 -3.1
-    # to -5.4; so each of two seeds must beat -6, well clear of both noise and failure.
+    # to -5.4; with eight envs (2026-12-18, seeds 0-4) SAC -3.2 to -3.5, TD3 -3.1 to -4.5, DDPG -3.1
+    # to -4.3; so each of the two runs must beat -6, well clear of both noise and failure.
     assert zero < -12.0
     assert min(learned) > -6.0, (algo, zero, learned)
 

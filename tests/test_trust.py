@@ -258,7 +258,8 @@ def test_ctrl_c_ends_a_program_in_one_line(tmp_path, program):
             "softland.experiments": [str(_study(tmp_path, [{"name": "sac", "config": "sac.yaml"}])), "--no-progress"]}[program]
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     proc = subprocess.Popen([sys.executable, "-m", program, *args], cwd=tmp_path, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL,
-                            text=True, env=env, start_new_session=True)
+                            text=True, env=env, start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))  # a shell's background job ignores it
 
     def working() -> bool:  # past its imports and into its work: the study's trial is training, the evaluation has flown a while
         if program == "softland.experiments":
