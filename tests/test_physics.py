@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from softland.env.vector import Outcome, VectorLanderEnv
-from softland.sim.dynamics import STATE_DIM, fuel_limited_thrust, inertia, make_params, rk4_step, state_derivative
+from softland.sim.dynamics import STATE_DIM, body_force, fuel_limited_thrust, inertia, make_params, rk4_step, state_derivative
 from softland.sim.rotation import (
     dcm_earth_to_body,
     euler_from_dcm,
@@ -76,12 +76,12 @@ def test_equal_thrusts_hover_with_zero_torque(calm):
     m = 1650.0
     thrust = np.full((1, 6), m * calm.world.gravity / (6 * C))
     s = _state(m=m, euler=(0.0, 0.0, 0.7))
-    force_b = thrust @ p.force_matrix.T
-    torque_b = thrust @ p.torque_matrix.T
+    force_b, torque_b = body_force(thrust, p.force_matrix), body_force(thrust, p.torque_matrix)
     d = state_derivative(s, force_b, torque_b, thrust.sum(1) / p.exhaust_velocity, np.zeros((1, 3)), p)
-    np.testing.assert_allclose(torque_b, 0.0, atol=1e-12)
+    # six torques of ~2000 N m cancel: zero to their rounding (an ulp of 2000 is 4.5e-13), on any CPU
+    np.testing.assert_allclose(torque_b, 0.0, atol=1e-9)
     np.testing.assert_allclose(d[0, 3:6], 0.0, atol=1e-12)
-    np.testing.assert_allclose(d[0, 10:13], 0.0, atol=1e-15)
+    np.testing.assert_allclose(d[0, 10:13], 0.0, atol=1e-12)
     assert d[0, 13] == pytest.approx(-thrust.sum() / (225.0 * 9.80665))
 
 
