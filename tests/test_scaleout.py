@@ -54,7 +54,7 @@ def test_the_quick_study_on_ray_writes_the_local_executors_records(tmp_path):
     assert not (tmp_path / "ray" / "runs").exists()  # without --storage the workers trained in their own scratch
 
 
-def _kill_study(tmp_path, name, steps=2000):
+def _kill_study(tmp_path, name, steps=3000):
     study = {"name": name, "seeds": [0], "workers": 1, "runs_dir": str(tmp_path / name / "runs"),
              "results_dir": str(tmp_path / name / "results"), "eval_episodes": 4,
              "tracking_scenario": str(ROOT / "experiments" / "scenarios" / "velocity_tracking.yaml"),
