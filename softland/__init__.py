@@ -8,7 +8,15 @@ from softland.env import Outcome, VectorLanderEnv
 from softland.scenario import ScenarioConfig, load_scenario
 
 __version__ = "0.1.0"
-__all__ = ["Outcome", "ScenarioConfig", "VectorLanderEnv", "load_scenario", "__version__"]
+__all__ = ["Outcome", "ScenarioConfig", "VectorLanderEnv", "load_policy", "load_scenario", "__version__"]
+
+
+def __getattr__(name: str):
+    if name == "load_policy":  # on first use: it imports torch, which `import softland` alone does not
+        from softland.policy import load_policy
+
+        return load_policy
+    raise AttributeError(f"module 'softland' has no attribute {name!r}")
 
 
 def _register_gymnasium() -> None:

@@ -70,7 +70,39 @@ class LoadedPolicy:
             )
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
-        return deterministic_actions(self.actor, obs)
+        """Actions in [-1, 1]: (N, act_dim) for observations (N, obs_dim), (act_dim,) for one (obs_dim,)."""
+        obs = np.asarray(obs, dtype=np.float32)
+        if obs.ndim not in (1, 2) or obs.shape[-1] != self.obs_dim:
+            raise ValueError(self._wrong_size(obs.shape))
+        action = deterministic_actions(self.actor, obs.reshape(-1, self.obs_dim))
+        return action[0] if obs.ndim == 1 else action
+
+    def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
+        """Stable-Baselines3's ``predict``: ``(action, None)`` as NumPy, for one observation or a batch.
+        ``state`` and ``episode_start`` are SB3's recurrent arguments, unused: the actor has no memory."""
+        if not deterministic:
+            raise ValueError("a policy file keeps the deterministic actor only: call predict(obs, deterministic=True)")
+        return self(observation), None
+
+    def make_env(self, render_mode: str | None = None):
+        """The Gymnasium env this policy was trained on: ``softland/Lander6DOF-v0`` with its scenario and
+        that scenario's time limit (T_f / dt steps), or its own Gymnasium id."""
+        import gymnasium as gym
+
+        import softland  # noqa: F401  (registers the lander's id)
+
+        if self.gym_env is not None:
+            return gym.make(self.gym_env, render_mode=render_mode)
+        from softland.env.vector import episode_steps
+
+        scenario = self.scenario
+        return gym.make("softland/Lander6DOF-v0", scenario=scenario, render_mode=render_mode, max_episode_steps=episode_steps(scenario))
+
+    def _wrong_size(self, shape) -> str:
+        trained = (f"the Gymnasium env {self.gym_env}" if self.gym_env else
+                   f"a scenario observing {_layout(self.scenario) or 'Eq. (38) alone'}" if self.scenario is not None else "its env")
+        return (f"{self.path or 'the policy'} takes observations of {self.obs_dim} values (trained on {trained}), got an array of shape "
+                f"{tuple(shape)}; fly it on policy.make_env(), or pass scenario=policy.scenario to gymnasium.make")
 
 
 def load_policy(path: str | Path) -> LoadedPolicy:

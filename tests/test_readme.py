@@ -41,3 +41,17 @@ def test_the_recovery_example_prints_what_the_readme_says(monkeypatch):
     for line, k in zip(lines, stated):
         landed = int(re.search(r": (\d+) of 30 landed", line).group(1))
         assert abs(landed - k) <= 2, (line, k)
+
+
+def test_the_policy_example_flies_a_committed_policy_on_its_own_env(monkeypatch):
+    import pytest
+
+    pytest.importorskip("gymnasium")
+    pytest.importorskip("cvxpy")
+    code = _block_after("<!-- policy-example")
+    monkeypatch.chdir(ROOT)
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        exec(compile(code, "README.md", "exec"), {"__name__": "readme"})
+    outcome, error = re.fullmatch(r"(landed|failed) (\d+\.\d+) m from the target\n", out.getvalue()).groups()
+    assert outcome == "landed" and float(error) < 3.0  # the precision row lands within metres
