@@ -6,8 +6,8 @@ gymnasium is installed (the ``gym`` extra).
 
 from softland.env import Outcome, VectorLanderEnv
 from softland.scenario import ScenarioConfig, load_scenario
+from softland.version import __version__
 
-__version__ = "0.1.0"
 __all__ = ["Outcome", "ScenarioConfig", "VectorLanderEnv", "load_policy", "load_scenario", "__version__"]
 
 

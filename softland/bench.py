@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from softland.checkpoint import check_output_path, write_json
+from softland.version import __version__
 
 
 def _median_rate(fn, count: int, repeats: int) -> float:
@@ -132,6 +133,7 @@ def bench_bound(landers: int = 50) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m softland.bench", description="softland benchmarks")
+    ap.add_argument("--version", action="version", version=f"%(prog)s (softland) {__version__}")
     sub = ap.add_subparsers(dest="what", required=True)
     p = sub.add_parser("sim", help="simulator env-steps/s")
     p.add_argument("--dispersions", type=Path, help="also measure both steps under this campaign (experiments/dispersions/*.yaml)")

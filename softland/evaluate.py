@@ -27,6 +27,7 @@ from softland.runconfig import MAX_SEED
 from softland.scenario import ScenarioConfig, load_dispersions, load_scenario
 from softland.sim.dynamics import MASS, POS, VEL
 from softland.stats import summarize, wilson_interval
+from softland.version import __version__
 
 Policy = Callable[[np.ndarray], np.ndarray]
 
@@ -240,7 +241,7 @@ def _require_optimal(needed: bool) -> None:
             import clarabel  # noqa: F401
             import cvxpy  # noqa: F401
         except ImportError:
-            raise ValueError("the convex guidance needs the optimal extra: pip install 'softland[optimal]' (cvxpy, clarabel)") from None
+            raise ValueError("the convex guidance needs the optimal extra: pip install 'softland-rl[optimal]' (cvxpy, clarabel)") from None
 
 
 def rollout_returns(env, policy: Policy, episodes: int, seed: int) -> list[float]:
@@ -275,6 +276,7 @@ def _evaluate_gym_policy(loaded, args) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m softland.evaluate", description=__doc__.split("\n")[0])
+    ap.add_argument("--version", action="version", version=f"%(prog)s (softland) {__version__}")
     src = ap.add_mutually_exclusive_group(required=True)
     src.add_argument("--controller", choices=sorted(CONTROLLERS), help="a classical controller (lcvx needs the optimal extra)")
     src.add_argument("--policy", type=Path, help="a run directory or a policy file (.pt)")

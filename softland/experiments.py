@@ -36,6 +36,7 @@ from softland.config import EXPERIMENTS_DIR, ConfigError, apply_overrides, check
 from softland.report import FIG7_LANDERS
 from softland.runconfig import MAX_SEED
 from softland.rundir import DirectoryBusy, DirectoryLock, clear_run_files
+from softland.version import __version__
 
 
 @dataclass(frozen=True)
@@ -475,6 +476,7 @@ def finished_results(specs: list[TrialSpec]) -> tuple[list[TrialResult], list[Tr
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m softland.experiments", description=__doc__.split("\n")[0])
+    ap.add_argument("--version", action="version", version=f"%(prog)s (softland) {__version__}")
     ap.add_argument("study", type=Path, help="study YAML, e.g. experiments/paper.yaml")
     ap.add_argument("--quick", action="store_true", help="the same pipeline on the study's tiny budgets")
     ap.add_argument("--workers", type=int, help="parallel trials (default: the study's)")
@@ -492,7 +494,7 @@ def main(argv: list[str] | None = None) -> int:
         try:
             import ray  # noqa: F401
         except ImportError:
-            print("error: --executor ray needs Ray: pip install 'softland[ray]'", file=sys.stderr)
+            print("error: --executor ray needs Ray: pip install 'softland-rl[ray]'", file=sys.stderr)
             return 2
     elif args.address or args.storage:
         ap.error("--address and --storage are for --executor ray")

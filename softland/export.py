@@ -25,6 +25,7 @@ import torch
 from softland.agents.networks import DeterministicActor, GaussianActor
 from softland.checkpoint import CheckpointError, WriteError, check_output_path, write_bytes_atomic
 from softland.policy import LoadedPolicy, load_policy
+from softland.version import __version__
 
 CHECK_OBSERVATIONS = 1000
 TOLERANCE = 1e-5  # max |onnxruntime - torch (float64)| over the check
@@ -100,6 +101,7 @@ def export_onnx(policy: LoadedPolicy, out: Path) -> tuple[float, float]:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m softland.export", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--version", action="version", version=f"%(prog)s (softland) {__version__}")
     ap.add_argument("policy", type=Path, help="a policy file, or a run directory (its policy.pt)")
     ap.add_argument("--format", choices=("onnx", "npz"), required=True)
     ap.add_argument("--out", type=Path, required=True)
@@ -109,7 +111,7 @@ def main(argv: list[str] | None = None) -> int:
             import onnxruntime  # noqa: F401
             import onnxscript  # noqa: F401
         except ImportError as e:
-            print(f"error: --format onnx needs the export extra (pip install 'softland[export]'): {e}", file=sys.stderr)
+            print(f"error: --format onnx needs the export extra (pip install 'softland-rl[export]'): {e}", file=sys.stderr)
             return 2
     try:
         check_output_path(args.out, "--out", inputs=(args.policy, args.policy / "policy.pt" if args.policy.is_dir() else None))

@@ -89,7 +89,7 @@ class FuelOptimalDescent:
         try:
             import cvxpy as cp
         except ImportError:
-            raise ImportError("the convex guidance needs the optimal extra: pip install 'softland[optimal]' (cvxpy, clarabel)") from None
+            raise ImportError("the convex guidance needs the optimal extra: pip install 'softland-rl[optimal]' (cvxpy, clarabel)") from None
 
         self.lander, self.nodes, self.v_target = lander, nodes, tuple(float(x) for x in v_target)
         self.cos_tilt = (math.cos(math.radians(max_tilt_deg)), math.cos(math.radians(upright_tilt_deg)))

@@ -87,9 +87,7 @@ class LoadedPolicy:
     def make_env(self, render_mode: str | None = None):
         """The Gymnasium env this policy was trained on: ``softland/Lander6DOF-v0`` with its scenario and
         that scenario's time limit (T_f / dt steps), or its own Gymnasium id."""
-        import gymnasium as gym
-
-        import softland  # noqa: F401  (registers the lander's id)
+        import gymnasium as gym  # softland's import registered the lander's id
 
         if self.gym_env is not None:
             return gym.make(self.gym_env, render_mode=render_mode)

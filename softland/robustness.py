@@ -35,6 +35,7 @@ from softland.optimal import PlanCache
 from softland.plotting import row_colours
 from softland.scenario import DispersionConfig, EngineOutConfig, ScenarioConfig, load_dispersions
 from softland.stats import wilson_interval
+from softland.version import __version__
 
 SEED = 20211201  # the Table 5 landers' stream
 DEFAULT_ROWS = ("baseline", "sac", "td3", "ddpg", "sac-tuned", "td3-tuned", "ddpg-tuned", "sac-precision", "td3-precision", "ddpg-precision",
@@ -239,6 +240,7 @@ def engine_out_figure(cells: dict, rows: list[str], out: Path) -> Path | None:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m softland.robustness", description=__doc__.split("\n")[0])
+    ap.add_argument("--version", action="version", version=f"%(prog)s (softland) {__version__}")
     ap.add_argument("--campaign", type=Path, default=EXPERIMENTS_DIR / "dispersions" / "nominal.yaml")
     ap.add_argument("--rows", nargs="+", default=list(DEFAULT_ROWS))
     ap.add_argument("--landers", type=int, default=1000, help="landers per cell and flier (default 1000)")

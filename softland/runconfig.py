@@ -101,7 +101,7 @@ def check_gym_id(env_id) -> None:
     try:
         import gymnasium as gym
     except ImportError:
-        raise ConfigError("gym_env", "needs Gymnasium: pip install 'softland[gym]'") from None
+        raise ConfigError("gym_env", "needs Gymnasium: pip install 'softland-rl[gym]'") from None
     try:
         gym.spec(env_id)
     except gym.error.Error as e:

@@ -306,7 +306,7 @@ class ScenarioConfig:
               f"its {lander.fuel_mass:g} kg of fuel")
         check(not self.observation.plan or self.reference.mode == "optimal", "observation.plan", "needs reference.mode: optimal")
         check(self.reference.mode != "optimal" or all(importlib.util.find_spec(m) for m in ("cvxpy", "clarabel")), "reference.mode",
-              "optimal needs the optimal extra: pip install 'softland[optimal]' (cvxpy, clarabel)")
+              "optimal needs the optimal extra: pip install 'softland-rl[optimal]' (cvxpy, clarabel)")
         check(self.reward.position == 0 or self.reference.mode == "optimal", "reward.position", "needs reference.mode: optimal")
         check(self.reference.plan_position_gain == 0 or self.reference.mode == "optimal", "reference.plan_position_gain",
               "needs reference.mode: optimal")

@@ -43,6 +43,7 @@ from softland.checkpoint import write_json
 from softland.config import ConfigError, apply_overrides, check, check_plain_name, from_dict, read_yaml, to_dict
 from softland.hooks import Hook
 from softland.runconfig import MAX_SEED
+from softland.version import __version__
 
 SPACES = ("uniform", "loguniform", "choice", "int")
 
@@ -304,6 +305,7 @@ def write_outputs(sweep: SweepConfig, base: dict, grid, exp_dir: Path) -> Path:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m softland.sweep", description=__doc__.split("\n")[0])
+    ap.add_argument("--version", action="version", version=f"%(prog)s (softland) {__version__}")
     ap.add_argument("sweep", type=Path, help="sweep YAML")
     ap.add_argument("--resume", action="store_true", help="continue an interrupted sweep")
     ap.add_argument("--address", help="a Ray cluster to join (default: a local Ray)")
@@ -312,7 +314,7 @@ def main(argv: list[str] | None = None) -> int:
         import optuna  # noqa: F401
         import ray  # noqa: F401
     except ImportError:
-        print("error: sweeps need Ray Tune and Optuna: pip install 'softland[ray]'", file=sys.stderr)
+        print("error: sweeps need Ray Tune and Optuna: pip install 'softland-rl[ray]'", file=sys.stderr)
         return 2
     from softland import sweep as module  # not __main__: Ray ships functions of an importable module by name
 

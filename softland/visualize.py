@@ -23,6 +23,7 @@ from softland.env.vector import OUTCOME_NAMES, VectorLanderEnv
 from softland.scenario import ScenarioConfig
 from softland.sim.dynamics import QUAT, VEL
 from softland.sim.rotation import dcm_earth_to_body, euler_from_quat
+from softland.version import __version__
 
 FORMATS = (".gif", ".mp4", ".png")
 
@@ -149,6 +150,8 @@ def main(argv: list[str] | None = None) -> int:
     from softland.runconfig import MAX_SEED
 
     ap = argparse.ArgumentParser(prog="python -m softland.visualize", description=__doc__.split("\n\n")[0])
+
+    ap.add_argument("--version", action="version", version=f"%(prog)s (softland) {__version__}")
     src = ap.add_mutually_exclusive_group(required=True)
     src.add_argument("--policy", type=Path, help="a policy file or a run directory")
     src.add_argument("--controller", choices=sorted(CONTROLLERS))
@@ -164,7 +167,7 @@ def main(argv: list[str] | None = None) -> int:
         try:
             import imageio_ffmpeg  # noqa: F401
         except ImportError:
-            print("error: --out .mp4 needs the render extra (pip install 'softland[render]'); or write a .gif", file=sys.stderr)
+            print("error: --out .mp4 needs the render extra (pip install 'softland-rl[render]'); or write a .gif", file=sys.stderr)
             return 2
     from softland.config import ConfigError
     from softland.scenario import load_scenario
@@ -193,7 +196,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 2
     except ImportError as e:  # Pillow, matplotlib or imageio missing
-        print(f"error: {args.out.suffix} needs the render and plots extras (pip install 'softland[render,plots]'): {e}", file=sys.stderr)
+        print(f"error: {args.out.suffix} needs the render and plots extras (pip install 'softland-rl[render,plots]'): {e}", file=sys.stderr)
         return 2
     s = flight.state[-1]
     print(f"{args.out}: {flight.outcome} after {flight.time[-1]:.1f} s, {np.hypot(s[0], s[1]):.1f} m from the target, "

@@ -140,7 +140,7 @@ def test_bad_actions_are_refused_by_name_and_change_nothing(paper):
 
 def test_numba_kernel_is_refused_without_numba(monkeypatch, paper):
     monkeypatch.setattr(compiled, "AVAILABLE", False)
-    with pytest.raises(ValueError, match=r"pip install 'softland\[fast\]'"):
+    with pytest.raises(ValueError, match=r"pip install 'softland-rl\[fast\]'"):
         VectorLanderEnv(1, paper, kernel="numba")
     assert VectorLanderEnv(1, paper).kernel == "numpy"
     with pytest.raises(ValueError, match="sim.kernel: must be"):

@@ -18,7 +18,7 @@ def test_a_wheel_in_a_fresh_venv_trains_the_default_config_from_another_director
     shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(".git", ".venv", "runs", "results", "build", "*.egg-info", "__pycache__"))
     subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "--no-build-isolation", "-w", str(wheels), str(src)],
                    check=True, capture_output=True)
-    (wheel,) = wheels.glob("softland-*.whl")
+    (wheel,) = wheels.glob("softland_rl-*.whl")  # the distribution softland-rl, the package softland
     fresh = tmp_path / "venv"
     venv.create(fresh, with_pip=True)
     py = fresh / "bin" / "python"
@@ -38,3 +38,21 @@ def test_a_wheel_in_a_fresh_venv_trains_the_default_config_from_another_director
     assert run.returncode == 0, run.stderr
     assert (elsewhere / "run" / "policy.pt").exists()
     assert "n_step: 3" in (elsewhere / "run" / "config.yaml").read_text()  # the tuned config, from inside the wheel
+
+
+def test_every_command_says_its_version_and_install_hints_name_our_distribution(capsys):
+    import importlib
+    import re
+
+    import softland
+    from softland.version import __version__
+
+    assert softland.__version__ == __version__
+    for name in ("bench", "evaluate", "experiments", "export", "robustness", "sweep", "train", "visualize"):
+        with pytest.raises(SystemExit) as stop:
+            importlib.import_module(f"softland.{name}").main(["--version"])
+        assert stop.value.code == 0 and capsys.readouterr().out.strip() == f"python -m softland.{name} (softland) {__version__}"
+    assert re.search(r'^name = "softland-rl"$', (ROOT / "pyproject.toml").read_text(), re.M)  # "softland" on the index is another project
+    texts = [p.read_text() for p in [*(ROOT / "softland").rglob("*.py"), *(ROOT / "docs").glob("*.md"), ROOT / "README.md"]]
+    assert not any(re.search(r"pip install '?softland[\[\s]", t) for t in texts)  # a bare name would install that project
+    assert (ROOT / "LICENSE").read_text().startswith("MIT License") and (ROOT / "softland" / "py.typed").exists()

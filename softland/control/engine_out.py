@@ -26,7 +26,7 @@ def balanced_thrust_range(lander: LanderConfig, failed: int | None) -> tuple[flo
         import cvxpy as cp
     except ImportError:
         raise ImportError("the balanced thrust band of a lander with a thruster off is a linear programme: "
-                          "pip install 'softland[optimal]' (cvxpy, clarabel)") from None
+                          "pip install 'softland-rl[optimal]' (cvxpy, clarabel)") from None
 
     G, F = torque_matrix(lander)[:2], force_matrix(lander)[2]
     t = cp.Variable(6)

@@ -27,7 +27,7 @@ def yaw_torque_range(force_matrix: np.ndarray, torque_matrix: np.ndarray, low: n
     try:
         import cvxpy as cp
     except ImportError:
-        raise ImportError("the yaw torque range is a linear programme: pip install 'softland[optimal]' (cvxpy, clarabel)") from None
+        raise ImportError("the yaw torque range is a linear programme: pip install 'softland-rl[optimal]' (cvxpy, clarabel)") from None
 
     t = cp.Variable(6)
     g_xy, f_z, g_z = cp.Parameter((2, 6)), cp.Parameter(6), cp.Parameter(6)

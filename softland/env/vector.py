@@ -194,7 +194,7 @@ def resolve_kernel(kernel: str) -> str:
     if kernel not in ("auto", "numpy", "numba"):
         raise ConfigError("sim.kernel", f"must be 'auto', 'numpy' or 'numba', got {kernel!r}")
     if kernel == "numba" and not compiled.AVAILABLE:
-        raise ConfigError("sim.kernel", "numba needs numba: pip install 'softland[fast]', or set sim.kernel: numpy")
+        raise ConfigError("sim.kernel", "numba needs numba: pip install 'softland-rl[fast]', or set sim.kernel: numpy")
     return ("numba" if compiled.AVAILABLE else "numpy") if kernel == "auto" else kernel
 
 
