@@ -3,7 +3,7 @@
     python -m softland.train --algo sac                       # experiments/sac-tuned.yaml: the SAC that lands
     python -m softland.train --algo sac --paper               # experiments/sac.yaml: Table 4 as printed
     python -m softland.train --algo td3 --steps 50000 --seed 1 --set agent.batch_size=128
-    python -m softland.train --resume runs/sac-seed0          # continue exactly where it stopped
+    python -m softland.train --resume runs/sac-lander-seed0   # continue exactly where it stopped
     python -m softland.train --algo sac --env Pendulum-v1     # any Gymnasium env with Box spaces (Table 4's agent)
 
 Torch uses one thread per process by default (fastest for these small networks on
@@ -35,7 +35,7 @@ def parse_args(argv):
     ap.add_argument("--seed", type=int, help="train.seed")
     ap.add_argument("--num-envs", type=int, help="landers collected together (train.num_envs)")
     ap.add_argument("--env", help="a Gymnasium id to train on instead of the lander, e.g. Pendulum-v1")
-    ap.add_argument("--run-dir", type=Path, help="where to write (default runs/{algo}-seed{seed})")
+    ap.add_argument("--run-dir", type=Path, help="where to write (default runs/{algo}-{env}-seed{seed}, env: lander or the Gymnasium id)")
     ap.add_argument("--resume", type=Path, metavar="RUN_DIR", help="continue the run in RUN_DIR from its checkpoint")
     ap.add_argument("--device", default="cpu", help="cpu (default), cuda, or auto (cuda where torch sees a GPU)")
     ap.add_argument("--no-progress", action="store_true", help="no tqdm bar")
@@ -48,6 +48,24 @@ def parse_args(argv):
         ap.error("--resume continues the run's own config.yaml in RUN_DIR: --config, --algo, --run-dir and --env do not combine "
                  "with it (--steps and --set change what a resume may change)")
     return args
+
+
+def _fit_warmup(cfg, steps: int | None, config_steps: int):
+    """A run no longer than its random warm-up would make no update at all: with ``--steps`` below the
+    warm-up, the warm-up keeps its share of the config's ``config_steps``, and says so; else a warning."""
+    import dataclasses
+
+    tc = cfg.train
+    if tc.init_from is not None or tc.total_steps > tc.warmup_steps:
+        return cfg
+    if steps is None:
+        print(f"softland: warning: train.total_steps {tc.total_steps} is within the warm-up of {tc.warmup_steps} random steps: "
+              "no update will be made", file=sys.stderr)
+        return cfg
+    warmup = max(1, tc.warmup_steps * steps // config_steps) if config_steps > tc.warmup_steps else max(1, steps // 20)
+    print(f"softland: --steps {steps} is within the warm-up of {tc.warmup_steps} random steps: the warm-up is {warmup} "
+          f"here (its share of the config's {config_steps} steps)", file=sys.stderr)
+    return dataclasses.replace(cfg, train=dataclasses.replace(tc, warmup_steps=warmup))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -66,8 +84,15 @@ def main(argv: list[str] | None = None) -> int:
             cfg = from_mapping(apply_overrides(read_yaml(run_dir / "config.yaml"), overrides))
         else:
             # the tuned configs are tuned for the lander: another env starts from Tables 2-4 as printed
-            cfg = load_run_config(args.config, overrides, args.algo, paper=args.paper or bool(args.env))
-            run_dir = args.run_dir or Path("runs") / f"{cfg.algo}-seed{cfg.train.seed}"
+            paper = args.paper or bool(args.env)
+            cfg = load_run_config(args.config, overrides, args.algo, paper=paper)
+            if args.steps is not None and args.steps <= cfg.train.warmup_steps:
+                own = load_run_config(args.config, [o for o in overrides if not o.startswith("train.total_steps=")], args.algo, paper=paper)
+                cfg = _fit_warmup(cfg, args.steps, own.train.total_steps)
+            else:
+                cfg = _fit_warmup(cfg, None, cfg.train.total_steps)
+            env_name = cfg.gym_env.replace("/", "-") if cfg.gym_env else "lander"
+            run_dir = args.run_dir or Path("runs") / f"{cfg.algo}-{env_name}-seed{cfg.train.seed}"
         from softland.trainer import Trainer
 
         trainer = Trainer(cfg, run_dir, resume=bool(args.resume), progress=not args.no_progress, device=args.device)
@@ -78,6 +103,11 @@ def main(argv: list[str] | None = None) -> int:
     except (ConfigError, CheckpointError, DirectoryBusy, OSError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    if args.resume and trainer.step >= cfg.train.total_steps and (run_dir / "policy.pt").exists():
+        trainer.lock.release()
+        print(f"softland: the run in {run_dir} finished at step {trainer.step}: nothing to do "
+              f"(--steps {trainer.step + (cfg.train.eval_every or trainer.step)} or more trains it further)")
+        return 0
     if args.resume:
         print(f"softland: resuming {cfg.algo} ({cfg.gym_env or 'lander'}) in {run_dir} from step {trainer.step} of {cfg.train.total_steps}")
     else:

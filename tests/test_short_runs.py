@@ -1,0 +1,24 @@
+"""Short runs say what they do: a --steps inside the warm-up scales it, a finished run's resume has
+nothing to do, and default run directories name their env."""
+
+from softland import train
+from softland.config import read_yaml
+
+TINY = ["--set", "agent.hidden=[16]", "--set", "agent.batch_size=16", "--set", "train.eval_every=0", "--no-progress"]
+
+
+def test_steps_inside_the_warm_up_scale_it_and_say_so_and_a_finished_resume_has_nothing_to_do(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert train.main(["--algo", "sac", "--paper", "--steps", "400", *TINY]) == 0
+    out = capsys.readouterr()
+    run = tmp_path / "runs" / "sac-lander-seed0"  # the env in the name: a Pendulum run beside it does not collide
+    warmup = read_yaml(run / "config.yaml")["train"]["warmup_steps"]
+    assert 1 <= warmup < 400 and "--steps 400 is within the warm-up" in out.err and f"the warm-up is {warmup} here" in out.err
+    assert train.main(["--resume", str(run), "--no-progress"]) == 0
+    assert "finished at step 400: nothing to do" in capsys.readouterr().out
+
+
+def test_a_config_whose_run_is_all_warm_up_is_warned_about(tmp_path, capsys):
+    assert train.main(["--algo", "sac", "--paper", "--set", "train.total_steps=50", "--set", "train.warmup_steps=100",
+                       "--run-dir", str(tmp_path / "run"), *TINY]) == 0
+    assert "no update will be made" in capsys.readouterr().err
