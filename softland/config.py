@@ -33,6 +33,31 @@ def _experiments_dir() -> Path:
 EXPERIMENTS_DIR = _experiments_dir()
 
 
+SHIPPED = {"run config": "", "scenario": "scenarios", "campaign": "dispersions", "sweep": "sweeps"}  # kind -> folder of EXPERIMENTS_DIR
+
+
+def shipped_names(kind: str) -> list[str]:
+    """The names of the configs of ``kind`` that ship with softland (``sac-precision``, ``nominal``, ...)."""
+    folder = EXPERIMENTS_DIR / SHIPPED[kind]
+    return sorted(p.stem for p in folder.glob("*.yaml") if kind != "run config" or "algo:" in p.read_text(encoding="utf-8"))
+
+
+def find_config(name: str | Path, kind: str, base_dir: Path | None = None) -> Path:
+    """A config file by path (relative to ``base_dir`` if given, else to the working directory), or a
+    shipped one by name, with or without ``.yaml`` and its folder (``sac-precision``, ``nominal``,
+    ``scenarios/precision``): what a clone's ``experiments/`` and an installed wheel both hold."""
+    path = Path(name)
+    given = path if path.is_absolute() or base_dir is None else base_dir / path
+    tries = [given, given.with_name(given.name + ".yaml")]
+    if not path.is_absolute():
+        for folder in (EXPERIMENTS_DIR / SHIPPED[kind], EXPERIMENTS_DIR):  # a shipped name, never a mistyped path's last part
+            tries += [folder / path, folder / (str(path) + ".yaml")]
+    for p in tries:
+        if p.is_file():
+            return p
+    raise ConfigError("", f"no {kind} {str(name)!r}: not a file, nor one that ships with softland ({', '.join(shipped_names(kind))})")
+
+
 class ConfigError(ValueError):
     """A configuration value is missing, unknown, mistyped or out of range.
 

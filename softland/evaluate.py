@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from softland.checkpoint import KeyedRecords, check_output_path, write_json
-from softland.config import to_dict
+from softland.config import shipped_names, to_dict
 from softland.env.dispersions import thruster_out
 from softland.env.vector import OUTCOME_NAMES, Outcome, VectorLanderEnv
 from softland.env.wrappers import EpisodeStatistics, GymnasiumVectorEnv
@@ -282,9 +282,10 @@ def main(argv: list[str] | None = None) -> int:
     src.add_argument("--policy", type=Path, help="a run directory or a policy file (.pt)")
     ap.add_argument("--episodes", type=int, default=100)
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--scenario", type=Path, help="scenario YAML (default: the policy's own, else the paper's)")
-    ap.add_argument("--dispersions", type=Path, help="a dispersion campaign YAML (e.g. experiments/dispersions/nominal.yaml): "
-                    "every lander is drawn from it, from its own seed")
+    ap.add_argument("--scenario", type=Path, help="scenario: a YAML file or a shipped name (default: the policy's own, else the paper's): "
+                    + ", ".join(shipped_names("scenario")))
+    ap.add_argument("--dispersions", type=Path, help="a dispersion campaign, a YAML file or a shipped name: "
+                    + ", ".join(shipped_names("campaign")) + "; every lander is drawn from it, from its own seed")
     ap.add_argument("--json", type=Path, help="write the report, and every lander under per_episode, as JSON here")
     ap.add_argument("--device", default="cpu", help="where the policy network runs: cpu (default), cuda or auto")
     ap.add_argument("--fuel-bound", action="store_true",

@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 from softland.agents import ALGORITHMS
-from softland.config import EXPERIMENTS_DIR, ConfigError, apply_overrides, check, check_bounds, from_dict, read_yaml
+from softland.config import EXPERIMENTS_DIR, ConfigError, apply_overrides, check, check_bounds, find_config, from_dict, read_yaml
 from softland.scenario import ScenarioConfig, inline_dispersions
 
 MAX_SEED = 2**32 - 1  # what every generator accepts, with room for the offsets seed + k of the trainer
@@ -113,8 +113,8 @@ def resolve(data: dict, base_dir: Path) -> dict:
     data = dict(data)
     env = data.get("env")
     if isinstance(env, str):
-        path = Path(env) if Path(env).is_absolute() else base_dir / env
         try:
+            path = find_config(env, "scenario", base_dir)  # beside the run config, else a shipped scenario (scenarios/precision)
             data["env"] = read_yaml(path)
         except ConfigError as e:
             raise ConfigError("env", e.message) from None
@@ -159,7 +159,7 @@ def load_run_config(path: str | Path | None = None, overrides: list[str] = (), a
         if algo is None:
             raise ConfigError("algo", "give a config file or an algorithm")
         path = default_config(algo, paper)
-    path = Path(path)
+    path = find_config(path, "run config")  # a file, or a shipped config by name (sac-precision)
     data = resolve(read_yaml(path), path.parent)
     if algo is not None:
         if data.get("algo", algo) != algo:

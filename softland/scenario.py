@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
-from softland.config import EXPERIMENTS_DIR, ConfigError, check, check_bounds, from_dict, read_yaml
+from softland.config import EXPERIMENTS_DIR, ConfigError, check, check_bounds, find_config, from_dict, read_yaml
 
 Vec3 = tuple[float, float, float]
 
@@ -328,18 +328,15 @@ def inline_dispersions(data: dict, base_dir: Path, key: str = "dispersions") -> 
     name = data.get("dispersions") if isinstance(data, dict) else None
     if not isinstance(name, str):
         return data
-    path = Path(name)
-    if not path.is_absolute():
-        path = base_dir / name if (base_dir / name).exists() else EXPERIMENTS_DIR / name
     try:
-        return {**data, "dispersions": read_yaml(path)}
+        return {**data, "dispersions": read_yaml(find_config(name, "campaign", base_dir))}
     except ConfigError as e:
         raise ConfigError(key, e.message) from None
 
 
 def load_dispersions(path: str | Path) -> DispersionConfig:
-    """Load a dispersion campaign YAML (e.g. ``experiments/dispersions/nominal.yaml``)."""
-    return from_dict(DispersionConfig, read_yaml(path))
+    """Load a dispersion campaign YAML (e.g. ``experiments/dispersions/nominal.yaml``, or by name: ``nominal``)."""
+    return from_dict(DispersionConfig, read_yaml(find_config(path, "campaign")))
 
 
 def load_scenario(path: str | Path | None = None) -> ScenarioConfig:
@@ -348,4 +345,5 @@ def load_scenario(path: str | Path | None = None) -> ScenarioConfig:
         path = SCENARIO_DIR / "paper.yaml"
         if not path.exists():  # installed without the experiments folder
             return ScenarioConfig()
-    return from_dict(ScenarioConfig, inline_dispersions(read_yaml(path), Path(path).parent))
+    path = find_config(path, "scenario")  # a file, or a shipped scenario by name (precision)
+    return from_dict(ScenarioConfig, inline_dispersions(read_yaml(path), path.parent))

@@ -18,7 +18,7 @@ from pathlib import Path
 
 from softland.agents import ALGORITHMS
 from softland.checkpoint import CheckpointError
-from softland.config import ConfigError, apply_overrides, read_yaml
+from softland.config import ConfigError, apply_overrides, read_yaml, shipped_names
 from softland.runconfig import from_mapping, load_run_config
 from softland.rundir import DirectoryBusy
 from softland.version import __version__
@@ -28,7 +28,8 @@ def parse_args(argv):
     ap = argparse.ArgumentParser(prog="python -m softland.train", description="Train DDPG, TD3 or SAC on the soft-landing task.")
     ap.add_argument("--version", action="version", version=f"%(prog)s (softland) {__version__}")
     ap.add_argument("--algo", choices=sorted(ALGORITHMS))
-    ap.add_argument("--config", type=Path, help="run config YAML (default experiments/{algo}-tuned.yaml)")
+    ap.add_argument("--config", type=Path, help="run config: a YAML file or a shipped name (default {algo}-tuned): "
+                    + ", ".join(shipped_names("run config")))
     ap.add_argument("--paper", action="store_true", help="the paper's agent and scenario as printed: experiments/{algo}.yaml")
     ap.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help="override a config key (repeatable)")
     ap.add_argument("--steps", type=int, help="total env steps (train.total_steps)")

@@ -1,9 +1,13 @@
 """Scenario config: typed loading, clear errors naming the key."""
 
+from pathlib import Path
+
 import pytest
 
 from softland.config import ConfigError, apply_overrides, from_dict, read_yaml, to_dict
 from softland.scenario import SCENARIO_DIR, ScenarioConfig, load_scenario
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_paper_yaml_matches_the_documented_defaults():
@@ -86,3 +90,19 @@ def test_overrides_are_typed_and_checked():
         apply_overrides({}, ["lander.t_min"])
     with pytest.raises(ConfigError, match="is not a section"):
         apply_overrides({"lander": {"t_min": 1.0}}, ["lander.t_min.x=3"])
+
+
+def test_shipped_configs_are_found_by_name_from_any_directory_and_a_mistyped_path_is_not(tmp_path, monkeypatch):
+    from softland.config import find_config
+    from softland.runconfig import load_run_config
+    from softland.scenario import load_dispersions, load_scenario
+
+    monkeypatch.chdir(tmp_path)  # outside the clone
+    cfg = load_run_config("sac-precision")
+    assert cfg.env.reference.mode == "optimal" and load_run_config("sac-precision.yaml") == cfg
+    assert load_dispersions("nominal") == load_dispersions(ROOT / "experiments" / "dispersions" / "nominal.yaml")
+    assert load_scenario("precision") == load_scenario("scenarios/precision") == cfg.env
+    (tmp_path / "mine.yaml").write_text("algo: sac\nenv: scenarios/precision\n")  # a user's config naming a shipped scenario
+    assert load_run_config("mine.yaml").env == cfg.env
+    with pytest.raises(ConfigError, match="no scenario 'my/dir/paper.yaml'.*precision"):
+        find_config("my/dir/paper.yaml", "scenario")

@@ -216,5 +216,5 @@ def test_a_run_config_names_its_campaign_by_file(tmp_path):
     run.write_text("algo: sac\nenv: scenario.yaml\n")
     cfg = from_mapping(resolve(read_yaml(run), tmp_path))
     assert cfg.env.dispersions == DispersionConfig(isp_pct=2.0)
-    with pytest.raises(ConfigError, match="env.dispersions: cannot read config file"):
+    with pytest.raises(ConfigError, match="env.dispersions: no campaign .dispersions/none.yaml."):
         from_mapping(apply_overrides(data, ["env.dispersions=dispersions/none.yaml"]))
