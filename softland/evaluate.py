@@ -297,7 +297,7 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"--seed must be in [0, {MAX_SEED}], got {args.seed}")
     try:
         if args.json is not None:
-            check_output_path(args.json, "--json", inputs=(args.policy,))
+            check_output_path(args.json, "--json", inputs=(args.policy, args.policy / "policy.pt" if args.policy else None))
         if args.dispersions and args.fuel_bound:
             raise ValueError("--fuel-bound solves the nominal lander's optimum: it does not combine with --dispersions")
         if args.controller or args.fuel_bound:

@@ -99,12 +99,15 @@ CELL_VERSION = 1  # of the cell records (KeyedRecords): bump when what a cell ho
 KERNEL = "numpy"  # the reference kernel flies every cell, whatever is installed (docs/reproducibility.md)
 
 
-def cell_inputs(row: str, column: str, dispersions: DispersionConfig, landers: int, policies_dir: Path) -> dict:
-    """What a cell is made from: the row's fliers (each policy file's SHA-256), the column's campaign
-    as data, the landers (count and seed), the kernel, and the recovery gains an engine-out cell flies."""
+def cell_inputs(row: str, column: str, dispersions: DispersionConfig, landers: int, policies_dir: Path,
+                baseline_scenario: ScenarioConfig) -> dict:
+    """What a cell is made from: the row's fliers (each policy file's SHA-256, which holds its scenario;
+    the baseline's scenario), the column's campaign as data, the landers (count and seed), the kernel,
+    and the recovery gains an engine-out cell flies."""
     files = [] if row == "baseline" else sorted(policies_dir.glob(f"{row}_seed*.pt"))
     return {"row": row, "column": column, "landers": landers, "seed": SEED, "kernel": KERNEL, "dispersions": to_dict(dispersions),
             "policies": {f.name: sha256_of(f) for f in files},
+            "scenario": to_dict(baseline_scenario) if row == "baseline" else None,
             "recovery": to_dict(RecoveryGains()) if dispersions.engine_out.probability > 0 else None}
 
 
@@ -269,7 +272,7 @@ def main(argv: list[str] | None = None) -> int:
     for r in args.rows:
         for c, d in cols.items():
             n = args.together if c == "together" else args.landers
-            inputs, name = cell_inputs(r, c, d, n, policies_dir), f"{r}__{c}__{n}"
+            inputs, name = cell_inputs(r, c, d, n, policies_dir, baseline_scenario), f"{r}__{c}__{n}"
             cell = records.load(inputs, name=name)
             if cell is not None:
                 cells[(r, c)] = cell

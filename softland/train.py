@@ -69,6 +69,16 @@ def _fit_warmup(cfg, steps: int | None, config_steps: int):
     return dataclasses.replace(cfg, train=dataclasses.replace(tc, warmup_steps=warmup))
 
 
+def _finished_at(run_dir: Path) -> int | None:
+    """The step a run finished at (its summary.json, written only once the policy is delivered)."""
+    import json
+
+    try:
+        return int(json.loads((run_dir / "summary.json").read_text())["step"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     overrides = list(args.overrides)
@@ -97,14 +107,10 @@ def main(argv: list[str] | None = None) -> int:
         from softland.trainer import Trainer
 
         trainer = Trainer(cfg, run_dir, resume=bool(args.resume), progress=not args.no_progress, device=args.device)
-        if args.resume and cfg.train.total_steps < trainer.step:
-            trainer.lock.release()
-            raise ConfigError("train.total_steps", f"{cfg.train.total_steps} is below the run's step {trainer.step}: "
-                                                   f"a resume can only go on (--steps {trainer.step} or more)")
     except (ConfigError, CheckpointError, DirectoryBusy, OSError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    if args.resume and trainer.step >= cfg.train.total_steps and (run_dir / "policy.pt").exists():
+    if args.resume and trainer.step >= cfg.train.total_steps and _finished_at(run_dir) == trainer.step:
         trainer.lock.release()
         print(f"softland: the run in {run_dir} finished at step {trainer.step}: nothing to do "
               f"(--steps {trainer.step + (cfg.train.eval_every or trainer.step)} or more trains it further)")

@@ -262,6 +262,10 @@ class Trainer:
         except ConfigError as e:
             raise CheckpointError(f"{path} was written by another softland version ({e}); start a new run") from None
         changes = resume_changes(saved, self.cfg, self.run_dir)
+        step = ck["trainer"].get("step") if isinstance(ck.get("trainer"), dict) else None
+        if isinstance(step, int) and self.cfg.train.total_steps < step:  # before anything of the run is rewritten
+            raise ConfigError("train.total_steps", f"{self.cfg.train.total_steps} is below the run's step {step}: "
+                                                   f"a resume can only go on (--steps {step} or more)")
         try:
             self._restore(ck)
         except (KeyError, IndexError, TypeError, ValueError, RuntimeError, AttributeError) as e:

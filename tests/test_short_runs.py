@@ -22,3 +22,21 @@ def test_a_config_whose_run_is_all_warm_up_is_warned_about(tmp_path, capsys):
     assert train.main(["--algo", "sac", "--paper", "--set", "train.total_steps=50", "--set", "train.warmup_steps=100",
                        "--run-dir", str(tmp_path / "run"), *TINY]) == 0
     assert "no update will be made" in capsys.readouterr().err
+
+
+def test_a_run_stopped_in_its_last_step_is_finished_by_its_resume(tmp_path, capsys):
+    from softland.hooks import Hook
+    from softland.runconfig import from_mapping
+    from softland.trainer import Trainer
+
+    class StopAtTheEnd(Hook):
+        def on_step(self, trainer):
+            if trainer.step >= 40:
+                trainer.request_stop()
+
+    cfg = from_mapping({"algo": "sac", "agent": {"hidden": [8], "batch_size": 8},
+                        "train": {"total_steps": 40, "warmup_steps": 20, "eval_every": 0, "checkpoint_every": 0}})
+    assert not Trainer(cfg, tmp_path / "run", progress=False, hooks=[StopAtTheEnd()]).run()["finished"]
+    assert (tmp_path / "run" / "policy.pt").exists() and not (tmp_path / "run" / "summary.json").exists()
+    assert train.main(["--resume", str(tmp_path / "run"), "--no-progress"]) == 0
+    assert "nothing to do" not in capsys.readouterr().out and (tmp_path / "run" / "summary.json").exists()

@@ -120,6 +120,11 @@ def test_duplicated_keys_are_refused_and_off_stays_a_string(tmp_path):
     path.write_text("algo: sac\nalgo: td3\n")
     with pytest.raises(ConfigError, match="given twice"):
         read_yaml(path)
+    path.write_text("{[1, 2]: 3}\n")
+    with pytest.raises(ConfigError, match="a key must be a plain value"):
+        read_yaml(path)
+    with pytest.raises(ConfigError, match="a key must be a plain value"):
+        apply_overrides({}, ["a={[1]: 2}"])
     path.write_text("mode: off\nflag: true\nother: no\n")
     assert read_yaml(path) == {"mode": "off", "flag": True, "other": "no"}
     from softland.scenario import load_dispersions
@@ -211,8 +216,10 @@ def test_resume_refuses_other_configs_and_a_total_below_its_step(tmp_path, capsy
         with pytest.raises(SystemExit):
             train.main(["--resume", str(run), *extra])
         assert "--resume continues the run's own config.yaml" in capsys.readouterr().err
+    before = (run / "config.yaml").read_text()
     assert train.main(["--resume", str(run), "--steps", "30", "--no-progress"]) == 2
     _one_line_error(capsys, "train.total_steps", "below the run's step 60")
+    assert (run / "config.yaml").read_text() == before and not (run / "resume.log").exists()  # nothing of the run rewritten
 
 
 def test_a_buffer_that_would_not_fit_is_refused_however_short_the_run(tmp_path):
@@ -233,6 +240,11 @@ def test_evaluate_refuses_a_json_it_could_not_write_or_that_is_its_policy_before
     assert evaluate.main(["--policy", str(copy), "--episodes", "100000", "--json", str(copy)]) == 2
     _one_line_error(capsys, "--json", "is also an input")
     assert copy.read_bytes() == policy.read_bytes()
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "policy.pt").write_bytes(policy.read_bytes())
+    assert evaluate.main(["--policy", str(run), "--episodes", "100000", "--json", str(run / "policy.pt")]) == 2  # a run directory's policy
+    _one_line_error(capsys, "--json", "is also an input")
     blocked = tmp_path / "file"
     blocked.write_text("")
     assert evaluate.main(["--controller", "baseline", "--episodes", "100000", "--json", str(blocked / "out.json")]) == 2
