@@ -173,15 +173,20 @@ def sha256_of(path: str | Path) -> str:
 class KeyedRecords:
     """A cache of results as JSON files, each kept beside the inputs it was made from.
 
-    The file name is a digest of (``kind``, ``version``, inputs); a reader compares the stored
-    inputs with its own before using the result and checks that the result is plausible, so a
-    record of other inputs, a record whose name was copied, or a damaged one is never used: it
-    is computed again. A record that cannot be written costs nothing but a warning.
-    ``version``: bump it when what the result means changes (older records are then recomputed).
+    The file name is a digest of (``kind``, ``version``, inputs), or a name the caller gives; a
+    reader compares the stored inputs with its own before using the result and checks that the
+    result is plausible, so a record of other inputs, a record whose name was copied, or a
+    damaged one is never used. :meth:`load` then computes it again; :meth:`read` says why, for a
+    caller that must refuse instead (a study's records cost hours to remake). A record that
+    cannot be written costs nothing but a warning.
+    ``version``: bump it when what the result means changes (older records are then not used).
+    ``differences(stored, wanted)``: how inputs are compared, as a list of what differs
+    (default: any difference of the inputs as data).
     """
 
-    def __init__(self, directory: str | Path, kind: str, version: int):
+    def __init__(self, directory: str | Path, kind: str, version: int, differences=None):
         self.directory, self.kind, self.version = Path(directory), kind, version
+        self.differences = differences or (lambda stored, wanted: [] if stored == wanted else ["other inputs"])
 
     def path(self, inputs, name: str | None = None) -> Path:
         """``NAME.json`` where the caller names its records (one per name: a record of other inputs is
@@ -190,38 +195,47 @@ class KeyedRecords:
             name = hashlib.sha256(json.dumps([self.kind, self.version, as_data(inputs)], sort_keys=True).encode()).hexdigest()[:24]
         return self.directory / f"{name}.json"
 
-    def load(self, inputs, check=None, name: str | None = None):
-        """The stored result for ``inputs``, or None (none yet, or one that does not answer them).
+    def read(self, inputs, check=None, name: str | None = None):
+        """``(result, None)`` for a record that answers ``inputs``, ``(None, None)`` where there is none
+        yet, and ``(None, why)`` for one that is unreadable, of other inputs or implausible.
         ``check(result)`` returns what is implausible about a result (None: nothing)."""
         path = self.path(inputs, name)
         try:
             stored = json.loads(path.read_text(encoding="utf-8"))
         except (FileNotFoundError, NotADirectoryError):  # none yet (or no cache directory can exist there)
-            return None
+            return None, None
         except (OSError, ValueError) as e:
-            return self._refuse(path, f"unreadable ({e})")
+            return None, f"unreadable ({e})"
         if not isinstance(stored, dict) or (stored.get("kind"), stored.get("version")) != (self.kind, self.version):
-            return self._refuse(path, f"not a {self.kind} record of version {self.version}")
-        if stored.get("inputs") != as_data(inputs):
-            return self._refuse(path, "made from other inputs")
+            return None, f"not a {self.kind} record of version {self.version}"
+        changes = self.differences(stored.get("inputs"), as_data(inputs))
+        if changes:
+            return None, f"made from other inputs ({'; '.join(changes[:5])}{'; ...' if len(changes) > 5 else ''})"
         problem = check(stored.get("result")) if check is not None else None
         if problem:
-            return self._refuse(path, f"implausible: {problem}")
-        return stored["result"]
+            return None, f"implausible: {problem}"
+        return stored["result"], None
+
+    def load(self, inputs, check=None, name: str | None = None):
+        """The stored result for ``inputs``, or None (none yet, or one that does not answer them:
+        it is then computed again, with a warning)."""
+        result, problem = self.read(inputs, check, name)
+        if problem:
+            warnings.warn(f"softland: ignoring {self.path(inputs, name)}: {problem}; computing it again", stacklevel=2)
+        return result
+
+    def write(self, inputs, result, name: str | None = None) -> None:
+        """Keep ``result`` for ``inputs``, raising :class:`OSError` where it cannot be written."""
+        write_json(self.path(inputs, name), {"kind": self.kind, "version": self.version, "inputs": as_data(inputs), "result": result})
 
     def save(self, inputs, result, name: str | None = None) -> bool:
         """Keep ``result`` for ``inputs``; False (and a warning) where it cannot be written."""
-        path = self.path(inputs, name)
         try:
-            write_json(path, {"kind": self.kind, "version": self.version, "inputs": as_data(inputs), "result": result})
+            self.write(inputs, result, name)
         except OSError as e:
             warnings.warn(f"softland: could not keep the {self.kind} record ({e}); the result is used, not cached", stacklevel=2)
             return False
         return True
-
-    def _refuse(self, path: Path, why: str):
-        warnings.warn(f"softland: ignoring {path}: {why}; computing it again", stacklevel=3)
-        return None
 
 
 def check_output_path(path: str | Path, what: str, inputs: tuple = (), directory: bool = False) -> None:

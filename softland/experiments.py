@@ -12,8 +12,10 @@ A trial trains in its run directory (scratch: checkpoints, tensorboard) and leav
 *record* under ``results_dir/trials/NAME-seedK/`` (``result.json``, ``episodes.csv``,
 ``eval_trajectories.npz``) plus its policy under ``results_dir/policies/``. Records are
 small and committed, so a fresh clone rebuilds the report and skips finished trials
-without the run directories. A record made with another config than the study's now is
-an error, never silently reused.
+without the run directories. ``result.json`` is a :class:`softland.checkpoint.KeyedRecords`
+record: beside the result it keeps what the trial was made from (its config, scenario,
+controller and Table 5 landers) and its policy's SHA-256. A record made from other inputs than
+the study's now, or beside another policy, is an error, never silently reused.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from __future__ import annotations
 import argparse
 import concurrent.futures as cf
 import dataclasses
+import hashlib
 import json
 import multiprocessing
 import shutil
@@ -31,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from softland.checkpoint import CheckpointError, check_output_path, write_json
+from softland.checkpoint import CheckpointError, KeyedRecords, check_output_path, sha256_of, write_bytes_atomic
 from softland.config import EXPERIMENTS_DIR, ConfigError, apply_overrides, check, check_bounds, check_plain_name, from_dict, read_yaml, to_dict
 from softland.report import FIG7_LANDERS
 from softland.runconfig import MAX_SEED
@@ -288,6 +291,26 @@ def evaluate_trial(spec: TrialSpec, make_policy, train_info: TrainInfo | None = 
     return result, arrays
 
 
+RECORD_VERSION = 1  # of the trial records (result.json): bump when what a record holds changes
+
+
+def record_inputs(spec: TrialSpec) -> dict:
+    """What a trial's record answers for: a record of other inputs is never used."""
+    return {"config": spec.config, "scenario": spec.scenario, "controller": spec.controller,
+            "eval_episodes": spec.eval_episodes, "eval_seed": spec.eval_seed}
+
+
+def _record_changes(stored, wanted) -> list[str]:
+    if not isinstance(stored, dict):
+        return ["no inputs"]
+    return (config_changes(stored.get("config"), wanted["config"]) + config_changes(stored.get("scenario"), wanted["scenario"])
+            + [f"{k}: {stored.get(k)!r} -> {wanted[k]!r}" for k in ("controller", "eval_episodes", "eval_seed") if stored.get(k) != wanted[k]])
+
+
+def _records(record_dir: str | Path) -> KeyedRecords:
+    return KeyedRecords(record_dir, "trial", RECORD_VERSION, _record_changes)
+
+
 def write_record(spec: TrialSpec, output: TrialOutput) -> None:
     """Write a finished trial's record (its result, landings and training log) and its policy."""
     record = Path(spec.record_dir)
@@ -298,17 +321,17 @@ def write_record(spec: TrialSpec, output: TrialOutput) -> None:
     if output.episodes_csv is not None:
         (tmp / "episodes.csv").write_bytes(output.episodes_csv)
     if output.policy is not None:
-        policy = Path(spec.policy_path)
-        policy.parent.mkdir(parents=True, exist_ok=True)
-        policy.with_suffix(".tmp").write_bytes(output.policy)
-        policy.with_suffix(".tmp").replace(policy)
-    write_json(tmp / "result.json", dataclasses.asdict(output.result))  # last: a record with result.json is complete
+        Path(spec.policy_path).parent.mkdir(parents=True, exist_ok=True)
+        write_bytes_atomic(Path(spec.policy_path), [output.policy])
+    result = {k: v for k, v in dataclasses.asdict(output.result).items() if k not in ("config", "scenario")}
+    result["policy_sha256"] = hashlib.sha256(output.policy).hexdigest() if output.policy is not None else None
+    _records(tmp).write(record_inputs(spec), result, name="result")  # last: a record with result.json is complete
     shutil.rmtree(record, ignore_errors=True)
     tmp.replace(record)
 
 
 class StaleRecordError(ValueError):
-    """A committed record was made with another config than the study asks for now."""
+    """A committed record was made from other inputs than the study asks for now."""
 
 
 def _flat(d, prefix: str = "") -> dict:
@@ -331,18 +354,37 @@ def config_changes(recorded, wanted) -> list[str]:
     return [f"{k}: {a[k]!r} -> {b[k]!r}" for k in sorted(a.keys() & b.keys()) if norm(a[k]) != norm(b[k])]
 
 
+def _implausible_record(spec: TrialSpec, result) -> str | None:
+    """What makes ``result`` no record of ``spec``'s landings, or None."""
+    try:
+        table5 = result["table5"]
+        if table5["episodes"] != spec.eval_episodes or sum(table5["outcomes"].values()) != spec.eval_episodes:
+            return f"{table5['episodes']} landings, {sum(table5['outcomes'].values())} outcomes, for {spec.eval_episodes} Table 5 landers"
+        if not 0.0 <= table5["success_rate"] <= 1.0:
+            return f"a success rate of {table5['success_rate']}"
+        recorded = result["policy_sha256"]
+    except (TypeError, KeyError, AttributeError) as e:
+        return f"not a trial result ({e!r} missing or wrong)"
+    if spec.config is not None:
+        policy = Path(spec.policy_path)
+        if not policy.is_file():
+            return f"its policy {policy} is missing"
+        if sha256_of(policy) != recorded:
+            return f"{policy} is not the policy it was made with (SHA-256 differs)"
+    return None
+
+
 def load_record(spec: TrialSpec) -> TrialResult:
     """A trial's recorded result, checked against the spec it should answer."""
     record = Path(spec.record_dir)
-    result = TrialResult.from_json(json.loads((record / "result.json").read_text()))
-    changes = config_changes(result.config, spec.config) + config_changes(result.scenario, spec.scenario)
-    if changes:
+    result, problem = _records(record).read(record_inputs(spec), lambda r: _implausible_record(spec, r), name="result")
+    if problem:
         raise StaleRecordError(
-            f"record {record} of trial {spec.name} seed {spec.seed} was made with another config "
-            f"({'; '.join(changes[:5])}{'; ...' if len(changes) > 5 else ''}); delete it (and its run directory "
+            f"record {record} of trial {spec.name} seed {spec.seed} is {problem}; delete it (and its run directory "
             f"{spec.run_dir}) to rerun the trial"
         )
-    return result
+    fields = {k: v for k, v in result.items() if k != "policy_sha256"}
+    return TrialResult.from_json({**fields, "config": spec.config, "scenario": spec.scenario})
 
 
 def _progress(specs: list[TrialSpec]) -> tuple[int, int]:

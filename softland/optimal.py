@@ -20,11 +20,7 @@ search; the problem is built once (cvxpy's DPP) and re-solved with new parameter
 
 from __future__ import annotations
 
-import hashlib
-import io
-import json
 import math
-import struct
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -248,52 +244,57 @@ def implausible_plan(plan: Plan, key) -> str | None:
 
 class PlanCache(dict):
     """A plan memo for :class:`softland.env.vector.VectorLanderEnv` (its ``plan_memo``) that also
-    keeps every plan it is given as one ``.npz`` in ``directory``, so another process (a resumed
-    robustness run) finds it there instead of solving again. Keys are the env's
-    (:func:`plan_inputs`, initial position and velocity bytes, initial mass); files are read with
-    ``allow_pickle=False``."""
+    keeps every plan it is given in ``directory`` as a :class:`softland.checkpoint.KeyedRecords`
+    record (JSON: the planner's settings, the lander, gravity, margin, time limit, initial state
+    and mass beside the plan), so another process (a resumed robustness run) finds it there
+    instead of solving again. Keys are the env's (:func:`plan_inputs`, initial position and
+    velocity bytes, initial mass). A record of other inputs, or a plan that is not its lander's
+    (:func:`implausible_plan`), is solved again."""
 
-    VERSION = "plans-2"  # bump when the planner or its solve changes: old files are then never read
+    VERSION = 3  # bump when the planner or its solve changes: old records are then never used
 
     def __init__(self, directory: Path):
-        super().__init__()
-        self.directory = Path(directory)
-        self._digests: dict = {}  # plan_inputs -> sha256 of them, the version and the planner's settings, computed once
+        from softland.checkpoint import KeyedRecords
 
-    def _path(self, key) -> Path:
+        super().__init__()
+        self.records = KeyedRecords(directory, "plan", self.VERSION)
+        self._inputs: dict = {}  # plan_inputs -> those inputs as data, made once
+
+    def _record_inputs(self, key) -> dict:
         from softland.config import to_dict
 
         inputs, state, mass = key
-        if inputs not in self._digests:
-            lander, *rest = inputs
-            what = [self.VERSION, repr(PlanSettings()), to_dict(lander), *rest]
-            self._digests[inputs] = hashlib.sha256(json.dumps(what, sort_keys=True).encode()).digest()
-        return self.directory / f"{hashlib.sha256(self._digests[inputs] + state + struct.pack('<d', mass)).hexdigest()[:32]}.npz"
+        if inputs not in self._inputs:
+            lander, gravity, margin, t_final = inputs
+            self._inputs[inputs] = {"planner": repr(PlanSettings()), "lander": to_dict(lander), "gravity": gravity,
+                                    "thrust_margin": list(margin), "t_final": t_final}
+        return {**self._inputs[inputs], "initial_state": np.frombuffer(state, dtype=float).tolist(), "initial_mass": float(mass)}
 
     def get(self, key, default=None):
         if dict.__contains__(self, key):
             return dict.__getitem__(self, key)
-        try:
-            with np.load(self._path(key), allow_pickle=False) as f:
-                plan = Plan(*(np.array(f[k], dtype=float) for k in ("t", "position", "velocity", "mass", "acceleration")),
-                            float(np.array(f["fuel"], dtype=float).item()))
-        except Exception:  # noqa: BLE001 - not solved yet, or any file that is not a plan: solve again
+        stored = self.records.load(self._record_inputs(key), lambda r: _implausible_plan_record(r, key))
+        if stored is None:
             return default
-        problem = implausible_plan(plan, key)
-        if problem:
-            warnings.warn(f"softland: ignoring the cached plan {self._path(key)}: {problem}; solving it again", stacklevel=2)
-            return default
+        plan = _plan_of(stored)
         dict.__setitem__(self, key, plan)
         return plan
 
     def __setitem__(self, key, plan: Plan) -> None:
-        from softland.checkpoint import write_bytes_atomic
-
         dict.__setitem__(self, key, plan)
-        buf = io.BytesIO()
-        np.savez(buf, t=plan.t, position=plan.position, velocity=plan.velocity, mass=plan.mass, acceleration=plan.acceleration,
-                 fuel=np.float64(plan.fuel))
-        try:
-            write_bytes_atomic(self._path(key), [buf.getvalue()])
-        except OSError as e:  # the plan is used all the same; only the next process solves it again
-            warnings.warn(f"softland: could not keep a plan in {self.directory} ({e})", stacklevel=2)
+        self.records.save(self._record_inputs(key), {  # where it cannot be kept, the plan is used all the same
+            "t": plan.t.tolist(), "position": plan.position.tolist(), "velocity": plan.velocity.tolist(),
+            "mass": plan.mass.tolist(), "acceleration": plan.acceleration.tolist(), "fuel": float(plan.fuel)})
+
+
+def _plan_of(stored: dict) -> Plan:
+    return Plan(*(np.array(stored[k], dtype=float) for k in ("t", "position", "velocity", "mass", "acceleration")),
+                float(stored["fuel"]))
+
+
+def _implausible_plan_record(stored, key) -> str | None:
+    try:
+        plan = _plan_of(stored)
+    except (TypeError, KeyError, ValueError) as e:
+        return f"not a plan ({e})"
+    return implausible_plan(plan, key)

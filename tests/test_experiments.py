@@ -45,7 +45,7 @@ def test_quick_study_writes_every_table_figure_and_record(quick):
     records = sorted((results / "trials").glob("*/result.json"))
     assert len(records) == len(study["trials"]) == 12  # 10 learning trials and the two controllers, one seed each
     for p in records:
-        assert 0 < json.loads(p.read_text())["eval_wall_s"] < 600
+        assert 0 < json.loads(p.read_text())["result"]["eval_wall_s"] < 600
         assert (p.parent / "eval_trajectories.npz").exists()
 
 
@@ -117,6 +117,13 @@ def test_other_seeds_join_and_a_stale_record_is_refused(quick, capsys):
     err = capsys.readouterr().err
     assert "sac-seed0" in err and "agent.gamma: 0.99 -> 0.98" in err
     assert (results / "report.md").read_text() == before
+    # a record beside another policy than the one it was made with is refused the same way
+    policy = results / "policies" / "sac_seed0.pt"
+    kept = policy.read_bytes()
+    policy.write_bytes((results / "policies" / "td3_seed0.pt").read_bytes())
+    assert experiments.main([str(study_path), "--quick", "--no-progress"]) == 2
+    assert "not the policy it was made with" in capsys.readouterr().err
+    policy.write_bytes(kept)
     # the committed-policy path: evaluate straight from a policy file
     out = results.parent / "eval.json"
     assert evaluate_main(["--policy", str(results / "policies" / "sac_seed0.pt"), "--episodes", "5", "--json", str(out)]) == 0

@@ -231,30 +231,28 @@ def test_a_plan_memo_serves_every_campaign_that_keeps_the_initial_state(monkeypa
 
 def test_a_plan_cache_on_disk_serves_another_process_the_same_plans(monkeypatch, tmp_path):
     """What one robustness run solved, the next (a new process, a new cache object over the same
-    directory) reads back exactly, without solving; files are data (npz, no pickle)."""
+    directory) reads back exactly, without solving; files are data (JSON beside their inputs)."""
     from softland.optimal import PlanCache
     from softland.scenario import SCENARIO_DIR
 
     scenario = load_scenario(SCENARIO_DIR / "precision.yaml")
     first = VectorLanderEnv(2, scenario, plan_memo=PlanCache(tmp_path))
     first.reset(seed=5)
-    assert len(list(tmp_path.glob("*.npz"))) == 2
+    files = sorted(tmp_path.glob("*.json"))
+    assert len(files) == 2
     second = VectorLanderEnv(2, scenario, plan_memo=PlanCache(tmp_path))
     monkeypatch.setattr(second._planner, "solve_free_time", lambda *a, **k: pytest.fail("solved again"))
     second.reset(seed=5)
     for a, b in zip(first.plan, second.plan):
         np.testing.assert_array_equal(a, b)
-    import io
-
-    files = sorted(tmp_path.glob("*.npz"))
-    assert len(files) == 2
-    objects = io.BytesIO()
-    np.savez(objects, t=np.array([object()], dtype=object))  # would need pickle to read
-    for content in (b"", b"not a plan", files[0].read_bytes()[:100], objects.getvalue()):  # never trusted: solved again
+    good = json.loads(files[0].read_text())
+    not_a_plan = json.dumps({**good, "result": {**good["result"], "t": "soon"}}).encode()
+    for content in (b"", b"not a plan", files[0].read_bytes()[:100], not_a_plan):  # never trusted: solved again
         for f in files:
             f.write_bytes(content)
         third = VectorLanderEnv(2, scenario, plan_memo=PlanCache(tmp_path))
-        third.reset(seed=5)
+        with pytest.warns(UserWarning, match="ignoring"):
+            third.reset(seed=5)
         for a, b in zip(first.plan, third.plan):
             np.testing.assert_array_equal(a, b)
 

@@ -133,23 +133,23 @@ def test_a_plan_cache_file_of_the_wrong_content_is_solved_again(tmp_path, paper,
     env = VectorLanderEnv(2, precision, plan_memo=PlanCache(tmp_path), kernel="numpy")
     env.reset(seed=4)
     good = env.plan.position.copy()
-    files = sorted(tmp_path.glob("*.npz"))
+    files = sorted(tmp_path.glob("*.json"))
     assert len(files) == 2
-    plans = [dict(np.load(f)) for f in files]
-    for f, p, other in zip(files, plans, plans[::-1]):
-        p = dict(p)
+    records = [json.loads(f.read_text()) for f in files]
+    for f, record, other in zip(files, records, records[::-1]):
+        p = {k: np.array(v) for k, v in record["result"].items()}
         if damage == "shifted 30 m":
             p["position"] = p["position"] + np.array([30.0, 0.0, 0.0])
         elif damage == "another lander's plan":
-            p = other
+            p = {k: np.array(v) for k, v in other["result"].items()}
         else:
             p["t"] = p["t"][::-1].copy()
-        np.savez(f, **p)
+        f.write_text(json.dumps({**record, "result": {k: v.tolist() for k, v in p.items()}}))
     again = VectorLanderEnv(2, precision, plan_memo=PlanCache(tmp_path), kernel="numpy")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         again.reset(seed=4)
-    assert sum("ignoring the cached plan" in str(w.message) for w in caught) == 2
+    assert sum("implausible" in str(w.message) for w in caught) == 2
     np.testing.assert_allclose(again.plan.position, good, atol=1e-6)
 
 

@@ -169,7 +169,7 @@ def _tiny_study(tmp_path, name):
 def _records(results):
     out = {}
     for rec in sorted((results / "trials").iterdir()):
-        result = json.loads((rec / "result.json").read_text())
+        result = json.loads((rec / "result.json").read_text())["result"]
         episodes = (rec / "episodes.csv").read_text() if (rec / "episodes.csv").exists() else None
         out[rec.name] = (result["table5"], episodes)
     return out

@@ -25,7 +25,7 @@ ENV = {**os.environ, "RAY_ACCEPT_CLUSTER_VERSION_MISMATCH": "1", "PYTHONPATH": s
 def _records(results: Path) -> dict:
     out = {}
     for rec in sorted((results / "trials").iterdir()):
-        result = json.loads((rec / "result.json").read_text())
+        result = json.loads((rec / "result.json").read_text())["result"]
         log = (rec / "episodes.csv").read_text() if (rec / "episodes.csv").exists() else None
         out[rec.name] = (result["table5"]["outcomes"], log)
     return out

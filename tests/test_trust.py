@@ -95,9 +95,32 @@ def test_a_study_evaluating_one_or_two_landers_reports(tmp_path, capsys):
         path = _study(tmp_path / str(n), [{"name": "baseline", "controller": "baseline"}], eval_episodes=n)
         assert experiments.main([str(path), "--no-progress"]) == 0
         assert (tmp_path / str(n) / "results" / "report.md").exists()
-        record = json.loads((tmp_path / str(n) / "results" / "trials" / "baseline-seed0" / "result.json").read_text())
+        record = json.loads((tmp_path / str(n) / "results" / "trials" / "baseline-seed0" / "result.json").read_text())["result"]
         assert record["table5"]["kernel"] in ("numpy", "numba")  # what flew the landings
         assert experiments.main([str(path), "--report-only", "--no-progress"]) == 0
+
+
+def test_a_study_record_of_other_landers_or_of_impossible_counts_is_refused_in_one_line(tmp_path, capsys):
+    """Item 3: a trial record keeps its inputs (config, scenario, Table 5 landers) beside its result,
+    and is refused, never reused, when the study asks for other landers or when it is implausible."""
+    pytest.importorskip("matplotlib")
+    path = _study(tmp_path, [{"name": "baseline", "controller": "baseline"}], eval_episodes=3, eval_seed=5)
+    assert experiments.main([str(path), "--no-progress"]) == 0
+    record = tmp_path / "results" / "trials" / "baseline-seed0" / "result.json"
+    stored = json.loads(record.read_text())
+    assert stored["inputs"]["eval_episodes"] == 3 and stored["inputs"]["eval_seed"] == 5
+    capsys.readouterr()
+    for keys, why in (({"eval_episodes": 3, "eval_seed": 6}, "eval_seed: 5 -> 6"), ({"eval_episodes": 4, "eval_seed": 5}, "eval_episodes: 3 -> 4")):
+        other = path.with_name("other.yaml")
+        other.write_text(yaml.safe_dump({**yaml.safe_load(path.read_text()), **keys}))
+        assert experiments.main([str(other), "--report-only", "--no-progress"]) == 2
+        err = capsys.readouterr().err.strip()
+        assert why in err and len(err.splitlines()) == 1
+    stored["result"]["table5"]["outcomes"]["landed"] += 5
+    record.write_text(json.dumps(stored))
+    assert experiments.main([str(path), "--no-progress"]) == 2
+    assert "implausible" in capsys.readouterr().err
+    assert json.loads(record.read_text()) == stored  # refused, not overwritten
 
 
 # ----------------------------------------------------------------------------- YAML
