@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import hashlib
 import json
 from pathlib import Path
 
@@ -225,8 +226,45 @@ OUTCOME_COLOURS = {Outcome.LANDED: "tab:green", Outcome.HARD_LANDING: "tab:red",
 RING_M = 10.0  # the ring drawn around the target in Fig. 8
 
 
+FIGURES_VERSION = 1  # of the figure records (figures.json): bump when what a figure shows changes outside this module
+
+
 def _figures(groups: dict, data: dict, records: Path, out: Path, bounds: dict, study) -> list[tuple[str, str, str | None]]:
-    """Draw and save Figs. 5-8 and the fuel figures; (title, file, note) of each for the report."""
+    """Draw and save Figs. 5-8 and the fuel figures; (title, file, note) of each for the report.
+
+    The figures are a pure function of the records they draw, so ``figures.json`` keeps the
+    SHA-256 of those records (and of this module, the bounds, the landers and matplotlib's
+    version) beside the PNGs' own: a report rebuilt from the same records, with its PNGs
+    untouched, reuses them instead of drawing them again."""
+    import matplotlib
+
+    from softland.checkpoint import KeyedRecords, sha256_of
+
+    kept = KeyedRecords(out, "report-figures", FIGURES_VERSION)
+    inputs = {
+        "records": {f"{r.name}-seed{r.seed}/{f}": sha256_of(records / f"{r.name}-seed{r.seed}" / f)
+                    for rows in groups.values() for r in rows for f in ("result.json", "eval_trajectories.npz", "episodes.csv")
+                    if (records / f"{r.name}-seed{r.seed}" / f).exists()},
+        "rows": list(groups), "bounds": hashlib.sha256(json.dumps({k: [None if np.isnan(b) else float(b) for b in v]
+                                                                  for k, v in bounds.items()}).encode()).hexdigest(),
+        "landers": [study.eval_episodes, study.eval_seed], "report_module": sha256_of(__file__), "matplotlib": matplotlib.__version__,
+    }
+
+    def untouched(result) -> str | None:
+        for fname, digest in result["png_sha256"].items():
+            if not (out / fname).is_file() or sha256_of(out / fname) != digest:
+                return f"{fname} is not the figure it drew"
+        return None
+
+    result, _ = kept.read(inputs, untouched, name="figures")
+    if result is not None:
+        return [tuple(f) for f in result["figures"]]
+    drawn = _draw_figures(groups, data, records, out, bounds, study)
+    kept.save(inputs, {"figures": drawn, "png_sha256": {fname: sha256_of(out / fname) for _, fname, _ in drawn}}, name="figures")
+    return drawn
+
+
+def _draw_figures(groups: dict, data: dict, records: Path, out: Path, bounds: dict, study) -> list[tuple[str, str, str | None]]:
     import matplotlib
 
     matplotlib.use("Agg")

@@ -5,6 +5,28 @@ import pytest
 from softland.scenario import ScenarioConfig, load_scenario
 
 
+def pytest_configure(config):
+    """Compile the numba step once, before the workers start. From a fresh clone every worker and
+    every subprocess that steps a lander would otherwise compile it at the same time (about 12 s
+    each on the 2-core machine) before the first of them could write numba's cache."""
+    if hasattr(config, "workerinput"):  # an xdist worker: the controller has done it
+        return
+    from softland.env import kernel
+
+    if kernel.step_kernel is not None:
+        import numpy as np
+
+        from softland.env.vector import VectorLanderEnv
+        from softland.scenario import load_dispersions
+
+        nominal = load_scenario()
+        for scenario in (nominal, dataclasses.replace(nominal, dispersions=load_dispersions("nominal"))):
+            env = VectorLanderEnv(1, scenario, kernel="numba")
+            env.reset(seed=0)
+            for _ in range(2):  # the first step's state is C-ordered, the next ones Fortran-ordered: two signatures
+                env.step(np.zeros((1, 6), dtype=np.float32))
+
+
 @pytest.fixture
 def paper() -> ScenarioConfig:
     return load_scenario()

@@ -90,13 +90,16 @@ def test_a_rerun_skips_recorded_trials_and_the_records_alone_rebuild_the_report(
     tmp, _, study_path, results = quick
     records = results / "trials"
     report = (results / "report.md").read_text()
-    stamp = {p: p.stat().st_mtime for p in records.glob("*/result.json")}
+    stamp = {p: p.stat().st_mtime_ns for p in [*records.glob("*/result.json"), *results.glob("*.png")]}
     assert experiments.main([str(study_path), "--quick", "--no-progress"]) == 0
-    assert stamp == {p: p.stat().st_mtime for p in records.glob("*/result.json")}
+    assert stamp == {p: p.stat().st_mtime_ns for p in [*records.glob("*/result.json"), *results.glob("*.png")]}  # figures reused
     shutil.rmtree(tmp / "runs")  # the run directories are scratch
+    drawn = (results / "fig8_landing_points.png").read_bytes()
+    (results / "fig8_landing_points.png").write_bytes(b"edited by hand")  # a figure that is not the one drawn is drawn again
     assert experiments.main([str(study_path), "--quick", "--no-progress"]) == 0
     assert not (tmp / "runs").exists()
     assert (results / "report.md").read_text() == report
+    assert (results / "fig8_landing_points.png").read_bytes()[:8] == drawn[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_other_seeds_join_and_a_stale_record_is_refused(quick, capsys):

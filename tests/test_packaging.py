@@ -20,9 +20,10 @@ def test_a_wheel_in_a_fresh_venv_trains_the_default_config_from_another_director
                    check=True, capture_output=True)
     (wheel,) = wheels.glob("softland_rl-*.whl")  # the distribution softland-rl, the package softland
     fresh = tmp_path / "venv"
-    venv.create(fresh, with_pip=True)
+    venv.create(fresh)  # without a pip of its own: this one installs into it (--python)
     py = fresh / "bin" / "python"
-    subprocess.run([str(py), "-m", "pip", "install", "-q", "--no-deps", "--no-index", str(wheel)], check=True, capture_output=True)
+    subprocess.run([sys.executable, "-m", "pip", "--python", str(py), "install", "-q", "--no-deps", "--no-index", str(wheel)],
+                   check=True, capture_output=True)
     # torch, numpy, ... come from this venv's site-packages, listed after the fresh venv's own (which
     # holds the installed softland); a .pth line only adds a path, so no editable hook of ours runs
     site = subprocess.run([str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
@@ -33,7 +34,8 @@ def test_a_wheel_in_a_fresh_venv_trains_the_default_config_from_another_director
     where = subprocess.run([str(py), "-c", "import softland.config as c; print(c.__file__); print(c.EXPERIMENTS_DIR)"],
                            cwd=elsewhere, check=True, capture_output=True, text=True).stdout.split()
     assert where[0].startswith(str(fresh)) and where[1].startswith(str(fresh)) and where[1].endswith("configs"), where
-    run = subprocess.run([str(py), "-m", "softland.train", "--algo", "sac", "--steps", "300", "--run-dir", "run", "--no-progress"],
+    run = subprocess.run([str(py), "-m", "softland.train", "--algo", "sac", "--steps", "300", "--run-dir", "run", "--no-progress",
+                          "--set", "env.sim.kernel=numpy"],  # the numba step would be compiled first (12 s)
                          cwd=elsewhere, capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stderr
     assert (elsewhere / "run" / "policy.pt").exists()

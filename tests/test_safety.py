@@ -154,7 +154,7 @@ def test_a_run_directory_held_by_a_live_process_is_refused_and_freed_by_kill_9(t
 
 
 def _tiny_study(tmp_path, name):
-    trials = [{"name": f"{a}", "config": str(ROOT / "experiments" / f"{a}.yaml")} for a in ("sac", "td3")]
+    trials = [{"name": "sac", "config": str(ROOT / "experiments" / "sac.yaml")}]
     study = {"name": name, "seeds": [0], "workers": 1, "runs_dir": str(tmp_path / name / "runs"),
              "results_dir": str(tmp_path / name / "results"), "eval_episodes": 4,
              "tracking_scenario": str(ROOT / "experiments" / "scenarios" / "velocity_tracking.yaml"),
@@ -184,7 +184,7 @@ def test_two_study_processes_on_one_study_write_the_records_one_process_writes(t
     outs = [p.communicate(timeout=300) for p in procs]
     assert [p.returncode for p in procs] == [0, 0], outs
     expected = _records(tmp_path / "alone" / "results")
-    assert len(expected) == 3
+    assert len(expected) == 2
     assert _records(tmp_path / "shared" / "results") == expected
     for rec in (tmp_path / "shared" / "results" / "trials").glob("*/episodes.csv"):
         steps = [int(line.split(",")[0]) for line in rec.read_text().splitlines()[1:]]

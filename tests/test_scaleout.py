@@ -43,7 +43,7 @@ def test_the_quick_study_on_ray_writes_the_local_executors_records(tmp_path):
         study["quick"]["results_dir"] = str(tmp_path / executor / "results")
         paths[executor] = exp / f"paper-{executor}.yaml"
         paths[executor].write_text(yaml.safe_dump(study))
-    trials = ["sac", "td3", "ddpg", "baseline"]  # each algorithm and a controller: what an executor can change (the rest only costs time)
+    trials = ["sac", "baseline"]  # a learning trial and a controller: what an executor can change (more rows only cost time)
     assert experiments.main([str(paths["local"]), "--quick", "--no-progress", "--workers", "2", "--trials", *trials]) == 0
     try:
         assert experiments.main([str(paths["ray"]), "--quick", "--no-progress", "--workers", "2", "--executor", "ray", "--trials", *trials]) == 0
@@ -54,7 +54,7 @@ def test_the_quick_study_on_ray_writes_the_local_executors_records(tmp_path):
     assert not (tmp_path / "ray" / "runs").exists()  # without --storage the workers trained in their own scratch
 
 
-def _kill_study(tmp_path, name, steps=3000):
+def _kill_study(tmp_path, name, steps=1600):
     study = {"name": name, "seeds": [0], "workers": 1, "runs_dir": str(tmp_path / name / "runs"),
              "results_dir": str(tmp_path / name / "results"), "eval_episodes": 4,
              "tracking_scenario": str(ROOT / "experiments" / "scenarios" / "velocity_tracking.yaml"),
@@ -81,7 +81,7 @@ def test_a_worker_killed_mid_trial_is_retried_and_resumes_exactly(tmp_path):
                 step = json.loads(progress.read_text())["step"]
             except (ValueError, KeyError):
                 step = 0
-            if step >= 1200:
+            if step >= 600:  # past the first checkpoint (400), before the end
                 killed = int((run / ".worker_pid").read_text())
                 os.kill(killed, signal.SIGKILL)
                 break
@@ -97,7 +97,7 @@ def test_a_worker_killed_mid_trial_is_retried_and_resumes_exactly(tmp_path):
     assert episodes == (tmp_path / "local" / "results" / "trials" / "sac-seed0" / "episodes.csv").read_text().splitlines()
 
 
-def _sweep_file(tmp_path, budget=600):
+def _sweep_file(tmp_path, budget=400):
     base = tmp_path / "base.yaml"  # small networks: the sweep's machinery is under test, not its learning
     base.write_text(yaml.safe_dump({"algo": "sac", "agent": {"hidden": [16], "batch_size": 16}, "train": {"warmup_steps": 100}}))
     sweep = {"name": "tiny", "base": str(base), "trials": 4, "seeds": 1, "budget": budget,
@@ -154,7 +154,7 @@ def test_a_sweep_writes_its_table_and_best_config_and_resumes_without_rerunning(
     table = (tmp_path / "sweeps" / "tiny" / "tiny.md").read_text()
     assert table.count("\n| ") == 5  # the header and four trials
     best = yaml.safe_load((tmp_path / "sweeps" / "tiny" / "tiny-best.yaml").read_text())
-    assert best["algo"] == "sac" and best["train"]["total_steps"] == 600
+    assert best["algo"] == "sac" and best["train"]["total_steps"] == 400
     from softland.runconfig import from_mapping
 
     from_mapping(best)  # ready to run

@@ -35,18 +35,18 @@ def _params(trainer):
 
 @pytest.mark.parametrize("algo, kw", [("sac", {}), ("td3", {}), ("sac", {"n_step": 3, "num_envs": 2})])
 def test_resume_is_bitwise_exact(tmp_path, algo, kw):
-    # the split falls mid-episode and 300 updates into learning: env, buffer, optimisers and RNGs all carry state
-    straight = Trainer(_cfg(algo, 1200, **kw), tmp_path / "straight", progress=False)
+    # the split falls mid-episode and 150 updates into learning: env, buffer, optimisers and RNGs all carry state
+    straight = Trainer(_cfg(algo, 600, warmup_steps=150, **kw), tmp_path / "straight", progress=False)
     straight.run()
-    first = Trainer(_cfg(algo, 600, **kw), tmp_path / "split", progress=False)
+    first = Trainer(_cfg(algo, 300, warmup_steps=150, **kw), tmp_path / "split", progress=False)
     first.run()
-    second = Trainer(_cfg(algo, 1200, **kw), tmp_path / "split", resume=True, progress=False)
-    assert second.step == 600
+    second = Trainer(_cfg(algo, 600, warmup_steps=150, **kw), tmp_path / "split", resume=True, progress=False)
+    assert second.step == 300
     second.run()
     for a, b in zip(_params(straight), _params(second)):
         assert torch.equal(a, b)
     assert straight.episodes == second.episodes
-    np.testing.assert_array_equal(straight.buffer.obs[:1200], second.buffer.obs[:1200])
+    np.testing.assert_array_equal(straight.buffer.obs[:600], second.buffer.obs[:600])
     lines = (tmp_path / "split" / "episodes.csv").read_text().splitlines()
     assert lines == (tmp_path / "straight" / "episodes.csv").read_text().splitlines()
 
