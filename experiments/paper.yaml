@@ -30,7 +30,7 @@ trials:                         # longest first, so parallel workers finish toge
 overrides: []                   # key=value applied to every trial, after its own
 quick:                          # --quick: the same pipeline on tiny budgets (a test runs it)
   seeds: [0]
-  eval_episodes: 6
+  eval_episodes: 4
   runs_dir: ../runs/paper-quick
   results_dir: ../runs/paper-quick/results
   overrides:

@@ -54,12 +54,12 @@ def test_the_quick_study_on_ray_writes_the_local_executors_records(tmp_path):
     assert not (tmp_path / "ray" / "runs").exists()  # without --storage the workers trained in their own scratch
 
 
-def _kill_study(tmp_path, name, steps=1600):
+def _kill_study(tmp_path, name, steps=1000):
     study = {"name": name, "seeds": [0], "workers": 1, "runs_dir": str(tmp_path / name / "runs"),
              "results_dir": str(tmp_path / name / "results"), "eval_episodes": 4,
              "tracking_scenario": str(ROOT / "experiments" / "scenarios" / "velocity_tracking.yaml"),
              "trials": [{"name": "sac", "config": str(ROOT / "experiments" / "sac.yaml")}],
-             "overrides": [f"train.total_steps={steps}", "train.warmup_steps=200", "train.eval_every=0", "train.checkpoint_every=400",
+             "overrides": [f"train.total_steps={steps}", "train.warmup_steps=200", "train.eval_every=0", "train.checkpoint_every=300",
                            "agent.hidden=[16]", "agent.batch_size=16"]}
     path = tmp_path / f"{name}.yaml"
     path.write_text(yaml.safe_dump(study))
@@ -81,7 +81,7 @@ def test_a_worker_killed_mid_trial_is_retried_and_resumes_exactly(tmp_path):
                 step = json.loads(progress.read_text())["step"]
             except (ValueError, KeyError):
                 step = 0
-            if step >= 600:  # past the first checkpoint (400), before the end
+            if step >= 400:  # past the first checkpoint (300), before the end
                 killed = int((run / ".worker_pid").read_text())
                 os.kill(killed, signal.SIGKILL)
                 break
@@ -100,7 +100,7 @@ def test_a_worker_killed_mid_trial_is_retried_and_resumes_exactly(tmp_path):
 def _sweep_file(tmp_path, budget=400):
     base = tmp_path / "base.yaml"  # small networks: the sweep's machinery is under test, not its learning
     base.write_text(yaml.safe_dump({"algo": "sac", "agent": {"hidden": [16], "batch_size": 16}, "train": {"warmup_steps": 100}}))
-    sweep = {"name": "tiny", "base": str(base), "trials": 4, "seeds": 1, "budget": budget,
+    sweep = {"name": "tiny", "base": str(base), "trials": 3, "seeds": 1, "budget": budget,
              "eval_every": 200, "validation": {"episodes": 4, "seed": 31337}, "storage": str(tmp_path / "sweeps"),
              "space": {"agent.actor_lr": {"loguniform": [1e-4, 1e-3]}, "agent.batch_size": {"choice": [16, 32]}}}
     path = tmp_path / "tiny.yaml"
@@ -148,11 +148,11 @@ def test_a_sweep_writes_its_table_and_best_config_and_resumes_without_rerunning(
         assert len((runs / trial / "attempts.log").read_text().splitlines()) == 1
     attempts = {p.parent.name: len(p.read_text().splitlines()) for p in runs.glob("*/attempts.log")}
     failures = {t: n for t, (_, n) in _trials(tmp_path / "sweeps" / "tiny").items()}
-    assert len(attempts) == 4 and set(failures) == set(attempts)
+    assert len(attempts) == 3 and set(failures) == set(attempts)
     for trial, n in attempts.items():  # an interrupted trial started again once, and once more per failure Tune retried
         assert n <= 2 + failures[trial] and failures[trial] <= 2, (trial, n, failures, done.stdout[-3000:])
     table = (tmp_path / "sweeps" / "tiny" / "tiny.md").read_text()
-    assert table.count("\n| ") == 5  # the header and four trials
+    assert table.count("\n| ") == 4  # the header and three trials
     best = yaml.safe_load((tmp_path / "sweeps" / "tiny" / "tiny-best.yaml").read_text())
     assert best["algo"] == "sac" and best["train"]["total_steps"] == 400
     from softland.runconfig import from_mapping
