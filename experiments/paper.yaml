@@ -34,8 +34,8 @@ quick:                          # --quick: the same pipeline on tiny budgets (a 
   runs_dir: ../runs/paper-quick
   results_dir: ../runs/paper-quick/results
   overrides:
-    - train.total_steps=400
-    - train.warmup_steps=200
+    - train.total_steps=300
+    - train.warmup_steps=150
     - train.eval_every=0
     - train.selection.mode=last
     - train.selection.episodes=0

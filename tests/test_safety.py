@@ -177,7 +177,8 @@ def _records(results):
 
 def test_two_study_processes_on_one_study_write_the_records_one_process_writes(tmp_path):
     alone = _tiny_study(tmp_path, "alone")
-    assert experiments.main([str(alone), "--no-progress"]) == 0
+    study, base = experiments.load_study(alone)
+    experiments.run_study(study, experiments.plan_trials(study, base), workers=1, progress=False)  # its records (no report)
     shared = _tiny_study(tmp_path, "shared")
     cmd = [sys.executable, "-m", "softland.experiments", str(shared), "--no-progress"]
     procs = [subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for _ in range(2)]

@@ -44,7 +44,9 @@ def test_the_quick_study_on_ray_writes_the_local_executors_records(tmp_path):
         paths[executor] = exp / f"paper-{executor}.yaml"
         paths[executor].write_text(yaml.safe_dump(study))
     trials = ["sac", "baseline"]  # a learning trial and a controller: what an executor can change (more rows only cost time)
-    assert experiments.main([str(paths["local"]), "--quick", "--no-progress", "--workers", "2", "--trials", *trials]) == 0
+    study_local, base = experiments.load_study(paths["local"], quick=True)
+    local = [s for s in experiments.plan_trials(study_local, base) if s.name in trials]
+    experiments.run_study(study_local, local, workers=1, progress=False)  # the local executor's records (its report is not under test)
     try:
         assert experiments.main([str(paths["ray"]), "--quick", "--no-progress", "--workers", "2", "--executor", "ray", "--trials", *trials]) == 0
     finally:
@@ -54,12 +56,12 @@ def test_the_quick_study_on_ray_writes_the_local_executors_records(tmp_path):
     assert not (tmp_path / "ray" / "runs").exists()  # without --storage the workers trained in their own scratch
 
 
-def _kill_study(tmp_path, name, steps=1000):
+def _kill_study(tmp_path, name, steps=1600):
     study = {"name": name, "seeds": [0], "workers": 1, "runs_dir": str(tmp_path / name / "runs"),
              "results_dir": str(tmp_path / name / "results"), "eval_episodes": 4,
              "tracking_scenario": str(ROOT / "experiments" / "scenarios" / "velocity_tracking.yaml"),
              "trials": [{"name": "sac", "config": str(ROOT / "experiments" / "sac.yaml")}],
-             "overrides": [f"train.total_steps={steps}", "train.warmup_steps=200", "train.eval_every=0", "train.checkpoint_every=300",
+             "overrides": [f"train.total_steps={steps}", "train.warmup_steps=200", "train.eval_every=0", "train.checkpoint_every=400",
                            "agent.hidden=[16]", "agent.batch_size=16"]}
     path = tmp_path / f"{name}.yaml"
     path.write_text(yaml.safe_dump(study))
@@ -81,7 +83,7 @@ def test_a_worker_killed_mid_trial_is_retried_and_resumes_exactly(tmp_path):
                 step = json.loads(progress.read_text())["step"]
             except (ValueError, KeyError):
                 step = 0
-            if step >= 400:  # past the first checkpoint (300), before the end
+            if step >= 600:  # past the first checkpoint (400), well before the end
                 killed = int((run / ".worker_pid").read_text())
                 os.kill(killed, signal.SIGKILL)
                 break
