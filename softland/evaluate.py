@@ -244,27 +244,27 @@ def _require_optimal(needed: bool) -> None:
             raise ValueError("the convex guidance needs the optimal extra: pip install 'softland-rl[optimal]' (cvxpy, clarabel)") from None
 
 
-def rollout_returns(env, policy: Policy, episodes: int, seed: int) -> list[float]:
-    """Returns of the first ``episodes`` episodes that a batched env's envs finish from reset(seed)."""
+def rollout_episodes(env, policy: Policy, episodes: int, seed: int) -> list[tuple[float, int]]:
+    """(return, length) of the first ``episodes`` episodes that a batched env's envs finish from reset(seed)."""
     env = EpisodeStatistics(env)
     obs, _ = env.reset(seed=seed)
-    returns: list[float] = []
-    while len(returns) < episodes:
+    done: list[tuple[float, int]] = []
+    while len(done) < episodes:
         obs, _, terminated, truncated, info = env.step(policy(obs))
-        returns += [float(info["episode_return"][i]) for i in np.flatnonzero(terminated | truncated)]
-    return returns[:episodes]
+        done += [(float(info["episode_return"][i]), int(info["episode_length"][i])) for i in np.flatnonzero(terminated | truncated)]
+    return done[:episodes]
 
 
-def gym_returns(env_id: str, policy: Policy, episodes: int, seed: int) -> list[float]:
-    """Returns of ``episodes`` episodes of a Gymnasium env, episode k from reset(seed + k), with
-    the policy's actions in [-1, 1] scaled to the env's action box."""
+def gym_episodes(env_id: str, policy: Policy, episodes: int, seed: int) -> list[tuple[float, int]]:
+    """(return, length) of ``episodes`` episodes of a Gymnasium env, episode k from reset(seed + k),
+    with the policy's actions in [-1, 1] scaled to the env's action box."""
     env = GymnasiumVectorEnv(env_id, 1)
-    return [rollout_returns(env, policy, 1, seed + k)[0] for k in range(episodes)]
+    return [rollout_episodes(env, policy, 1, seed + k)[0] for k in range(episodes)]
 
 
 def _evaluate_gym_policy(loaded, args) -> int:
     """A policy trained on a Gymnasium env: its returns on that env, with the env's action scaling."""
-    returns = gym_returns(loaded.gym_env, loaded, args.episodes, args.seed)
+    returns = [r for r, _ in gym_episodes(loaded.gym_env, loaded, args.episodes, args.seed)]
     ret = {"mean": float(np.mean(returns)), "median": float(np.median(returns))}
     print(f"policy: {args.policy} on {loaded.gym_env}, {args.episodes} episodes, seed {args.seed}\n"
           f"  episode return: mean {ret['mean']:.2f}, median {ret['median']:.2f}")

@@ -128,10 +128,9 @@ class CsvLog(Hook):
 
 
 class RecentEpisodes(Hook):
-    """The mean return, length and success of the latest 100 learning episodes, logged under
-    Stable-Baselines3's names ``rollout/ep_rew_mean``, ``ep_len_mean`` and ``success_rate`` (the
-    warm-up's random episodes are left out, which SB3 does not do); and the
-    logging clock: ``due`` after a step that crosses a multiple of ``train.log_every``, with
+    """The mean return, length and success of the latest 100 episodes, the warm-up's random ones
+    included (as Stable-Baselines3 counts them), logged under SB3's names ``rollout/ep_rew_mean``,
+    ``ep_len_mean`` and ``success_rate``; and the logging clock: ``due`` after a step that crosses a multiple of ``train.log_every``, with
     ``fps``, the env steps per second since the last such step."""
 
     name = "recent"
@@ -152,8 +151,7 @@ class RecentEpisodes(Hook):
             self.clock = (now, trainer.step)
 
     def on_episode_end(self, trainer, episode: Episode) -> None:
-        if trainer.step > trainer.cfg.train.warmup_steps:
-            self.window.append((episode.episode_return, episode.length, episode.landed))
+        self.window.append((episode.episode_return, episode.length, episode.landed))
 
     def values(self) -> dict:
         if not self.window:
@@ -205,9 +203,15 @@ class Tensorboard(Hook):
                 self.writer.add_scalar(f"rollout/{k}", v, trainer.step)
         for k, t in self.metrics.items():
             self.writer.add_scalar(f"train/{k}", float(t), trainer.step)
+        if self.metrics:  # SB3's one learning rate is the policy's: the actor's; the critics' beside it
+            opts = trainer.agent.optimizers()
+            self.writer.add_scalar("train/learning_rate", opts["actor_opt"].param_groups[0]["lr"], trainer.step)
+            self.writer.add_scalar("train/critic_learning_rate", opts["critic_opt"].param_groups[0]["lr"], trainer.step)
 
     def on_evaluate(self, trainer, evaluation) -> None:
         self.writer.add_scalar("eval/mean_reward", evaluation.mean_return, trainer.step)
+        if evaluation.mean_length is not None:
+            self.writer.add_scalar("eval/mean_ep_length", evaluation.mean_length, trainer.step)
         if evaluation.success_rate is not None:
             self.writer.add_scalar("eval/success_rate", evaluation.success_rate, trainer.step)
         if evaluation.landing_error_median is not None:
@@ -221,7 +225,8 @@ class Tensorboard(Hook):
 
 class Progress(Hook):
     """A tqdm bar with the recent return and success, and ``progress.json`` for whoever watches
-    the run from outside (the study runner)."""
+    the run from outside (the study runner), written at each log step and each checkpoint (so a
+    stopped run's file names the step it stopped at)."""
 
     name = "progress"
 
@@ -244,8 +249,14 @@ class Progress(Hook):
         if v["success_rate"] is not None:
             postfix["success"] = f"{v['success_rate']:.0%}"
         self.bar.set_postfix(postfix, refresh=False)
+        self._write(trainer)
+
+    def on_checkpoint(self, trainer) -> None:
+        self._write(trainer)
+
+    def _write(self, trainer) -> None:
         write_json(self.path, {"step": trainer.step, "total_steps": trainer.cfg.train.total_steps, "episodes": trainer.episodes,
-                               "steps_per_s": self.recent.fps, **v})
+                               "steps_per_s": self.recent.fps, **self.recent.values()})
 
     def close(self) -> None:
         if self.bar is not None:

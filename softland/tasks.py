@@ -17,7 +17,7 @@ import numpy as np
 from softland.env.reward import REWARD_TERMS
 from softland.env.vector import Outcome, VectorLanderEnv, with_kernel
 from softland.env.wrappers import EpisodeStatistics, GymnasiumVectorEnv
-from softland.evaluate import gym_returns, rollout_returns
+from softland.evaluate import gym_episodes, rollout_episodes
 from softland.scenario import ScenarioConfig
 
 Policy = Callable[[np.ndarray], np.ndarray]
@@ -31,6 +31,7 @@ class Evaluation:
     mean_return: float
     success_rate: float | None = None  # tasks with a notion of success
     landing_error_median: float | None = None
+    mean_length: float | None = None  # env steps an episode
     report: dict = field(default_factory=dict)  # the task's full report (the lander's Monte Carlo report)
 
     @property
@@ -80,8 +81,10 @@ class LanderTask(Task):
     def evaluate(self, policy: Policy, episodes: int, seed: int) -> Evaluation:
         from softland.evaluate import run_episodes, summarize_landings
 
-        rep = summarize_landings(run_episodes(self.scenario, lambda env: policy, episodes, seed, plan_memo=self.plan_memo))
-        return Evaluation(episodes, rep["episode_return"]["mean"], rep["success_rate"], rep["landing_error_m"]["median"], rep)
+        flown = run_episodes(self.scenario, lambda env: policy, episodes, seed, plan_memo=self.plan_memo)
+        rep = summarize_landings(flown)
+        return Evaluation(episodes, rep["episode_return"]["mean"], rep["success_rate"], rep["landing_error_m"]["median"],
+                          float(np.mean(flown["episode_length"])), rep)
 
     def episode_values(self, info: dict, i: int) -> list:
         terms = info["episode_reward_terms"]
@@ -105,9 +108,7 @@ class GymTask(Task):
         return EpisodeStatistics(GymnasiumVectorEnv(self.name, num_envs))
 
     def evaluate(self, policy: Policy, episodes: int, seed: int) -> Evaluation:
-        returns = gym_returns(self.name, policy, episodes, seed)
-        return Evaluation(episodes, float(np.mean(returns)),
-                          report={"episodes": episodes, "episode_return": {"mean": float(np.mean(returns)), "median": float(np.median(returns))}})
+        return _evaluation(gym_episodes(self.name, policy, episodes, seed))
 
     def policy_metadata(self) -> dict:
         return {"scenario": None, "gym_env": self.name}
@@ -126,9 +127,14 @@ class EnvTask(Task):
         return EpisodeStatistics(self.env)
 
     def evaluate(self, policy: Policy, episodes: int, seed: int) -> Evaluation:
-        returns = rollout_returns(copy.deepcopy(self.env), policy, episodes, seed)
-        return Evaluation(episodes, float(np.mean(returns)),
-                          report={"episodes": episodes, "episode_return": {"mean": float(np.mean(returns)), "median": float(np.median(returns))}})
+        return _evaluation(rollout_episodes(copy.deepcopy(self.env), policy, episodes, seed))
+
+
+def _evaluation(episodes: list[tuple[float, int]]) -> Evaluation:
+    """The evaluation of a task without a notion of success: its returns and lengths."""
+    returns, lengths = np.array([r for r, _ in episodes]), np.array([n for _, n in episodes])
+    return Evaluation(len(episodes), float(returns.mean()), mean_length=float(lengths.mean()),
+                      report={"episodes": len(episodes), "episode_return": {"mean": float(returns.mean()), "median": float(np.median(returns))}})
 
 
 def make_task(cfg) -> Task:

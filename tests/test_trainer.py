@@ -313,6 +313,7 @@ def test_sigint_saves_a_checkpoint_that_resumes(tmp_path):
     assert "--resume" in out
     trainer = Trainer(from_mapping(json.loads(json.dumps(_yaml(run / "config.yaml")))), run, resume=True, progress=False)
     assert 0 < trainer.step < 100000
+    assert json.loads((run / "progress.json").read_text())["step"] == trainer.step  # current, not the last log step's
 
 
 def _yaml(path):
@@ -352,15 +353,19 @@ def test_an_injected_env_is_evaluated_on_copies_of_itself(tmp_path):
 def test_tensorboard_has_stable_baselines3_tags_the_lander_extras_and_the_config(tmp_path):
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
-    cfg = from_mapping({"algo": "sac", "agent": {"hidden": [16], "batch_size": 16},
+    cfg = from_mapping({"algo": "sac", "agent": {"hidden": [16], "batch_size": 16, "autotune": True, "actor_lr": 2e-4},
                         "train": {"total_steps": 800, "warmup_steps": 200, "eval_every": 400, "eval_episodes": 2,
-                                  "checkpoint_every": 0, "log_every": 200}})
+                                  "checkpoint_every": 0, "log_every": 100}})
     Trainer(cfg, tmp_path, progress=False).run()
     events = EventAccumulator(str(tmp_path / "tb"), size_guidance={"tensors": 0}).Reload()
     scalars = set(events.Tags()["scalars"])
     sb3 = {"rollout/ep_rew_mean", "rollout/ep_len_mean", "rollout/success_rate", "train/actor_loss", "train/critic_loss",
-           "train/ent_coef", "time/fps", "eval/mean_reward", "eval/success_rate"}
+           "train/ent_coef", "train/ent_coef_loss", "train/learning_rate", "time/fps", "eval/mean_reward", "eval/success_rate",
+           "eval/mean_ep_length"}
     assert sb3 <= scalars, sb3 - scalars
+    assert events.Scalars("rollout/ep_rew_mean")[0].step <= 200  # logged from the warm-up on, as SB3 does
+    assert all(e.value == pytest.approx(2e-4) for e in events.Scalars("train/learning_rate"))
+    assert all(e.value > 1 for e in events.Scalars("eval/mean_ep_length"))
     assert {"rollout/reward_velocity", "rollout/reward_goal"} <= scalars  # the lander's reward terms beside them
     text = events.Tensors("config/text_summary")[0].tensor_proto.string_val[0].decode()
     assert "algo: sac" in text and "total_steps: 800" in text
