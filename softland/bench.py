@@ -132,7 +132,7 @@ def bench_bound(landers: int = 50) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m softland.bench", description="softland benchmarks")
+    ap = argparse.ArgumentParser(prog="python -m softland.bench", description=" ".join(__doc__.split("\n\n")[0].split()))
     ap.add_argument("--version", action="version", version=f"%(prog)s (softland) {__version__}")
     sub = ap.add_subparsers(dest="what", required=True)
     p = sub.add_parser("sim", help="simulator env-steps/s")

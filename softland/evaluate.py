@@ -275,7 +275,7 @@ def _evaluate_gym_policy(loaded, args) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m softland.evaluate", description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m softland.evaluate", description=" ".join(__doc__.split("\n\n")[0].split()))
     ap.add_argument("--version", action="version", version=f"%(prog)s (softland) {__version__}")
     src = ap.add_mutually_exclusive_group(required=True)
     src.add_argument("--controller", choices=sorted(CONTROLLERS), help="a classical controller (lcvx needs the optimal extra)")

@@ -517,7 +517,7 @@ def finished_results(specs: list[TrialSpec]) -> tuple[list[TrialResult], list[Tr
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m softland.experiments", description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m softland.experiments", description=" ".join(__doc__.split("\n\n")[0].split()))
     ap.add_argument("--version", action="version", version=f"%(prog)s (softland) {__version__}")
     ap.add_argument("study", type=Path, help="study YAML, e.g. experiments/paper.yaml")
     ap.add_argument("--quick", action="store_true", help="the same pipeline on the study's tiny budgets")

@@ -100,7 +100,7 @@ def export_onnx(policy: LoadedPolicy, out: Path) -> tuple[float, float]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m softland.export", description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m softland.export", description=" ".join(__doc__.split("\n\n")[0].split()))
     ap.add_argument("--version", action="version", version=f"%(prog)s (softland) {__version__}")
     ap.add_argument("policy", type=Path, help="a policy file, or a run directory (its policy.pt)")
     ap.add_argument("--format", choices=("onnx", "npz"), required=True)

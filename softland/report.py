@@ -168,7 +168,7 @@ def write_report(study, base: Path, results: list, missing: list = ()) -> Path:
     if (out / "robustness.md").exists():
         lines += ["## Robustness", "", "Every committed row under the dispersions, engine failures and sensor noise of "
                   "`experiments/dispersions/nominal.yaml`, and the baseline: [robustness.md](robustness.md) "
-                  "(`python -m softland.robustness`, issue 20).", ""]
+                  "(`python -m softland.robustness`).", ""]
     lines += ["## Re-measure", "", "```", "python -m softland.experiments experiments/paper.yaml   # skips finished trials",
               "python -m softland.evaluate --policy results/policies/sac_seed0.pt --episodes 100 --seed "
               f"{study.eval_seed}", "```", ""]

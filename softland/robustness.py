@@ -1,5 +1,5 @@
-"""The robustness table (issue 20): every row flown under each dispersion of a campaign alone,
-with a thruster failing (as the row flies, and handed to the recovery guidance of
+"""The robustness table: every row flown under each dispersion of a campaign alone, with a
+thruster failing (as the row flies, and handed to the recovery guidance of
 :mod:`softland.control.recovery` once the thruster is out), and under everything together;
 Monte Carlo with Wilson intervals.
 
@@ -242,7 +242,7 @@ def engine_out_figure(cells: dict, rows: list[str], out: Path) -> Path | None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m softland.robustness", description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m softland.robustness", description=" ".join(__doc__.split("\n\n")[0].split()).replace(":mod:", ""))
     ap.add_argument("--version", action="version", version=f"%(prog)s (softland) {__version__}")
     ap.add_argument("--campaign", type=Path, default=EXPERIMENTS_DIR / "dispersions" / "nominal.yaml")
     ap.add_argument("--rows", nargs="+", default=list(DEFAULT_ROWS))
@@ -284,7 +284,7 @@ def main(argv: list[str] | None = None) -> int:
     md = args.results / "robustness.md"
     fig = engine_out_figure(cells, args.rows, args.results / "robustness_engine_out.png")
     shown = os.path.relpath(args.campaign) if not os.path.relpath(args.campaign).startswith("..") else args.campaign
-    lines = ["# Robustness: success under dispersions (issue 20)", "",
+    lines = ["# Robustness: success under dispersions", "",
              f"`python -m softland.robustness` with the campaign `{shown}`. Each cell: the share of soft landings (Eq. 30) with "
              f"its 95% Wilson interval, and the most frequent failure below it. Every flier of a row (its committed seeds, pooled) "
              f"flies the same {args.landers} landers of the Table 5 stream (seed {SEED}; its first 100 are Table 5's), "

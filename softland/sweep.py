@@ -304,7 +304,7 @@ def write_outputs(sweep: SweepConfig, base: dict, grid, exp_dir: Path) -> Path:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m softland.sweep", description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m softland.sweep", description=" ".join(__doc__.split("\n\n")[0].split()))
     ap.add_argument("--version", action="version", version=f"%(prog)s (softland) {__version__}")
     ap.add_argument("sweep", type=Path, help="sweep YAML")
     ap.add_argument("--resume", action="store_true", help="continue an interrupted sweep")

@@ -149,7 +149,7 @@ def main(argv: list[str] | None = None) -> int:
     from softland.evaluate import CONTROLLERS
     from softland.runconfig import MAX_SEED
 
-    ap = argparse.ArgumentParser(prog="python -m softland.visualize", description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m softland.visualize", description=" ".join(__doc__.split("\n\n")[0].split()))
 
     ap.add_argument("--version", action="version", version=f"%(prog)s (softland) {__version__}")
     src = ap.add_mutually_exclusive_group(required=True)

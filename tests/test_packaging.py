@@ -58,3 +58,18 @@ def test_every_command_says_its_version_and_install_hints_name_our_distribution(
     texts = [p.read_text() for p in [*(ROOT / "softland").rglob("*.py"), *(ROOT / "docs").glob("*.md"), ROOT / "README.md"]]
     assert not any(re.search(r"pip install '?softland[\[\s]", t) for t in texts)  # a bare name would install that project
     assert (ROOT / "LICENSE").read_text().startswith("MIT License") and (ROOT / "softland" / "py.typed").exists()
+
+
+def test_every_command_describes_itself_in_whole_sentences_and_speaks_of_the_software_not_its_issues(capsys):
+    import importlib
+    import re
+
+    for name in ("bench", "evaluate", "experiments", "export", "robustness", "sweep", "train", "visualize"):
+        with pytest.raises(SystemExit):
+            importlib.import_module(f"softland.{name}").main(["--help"])
+        out = capsys.readouterr().out
+        description = " ".join(out.split("\n\n")[1].split())
+        assert description.endswith("."), (name, description)  # not cut mid-sentence
+        assert not re.search(r"\bissues? \d", out), name
+    for report in ("report.md", "robustness.md"):
+        assert not re.search(r"\bissues? \d", (ROOT / "results" / report).read_text()), report
