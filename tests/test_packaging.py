@@ -73,3 +73,14 @@ def test_every_command_describes_itself_in_whole_sentences_and_speaks_of_the_sof
         assert not re.search(r"\bissues? \d", out), name
     for report in ("report.md", "robustness.md"):
         assert not re.search(r"\bissues? \d", (ROOT / "results" / report).read_text()), report
+
+
+def test_every_relative_link_of_the_docs_points_at_a_file_that_exists():
+    import re
+
+    broken = []
+    for md in [ROOT / "README.md", ROOT / "CHANGELOG.md", *(ROOT / "docs").glob("*.md"), *(ROOT / "results").glob("*.md")]:
+        for target in re.findall(r"\[[^\]]*\]\(([^)\s]+)\)", md.read_text()):
+            if not re.match(r"[a-z]+://|mailto:|#", target) and not (md.parent / target.split("#")[0]).exists():
+                broken.append(f"{md.relative_to(ROOT)}: {target}")
+    assert not broken, broken
