@@ -9,19 +9,34 @@ TORCH_CPU := torch==$(TORCH_VERSION)+cpu
 TORCH ?= $(TORCH_CPU)
 TORCH_CPU_INDEX ?= https://download.pytorch.org/whl/cpu
 PY := $(VENV)/bin/python
-STAMP := $(VENV)/.installed
+# Each target installs the extras it needs, no more (pyproject.toml): test the whole dev set,
+# train only numba's compiled step, reproduce the study's solver and plots besides.
+STAMP := $(VENV)/.installed-dev
+TRAIN_STAMP := $(VENV)/.installed-fast
+STUDY_STAMP := $(VENV)/.installed-study
 
 .PHONY: test lint train reproduce bench clean
 
-$(STAMP): pyproject.toml Makefile
+$(VENV)/.torch: Makefile
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	if [ "$(TORCH)" = "$(TORCH_CPU)" ]; then \
 		$(PY) -m pip install -q "$(TORCH)" || $(PY) -m pip install -q --index-url $(TORCH_CPU_INDEX) "$(TORCH)" \
 		|| $(PY) -m pip install -q "torch==$(TORCH_VERSION)"; \
 	else $(PY) -m pip install -q "$(TORCH)"; fi
+	touch $@
+
+$(STAMP): pyproject.toml $(VENV)/.torch
 	$(PY) -m pip install -q -e ".[dev]"
-	touch $(STAMP)
+	touch $@
+
+$(TRAIN_STAMP): pyproject.toml $(VENV)/.torch
+	$(PY) -m pip install -q -e ".[fast]"
+	touch $@
+
+$(STUDY_STAMP): pyproject.toml $(VENV)/.torch
+	$(PY) -m pip install -q -e ".[fast,optimal,plots]"
+	touch $@
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check softland tests
@@ -29,10 +44,10 @@ lint: $(STAMP)
 test: lint
 	$(PY) -m pytest -n 2 --dist loadgroup  # two workers, one per core; the quick study stays on one
 
-train: $(STAMP)
+train: $(TRAIN_STAMP)
 	$(PY) -m softland.train --algo sac
 
-reproduce: $(STAMP)
+reproduce: $(STUDY_STAMP)
 	$(PY) -m softland.experiments experiments/paper.yaml
 
 bench: $(STAMP)
