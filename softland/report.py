@@ -223,7 +223,7 @@ def _grid(n: int, panel: tuple[float, float] = (4.2, 3.4), cols: int = 3, **kw):
 
 OUTCOME_COLOURS = {Outcome.LANDED: "tab:green", Outcome.HARD_LANDING: "tab:red", Outcome.ATTITUDE_CRASH: "tab:purple",
                    Outcome.OUT_OF_FUEL: "tab:orange", Outcome.TIMEOUT: "tab:gray"}
-RING_M = 10.0  # the ring drawn around the target in Fig. 8
+RINGS_M = (1.0, 10.0)  # rings drawn around the target in Fig. 8 (where they fit its frame)
 
 
 FIGURES_VERSION = 1  # of the figure records (figures.json): bump when what a figure shows changes outside this module
@@ -283,7 +283,8 @@ def _draw_figures(groups: dict, data: dict, records: Path, out: Path, bounds: di
         (fig6_velocity_tracking(groups, data), "Fig. 6: velocity tracking, v_d = 0, v_b0 = (−2, 2, 10) m/s", "fig6_velocity_tracking.png", None),
         (fig7_trajectories(data), f"Fig. 7: landing trajectories ({FIG7_LANDERS} landers, first seed), coloured by outcome",
          "fig7_trajectories.png", None),
-        (fig8_landing_points(data), f"Fig. 8: where every seed's landers ended (shared axes; ring: {RING_M:g} m around the target)",
+        (fig8_landing_points(data), "Fig. 8: where every seed's landers ended (each panel at its own scale; rings: "
+                                     f"{' and '.join(f'{r:g}' for r in RINGS_M)} m around the target)",
          "fig8_landing_points.png", None),
     ]
     if bounds:
@@ -292,61 +293,70 @@ def _draw_figures(groups: dict, data: dict, records: Path, out: Path, bounds: di
         drawn.append((trajectories_against_optimum(data, study), "Trajectories beside the fuel-optimal ones (first seed, three landers)",
                       "trajectories_vs_optimal.png", "Dashed: the convex optimum from the same initial state (`softland.optimal`)."))
     for fig, _, fname, _ in drawn:
-        fig.tight_layout()
+        if fig.get_layout_engine() is None:  # a figure that lays itself out keeps its own
+            fig.tight_layout()
         fig.savefig(out / fname, dpi=100)
         plt.close(fig)
     return [(title, fname, note) for _, title, fname, note in drawn]
 
 
 def fig5_training_curves(groups: dict, learners: list[str], records: Path):
-    """Every learning row against env steps: one panel per reward (returns are comparable only
-    under one reward), a colour per row, the mean over seeds and their min-max band."""
-    groups_by_reward: dict[str, list[str]] = {}
-    for name in learners:
-        scenario = groups[name][0].scenario
-        key = json.dumps(scenario["reward"], sort_keys=True) + json.dumps(scenario["reference"]["mode"])
-        groups_by_reward.setdefault(key, []).append(name)
-    fig, axes = _grid(len(groups_by_reward), panel=(5.0, 3.6), cols=2)
+    """Every learning row against env steps: one panel per task and reward (returns are comparable
+    only under one reward), one colour per row, the mean over seeds and their min-max band. Rows
+    without a recorded training log are left out (and returned, for the report to say so); a
+    panel none of whose rows has a log is not drawn."""
+    colours = row_colours(learners)
+    panels: dict[str, list] = {}
     unlogged = []
-    for ax, names in zip(axes, groups_by_reward.values()):
-        missing = []
-        for i, name in enumerate(names):
-            logs = {r.seed: _episode_curve(records / f"{name}-seed{r.seed}") for r in groups[name]}
-            unlogged += [f"{name} seed {seed}" for seed, c in logs.items() if c is None]
-            curves = [c for c in logs.values() if c is not None and c[0].size]  # a log with no finished episode draws nothing
-            if not curves:
-                missing.append(name)
-                continue
+    for name in learners:
+        logs = {r.seed: _episode_curve(records / f"{name}-seed{r.seed}") for r in groups[name]}
+        unlogged += [f"{name} seed {seed}" for seed, c in logs.items() if c is None]
+        curves = [c for c in logs.values() if c is not None and c[0].size]  # a log with no finished episode draws nothing
+        if curves:
+            scenario = groups[name][0].scenario
+            key = json.dumps(scenario["reward"], sort_keys=True) + json.dumps(scenario["reference"]["mode"])
+            panels.setdefault(key, []).append((name, curves))
+    fig, axes = _grid(max(len(panels), 1), panel=(4.4, 3.6), cols=2, layout="constrained")
+    if not panels:
+        axes[0].text(0.5, 0.5, "no training log recorded", ha="center", transform=axes[0].transAxes)
+    for ax, rows in zip(axes, panels.values()):
+        for name, curves in rows:
             end = min(int(c[0][-1]) for c in curves)
             grid = np.linspace(0, end, 200)
             stack = np.stack([np.interp(grid, steps, _smooth(ret, 50)) for steps, ret in curves])
-            colour = f"C{i}"
-            ax.plot(grid, stack.mean(0), color=colour, lw=1.3, label=f"{name} ({len(curves)} seed{'s' * (len(curves) > 1)})")
+            ax.plot(grid, stack.mean(0), color=colours[name], lw=1.3, label=f"{name} ({len(curves)} seed{'s' * (len(curves) > 1)})")
             if len(curves) > 1:
-                ax.fill_between(grid, stack.min(0), stack.max(0), color=colour, alpha=0.2, lw=0)
-        reward = groups[names[0]][0].scenario["reward"]
-        ax.set_title(f"reward: beta {reward['velocity']:g}, kappa {reward['constant']:g}" +
+                ax.fill_between(grid, stack.min(0), stack.max(0), color=colours[name], alpha=0.2, lw=0)
+        scenario = groups[rows[0][0]][0].scenario
+        reward, task = scenario["reward"], "precision task" if scenario["reference"]["mode"] == "optimal" else "the paper's task"
+        ax.set_title(f"{task}: β {reward['velocity']:g}, κ {reward['constant']:g}" +
                      (f", position {reward['position']:g}" if reward.get("position") else ""), fontsize=9)
         ax.set(xlabel="env steps", ylabel="episode reward (50-episode mean)")
-        if missing:
-            ax.text(0.02, 0.02, f"no training log recorded: {', '.join(missing)}", transform=ax.transAxes, fontsize=7)
-        if len(missing) < len(names):
-            ax.legend(fontsize=7)
+        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2, frameon=False)
     return fig, unlogged
 
 
 def fig6_velocity_tracking(groups: dict, data: dict):
-    """δv_b against time of each trial's first seed on the velocity-tracking scenario, shared axes."""
-    fig, axes = _grid(len(data), sharex=True, sharey=True)
-    for ax, name in zip(axes, data):
+    """δv_b against time of each trial's first seed on the velocity-tracking scenario (v_d = 0),
+    each panel at its own scale; rows that fly their own plan (no constant-v_d test) are named
+    beneath, not drawn."""
+    from matplotlib.lines import Line2D
+
+    flown = [name for name in data if np.isfinite(data[name][0]["tracking_dv"]).any()]
+    fig, axes = _grid(max(len(flown), 1), panel=(3.4, 2.8), layout="constrained")
+    for ax, name in zip(axes, flown):
         dv = data[name][0]["tracking_dv"]
         t = np.arange(dv.shape[0]) * 0.2
-        for k, lab in enumerate(("δv_bx", "δv_by", "δv_bz")):
-            ax.plot(t, dv[:, k], label=lab)
+        for k in range(3):
+            ax.plot(t, dv[:, k], color=f"C{k}")
         ax.axhline(0.0, color="k", lw=0.5)
-        ax.set_title(f"{name} (seed {groups[name][0].seed})", fontsize=9)
-        ax.set(xlabel="t (s)", ylabel="velocity deviation (m/s)")
-        ax.legend(fontsize=7)
+        ax.set_title(f"{name} (seed {groups[name][0].seed}): {t[-1]:.0f} s flown", fontsize=9)
+        ax.set(xlabel="t (s)", ylabel="δv (m/s)")
+        ax.tick_params(labelsize=7)
+    fig.legend([Line2D([], [], color=f"C{k}") for k in range(3)], ["δv_bx", "δv_by", "δv_bz"], loc="outside upper center", ncol=3, fontsize=8)
+    plan = [name for name in data if name not in flown]
+    if plan:
+        fig.supxlabel(f"Not flown (they track their own plan): {', '.join(plan)}", fontsize=8)
     return fig
 
 
@@ -373,24 +383,35 @@ def fig7_trajectories(data: dict):
 
 
 def fig8_landing_points(data: dict):
-    """Where every seed's landers ended, every outcome marked, the target and a ring, on shared axes."""
+    """Where every seed's landers ended, every outcome marked, with the target and rings of
+    ``RINGS_M``: each panel at its own scale, framing its row's touchdowns (landed or hard), so a
+    precision row's metres read beside a row that lands tens of metres out; the title says the
+    scale and how many crashes ended beyond it."""
+    from matplotlib.lines import Line2D
+
     finals = {name: (np.concatenate([d["final_position"] for d in data[name]]), np.concatenate([d["outcome"] for d in data[name]]))
               for name in data}
-    touchdowns = [np.abs(f[(o == Outcome.LANDED) | (o == Outcome.HARD_LANDING), :2]) for f, o in finals.values()]
-    reach = 1.05 * max([RING_M * 1.5] + [float(t.max()) for t in touchdowns if t.size])  # every touchdown in frame
-    fig, axes = _grid(len(data), panel=(3.8, 3.8), sharex=True, sharey=True)
-    ring = np.linspace(0, 2 * np.pi, 100)
+    fig, axes = _grid(len(data), panel=(3.4, 3.4), layout="constrained")
+    circle = np.linspace(0, 2 * np.pi, 100)
     for ax, (name, (final, outcome)) in zip(axes, finals.items()):
-        ax.plot(RING_M * np.cos(ring), RING_M * np.sin(ring), color="k", lw=0.6, ls="--")
+        touchdown = np.abs(final[(outcome == Outcome.LANDED) | (outcome == Outcome.HARD_LANDING), :2])
+        reach = 1.15 * max(2.0, float(touchdown.max()) if touchdown.size else RINGS_M[-1])
+        for r in RINGS_M:
+            if r < reach:
+                ax.plot(r * np.cos(circle), r * np.sin(circle), color="k", lw=0.6, ls="--")
         ax.scatter([0], [0], color="k", marker="x", s=30, zorder=3)
         for o, colour in OUTCOME_COLOURS.items():
             m = outcome == o
             if m.any():
                 ax.scatter(final[m, 0], final[m, 1], s=7, color=colour, label=f"{OUTCOME_NAMES[o]} ({int(m.sum())})")
         outside = int((np.abs(final[:, :2]) > reach).any(axis=1).sum())
-        ax.set_title(name + (f" ({outside} crashes beyond the frame)" if outside else ""), fontsize=9)
+        landed = int((outcome == Outcome.LANDED).sum())
+        ax.set_title(f"{name}: {landed}/{len(outcome)} landed, ±{reach:.3g} m" + (f"\n{outside} crashes beyond the frame" if outside else ""),
+                     fontsize=9)
         ax.set(xlabel="x (m)", ylabel="y (m)", aspect="equal", xlim=(-reach, reach), ylim=(-reach, reach))
-        ax.legend(fontsize=6, loc="upper right")
+        ax.tick_params(labelsize=7)
+    fig.legend([Line2D([], [], color=c, marker="o", ls="") for c in OUTCOME_COLOURS.values()], [OUTCOME_NAMES[o] for o in OUTCOME_COLOURS],
+               loc="outside upper center", ncol=len(OUTCOME_COLOURS), fontsize=8)
     return fig
 
 
@@ -430,7 +451,7 @@ def trajectories_against_optimum(data: dict, study, landers: int = 3):
     env.reset(seed=study.eval_seed)
     problem = fuel_bound_problem(scenario)
     landers = min(landers, study.eval_episodes)  # a study may fly fewer
-    fig, axes = _grid(landers, panel=(4.2, 3.6), sharey=True)
+    fig, axes = _grid(landers, panel=(4.2, 3.6), sharey=True, layout="constrained")
     colours = row_colours(data)
     for j, ax in enumerate(axes):
         s = env.state[j]
@@ -441,5 +462,6 @@ def trajectories_against_optimum(data: dict, study, landers: int = 3):
         if plan is not None:
             ax.plot(np.hypot(plan.position[:, 0], plan.position[:, 1]), plan.position[:, 2], "k--", lw=1.5, label="optimum")
         ax.set(title=f"lander {j}", xlabel="distance from the target (m)", ylabel="h (m)")
-        ax.legend(fontsize=6)
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=5, fontsize=7, frameon=False)
     return fig

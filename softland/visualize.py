@@ -4,8 +4,8 @@
     python -m softland.visualize --controller baseline --seed 3 --out landing.png
 
 ``.gif`` or ``.mp4`` (the ``render`` extra's imageio-ffmpeg): the frames of ``render_mode="rgb_array"``,
-one per control period, in real time. ``.png``: a summary figure of the flight: the 3D
-trajectory, velocity against v_ref, the six thrusts and the attitude.
+one per control period, in real time. ``.png``: a summary figure of the flight: its ground
+track at equal scale, coloured by altitude, velocity against v_ref, the six thrusts and the attitude.
 """
 
 from __future__ import annotations
@@ -102,7 +102,7 @@ def write_animation(flight: Flight, out: Path) -> None:
 
 
 def summary_figure(flight: Flight, out: Path) -> None:
-    """3D trajectory, velocity against v_ref, thrusts and attitude of the flight, in a 2 x 2 grid."""
+    """The flight's ground track, velocity against v_ref, thrusts and attitude, in a 2 x 2 grid."""
     import io
 
     import matplotlib
@@ -110,14 +110,29 @@ def summary_figure(flight: Flight, out: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    fig = flight_figure(flight)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=100)
+    plt.close(fig)
+    write_bytes_atomic(out, [buf.getvalue()])
+
+
+def flight_figure(flight: Flight):
+    """:func:`summary_figure`'s figure. The path is drawn as its ground track at equal scale on
+    both axes, coloured by altitude: a 3D view of a 340 m descent that ends metres from the
+    target shows neither its height nor its miss at one scale."""
+    import matplotlib.pyplot as plt
+
     t, s = flight.time, flight.state
-    fig = plt.figure(figsize=(10, 7.5))
-    ax = fig.add_subplot(2, 2, 1, projection="3d")
-    ax.plot(s[:, 0], s[:, 1], s[:, 2], color="C0")
-    ax.scatter([0], [0], [0], color="C3", marker="x", s=40, label="target")
-    ax.set(xlabel="x (m)", ylabel="y (m)", zlabel="altitude (m)", title=f"trajectory: {flight.outcome}, "
+    fig = plt.figure(figsize=(10, 7.5), layout="constrained")
+    ax = fig.add_subplot(2, 2, 1)
+    path = ax.scatter(s[:, 0], s[:, 1], c=s[:, 2], s=6, cmap="viridis")
+    fig.colorbar(path, ax=ax, label="altitude (m)")
+    ax.scatter([s[0, 0]], [s[0, 1]], color="k", marker="o", s=30, label="start")
+    ax.scatter([0], [0], color="C3", marker="x", s=40, label="target")
+    ax.set(xlabel="x (m)", ylabel="y (m)", aspect="equal", title=f"ground track: {flight.outcome}, "
            f"{np.hypot(s[-1, 0], s[-1, 1]):.1f} m from the target")
-    ax.legend(loc="upper left", fontsize=8)
+    ax.legend(loc="best", fontsize=8)
     ax = fig.add_subplot(2, 2, 2)
     for i, name in enumerate("xyz"):
         ax.plot(t, s[:, 3 + i], color=f"C{i}", label=f"v_{name}")
@@ -138,11 +153,7 @@ def summary_figure(flight: Flight, out: Path) -> None:
         ax.plot(t, euler[:, i], label=name)
     ax.set(xlabel="t (s)", ylabel="deg", title="attitude")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=100)
-    plt.close(fig)
-    write_bytes_atomic(out, [buf.getvalue()])
+    return fig
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -59,7 +59,7 @@ def test_the_figures_draw_the_records(quick):
     data = {r.name: [_load(results / "trials" / f"{r.name}-seed{r.seed}")] for r in done}
     fig8 = fig8_landing_points(data)
     axes = [ax for ax in fig8.axes if ax.get_visible()]
-    assert len(axes) == len(data) and len({ax.get_xlim() for ax in axes}) == 1  # shared axes
+    assert len(axes) == len(data)  # each panel at its own scale, framing its row's touchdowns (below)
     for ax, name in zip(axes, data):
         final, outcome = data[name][0]["final_position"], data[name][0]["outcome"]
         marked = {c.get_label().split(" (")[0]: np.asarray(c.get_offsets()) for c in ax.collections if not c.get_label().startswith("_")}
@@ -71,7 +71,9 @@ def test_the_figures_draw_the_records(quick):
                 assert label not in marked
         touchdown = final[(outcome == Outcome.LANDED) | (outcome == Outcome.HARD_LANDING), :2]
         assert (np.abs(touchdown) <= ax.get_xlim()[1]).all()
-        assert ax.get_title().startswith(name)
+        if touchdown.size:
+            assert ax.get_xlim()[1] <= 1.15 * max(2.0, np.abs(touchdown).max()) + 1e-9  # no wider than they need
+        assert ax.get_title().startswith(f"{name}: {int((outcome == Outcome.LANDED).sum())}/{len(outcome)} landed")
     groups = {r.name: [r] for r in done if r.config}
     fig5, unlogged = fig5_training_curves(groups, list(groups), results / "trials")
     assert unlogged == []
@@ -84,6 +86,24 @@ def test_the_figures_draw_the_records(quick):
         x = line.get_xdata()
         assert x[0] == 0 and x[-1] == steps[-1]  # against env steps
         np.testing.assert_allclose(line.get_ydata(), np.interp(x, steps, trailing), rtol=1e-6)
+    # a row without a training log, alone under its reward, leaves no empty panel: it is named instead
+    import dataclasses
+
+    sac = groups["sac"][0]
+    ghost = dataclasses.replace(sac, name="ghost", scenario={**sac.scenario, "reward": {**sac.scenario["reward"], "constant": 9.0}})
+    fig5, unlogged = fig5_training_curves({**groups, "ghost": [ghost]}, [*groups, "ghost"], results / "trials")
+    panels = [ax for ax in fig5.axes if ax.get_visible()]
+    rewards = {(json.dumps(g[0].scenario["reward"], sort_keys=True), g[0].scenario["reference"]["mode"]) for g in groups.values()}
+    assert unlogged == ["ghost seed 0"] and len(panels) == len(rewards) and all(ax.lines for ax in panels)
+    # Fig. 6 draws the rows that flew the constant-v_d test, each with its three components; the rest are named
+    from softland.report import fig6_velocity_tracking
+
+    fig6 = fig6_velocity_tracking({r.name: [r] for r in done}, data)
+    drawn = [ax for ax in fig6.axes if ax.get_visible()]
+    flown = [n for n in data if np.isfinite(data[n][0]["tracking_dv"]).any()]
+    assert 0 < len(flown) < len(data)  # the precision rows fly their own plan
+    assert [ax.get_title().split(" (")[0] for ax in drawn] == flown and all(len(ax.lines) == 4 for ax in drawn)
+    assert all(n in fig6.get_supxlabel() for n in data if n not in flown)
 
 
 def test_a_rerun_skips_recorded_trials_and_the_records_alone_rebuild_the_report(quick):

@@ -99,6 +99,9 @@ def test_visualize_writes_an_animation_and_a_summary_of_one_landing(tmp_path, ca
     assert np.abs(np.asarray(gif.convert("RGB")).astype(int) - first).max() > 50
     assert visualize.main(["--controller", "baseline", "--seed", "3", "--out", str(tmp_path / "landing.png")]) == 0
     assert Image.open(tmp_path / "landing.png").size[0] >= 800
+    track = visualize.flight_figure(flight).axes[0]  # the path at one scale on both axes, its altitude in colour
+    assert track.get_aspect() == 1.0 and track.get_xlabel() == "x (m)" and track.get_ylabel() == "y (m)"
+    np.testing.assert_allclose(track.collections[0].get_array(), flight.state[:, 2])
     with pytest.raises(SystemExit):
         visualize.main(["--controller", "baseline", "--out", str(tmp_path / "landing.txt")])
     assert not (tmp_path / "landing.txt").exists()
