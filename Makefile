@@ -15,7 +15,7 @@ STAMP := $(VENV)/.installed-dev
 TRAIN_STAMP := $(VENV)/.installed-fast
 STUDY_STAMP := $(VENV)/.installed-study
 
-.PHONY: test lint train reproduce bench clean
+.PHONY: test lint docs train reproduce bench clean
 
 $(VENV)/.torch: Makefile
 	$(PYTHON) -m venv $(VENV)
@@ -41,7 +41,11 @@ $(STUDY_STAMP): pyproject.toml $(VENV)/.torch
 lint: $(STAMP)
 	$(VENV)/bin/ruff check softland tests
 
-test: lint
+# the API reference (pdoc, every module): docs/api/index.html; make test builds it, so CI sees it build
+docs: $(STAMP)
+	$(PY) docs/api.py docs/api
+
+test: lint docs
 	$(PY) -m pytest -n 2 --dist loadgroup  # two workers, one per core; the quick study stays on one
 
 train: $(TRAIN_STAMP)

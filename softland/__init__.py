@@ -11,12 +11,12 @@ from softland.version import __version__
 __all__ = ["Outcome", "ScenarioConfig", "VectorLanderEnv", "load_policy", "load_scenario", "__version__"]
 
 
-def __getattr__(name: str):
-    if name == "load_policy":  # on first use: it imports torch, which `import softland` alone does not
-        from softland.policy import load_policy
+def load_policy(path):
+    """A trained policy: a policy file, or ``policy.pt`` inside a run directory
+    (:func:`softland.policy.load_policy`; it imports torch, which ``import softland`` alone does not)."""
+    from softland.policy import load_policy as load
 
-        return load_policy
-    raise AttributeError(f"module 'softland' has no attribute {name!r}")
+    return load(path)
 
 
 def _register_gymnasium() -> None:
