@@ -34,6 +34,8 @@ def test_a_wheel_in_a_fresh_venv_trains_the_default_config_from_another_director
     where = subprocess.run([str(py), "-c", "import softland.config as c; print(c.__file__); print(c.EXPERIMENTS_DIR)"],
                            cwd=elsewhere, check=True, capture_output=True, text=True).stdout.split()
     assert where[0].startswith(str(fresh)) and where[1].startswith(str(fresh)) and where[1].endswith("configs"), where
+    card = subprocess.run([str(py), "-m", "softland.zoo", "sac-tuned_seed0"], cwd=elsewhere, capture_output=True, text=True)
+    assert card.returncode == 0 and "97/100 landed" in card.stdout, card.stderr  # the cards ship inside the wheel
     run = subprocess.run([str(py), "-m", "softland.train", "--algo", "sac", "--steps", "300", "--run-dir", "run", "--no-progress",
                           "--set", "env.sim.kernel=numpy"],  # the numba step would be compiled first (12 s)
                          cwd=elsewhere, capture_output=True, text=True, timeout=300)
@@ -50,7 +52,7 @@ def test_every_command_says_its_version_and_install_hints_name_our_distribution(
     from softland.version import __version__
 
     assert softland.__version__ == __version__
-    for name in ("bench", "evaluate", "experiments", "export", "robustness", "sweep", "train", "visualize"):
+    for name in ("bench", "evaluate", "experiments", "export", "robustness", "sweep", "train", "visualize", "zoo"):
         with pytest.raises(SystemExit) as stop:
             importlib.import_module(f"softland.{name}").main(["--version"])
         assert stop.value.code == 0 and capsys.readouterr().out.strip() == f"python -m softland.{name} (softland) {__version__}"
@@ -64,7 +66,7 @@ def test_every_command_describes_itself_in_whole_sentences_and_speaks_of_the_sof
     import importlib
     import re
 
-    for name in ("bench", "evaluate", "experiments", "export", "robustness", "sweep", "train", "visualize"):
+    for name in ("bench", "evaluate", "experiments", "export", "robustness", "sweep", "train", "visualize", "zoo"):
         with pytest.raises(SystemExit):
             importlib.import_module(f"softland.{name}").main(["--help"])
         out = capsys.readouterr().out

@@ -1,0 +1,46 @@
+"""The committed policies by name (softland.zoo): cards from the records, files checked by SHA-256."""
+
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from softland import zoo
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_the_shipped_cards_are_the_study_records_cards(tmp_path):
+    written = zoo.write_cards(out=tmp_path / "zoo.json")
+    assert json.loads((tmp_path / "zoo.json").read_text()) == json.loads(zoo.CARDS.read_text())
+    c = written["sac-tuned_seed0"]
+    record = json.loads((ROOT / "results" / "trials" / "sac-tuned-seed0" / "result.json").read_text())
+    assert (c["algo"], c["config"], c["table5"]["landed"]) == ("sac", "sac-tuned.yaml", record["result"]["table5"]["outcomes"]["landed"])
+    assert c["sha256"] == record["result"]["policy_sha256"]
+    assert written["sac-precision_seed0"]["task"] == "the precision task"
+
+
+def test_a_policy_loads_by_name_from_the_clone_or_a_download_whose_sha256_is_the_cards(tmp_path, monkeypatch, capsys):
+    obs = np.zeros((2, 20), dtype=np.float32)  # sac-tuned observes position and mass too
+    here = zoo.load("sac-tuned_seed0")
+    monkeypatch.setattr(zoo, "CLONE_POLICIES", tmp_path / "no-clone")  # as outside a clone
+    monkeypatch.setenv("SOFTLAND_CACHE", str(tmp_path / "cache"))
+    monkeypatch.delenv("SOFTLAND_ZOO_URL", raising=False)
+    with pytest.raises(ValueError, match="SOFTLAND_ZOO_URL"):
+        zoo.load("sac-tuned_seed0")
+    served = tmp_path / "served"
+    served.mkdir()
+    shutil.copy(ROOT / "results" / "policies" / "td3-tuned_seed0.pt", served / "sac-tuned_seed0.pt")  # another policy under the name
+    with pytest.raises(ValueError, match="is not the committed policy"):
+        zoo.load("sac-tuned_seed0", url=served.as_uri())
+    assert not (tmp_path / "cache" / "zoo" / "sac-tuned_seed0.pt").exists()
+    shutil.copy(ROOT / "results" / "policies" / "sac-tuned_seed0.pt", served / "sac-tuned_seed0.pt")
+    monkeypatch.setenv("SOFTLAND_ZOO_URL", served.as_uri())
+    fetched = zoo.load("sac-tuned_seed0")
+    np.testing.assert_array_equal(fetched(obs), here(obs))
+    monkeypatch.setenv("SOFTLAND_ZOO_URL", (tmp_path / "gone").as_uri())
+    np.testing.assert_array_equal(zoo.load("sac-tuned_seed0")(obs), here(obs))  # from the cache now
+    assert zoo.main(["sac-tuned_seed0"]) == 0 and "97/100 landed" in capsys.readouterr().out
+    assert zoo.main(["no-such-policy"]) == 2 and "the zoo has: sac_seed0" in capsys.readouterr().err
