@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -91,14 +92,13 @@ def write_animation(flight: Flight, out: Path) -> None:
         return
     import imageio.v2 as imageio  # .mp4: imageio-ffmpeg's own ffmpeg (the render extra)
 
-    tmp = out.with_name(f"{out.name}.{os.getpid()}.tmp.mp4")
-    try:
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=out.parent, prefix=f".{out.name}.") as private:  # a fresh 0700 directory: no name to plant a link at
+        tmp = Path(private) / "video.mp4"
         with imageio.get_writer(tmp, fps=fps, macro_block_size=8) as writer:
             for f in frames(flight):
                 writer.append_data(f)
         os.replace(tmp, out)
-    finally:
-        tmp.unlink(missing_ok=True)
 
 
 def summary_figure(flight: Flight, out: Path) -> None:

@@ -449,3 +449,16 @@ def test_a_ray_study_refuses_a_storage_it_could_not_write_before_starting(tmp_pa
     path = _study(tmp_path, [{"name": "sac", "config": "sac.yaml"}])
     assert experiments.main([str(path), "--executor", "ray", "--storage", str(blocked / "s"), "--no-progress"]) == 2
     _one_line_error(capsys, "--storage", "not a writable directory")
+
+
+def test_visualize_writes_its_video_where_no_planted_link_is_followed(tmp_path):
+    pytest.importorskip("imageio_ffmpeg")
+    from softland import visualize
+
+    victim = tmp_path / "victim.txt"
+    victim.write_text("years of work")
+    out = tmp_path / "landing.mp4"
+    (tmp_path / f"landing.mp4.{os.getpid()}.tmp.mp4").symlink_to(victim)  # the temporary's name before: predictable
+    assert visualize.main(["--controller", "baseline", "--seed", "3", "--out", str(out)]) == 0
+    assert victim.read_text() == "years of work" and out.stat().st_size > 1000
+    assert not list(tmp_path.glob(".landing.mp4.*"))  # the private directory it wrote in is gone
