@@ -1,3 +1,3 @@
 """The version of softland, in one place: the package, every CLI's --version and the CHANGELOG say it."""
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
