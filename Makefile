@@ -39,7 +39,7 @@ $(STUDY_STAMP): pyproject.toml $(VENV)/.torch
 	touch $@
 
 lint: $(STAMP)
-	$(VENV)/bin/ruff check softland tests
+	$(VENV)/bin/ruff check softland tests docs/api.py
 
 # the API reference (pdoc, every module): docs/api/index.html; make test builds it, so CI sees it build
 docs: $(STAMP)

@@ -208,10 +208,15 @@ class KeyedRecords:
             return None, f"unreadable ({e})"
         if not isinstance(stored, dict) or (stored.get("kind"), stored.get("version")) != (self.kind, self.version):
             return None, f"not a {self.kind} record of version {self.version}"
+        if "result" not in stored:
+            return None, "a record without a result"
         changes = self.differences(stored.get("inputs"), as_data(inputs))
         if changes:
             return None, f"made from other inputs ({'; '.join(changes[:5])}{'; ...' if len(changes) > 5 else ''})"
-        problem = check(stored.get("result")) if check is not None else None
+        try:
+            problem = check(stored["result"]) if check is not None else None
+        except (KeyError, TypeError, AttributeError, ValueError, IndexError) as e:  # a result not of the shape the check reads
+            problem = f"not of this record's shape ({e!r})"
         if problem:
             return None, f"implausible: {problem}"
         return stored["result"], None

@@ -303,8 +303,24 @@ def record_inputs(spec: TrialSpec) -> dict:
 def _record_changes(stored, wanted) -> list[str]:
     if not isinstance(stored, dict):
         return ["no inputs"]
-    return (config_changes(stored.get("config"), wanted["config"]) + config_changes(stored.get("scenario"), wanted["scenario"])
+    return (config_changes(_with_defaults(stored.get("config"), "config"), wanted["config"])
+            + config_changes(_with_defaults(stored.get("scenario"), "scenario"), wanted["scenario"])
             + [f"{k}: {stored.get(k)!r} -> {wanted[k]!r}" for k in ("controller", "eval_episodes", "eval_seed") if stored.get(k) != wanted[k]])
+
+
+def _with_defaults(recorded, kind: str):
+    """A recorded run config or scenario with every key added since filled in with its default,
+    so that a study setting a new key to anything but its default no longer matches the record.
+    A record holding a key the schema no longer has is compared on the keys both hold."""
+    from softland.runconfig import from_mapping
+    from softland.scenario import ScenarioConfig
+
+    if not isinstance(recorded, dict):
+        return recorded
+    try:
+        return to_dict(from_mapping(recorded)) if kind == "config" else to_dict(from_dict(ScenarioConfig, recorded, "env"))
+    except (ConfigError, TypeError, ValueError):
+        return recorded
 
 
 def _records(record_dir: str | Path) -> KeyedRecords:
@@ -357,11 +373,13 @@ def config_changes(recorded, wanted) -> list[str]:
 def _implausible_record(spec: TrialSpec, result) -> str | None:
     """What makes ``result`` no record of ``spec``'s landings, or None."""
     try:
+        if (result["name"], result["seed"]) != (spec.name, spec.seed):
+            return f"the record of {result['name']} seed {result['seed']}"
         table5 = result["table5"]
         if table5["episodes"] != spec.eval_episodes or sum(table5["outcomes"].values()) != spec.eval_episodes:
             return f"{table5['episodes']} landings, {sum(table5['outcomes'].values())} outcomes, for {spec.eval_episodes} Table 5 landers"
-        if not 0.0 <= table5["success_rate"] <= 1.0:
-            return f"a success rate of {table5['success_rate']}"
+        if abs(table5["success_rate"] - table5["outcomes"]["landed"] / spec.eval_episodes) > 1e-9:
+            return f"a success rate of {table5['success_rate']} for {table5['outcomes']['landed']} landed"
         recorded = result["policy_sha256"]
     except (TypeError, KeyError, AttributeError) as e:
         return f"not a trial result ({e!r} missing or wrong)"
@@ -384,7 +402,11 @@ def load_record(spec: TrialSpec) -> TrialResult:
             f"{spec.run_dir}) to rerun the trial"
         )
     fields = {k: v for k, v in result.items() if k != "policy_sha256"}
-    return TrialResult.from_json({**fields, "config": spec.config, "scenario": spec.scenario})
+    try:
+        return TrialResult.from_json({**fields, "config": spec.config, "scenario": spec.scenario})
+    except TypeError as e:  # fields this softland does not know, or lacks
+        raise StaleRecordError(f"record {record} of trial {spec.name} seed {spec.seed} is not a trial record this softland reads ({e}); "
+                               f"delete it (and its run directory {spec.run_dir}) to rerun the trial") from None
 
 
 def _progress(specs: list[TrialSpec]) -> tuple[int, int]:

@@ -205,8 +205,9 @@ class Tensorboard(Hook):
             self.writer.add_scalar(f"train/{k}", float(t), trainer.step)
         if self.metrics:  # SB3's one learning rate is the policy's: the actor's; the critics' beside it
             opts = trainer.agent.optimizers()
-            self.writer.add_scalar("train/learning_rate", opts["actor_opt"].param_groups[0]["lr"], trainer.step)
-            self.writer.add_scalar("train/critic_learning_rate", opts["critic_opt"].param_groups[0]["lr"], trainer.step)
+            for tag, name in (("learning_rate", "actor_opt"), ("critic_learning_rate", "critic_opt")):
+                if name in opts:  # (an agent of the user's may name its optimisers otherwise)
+                    self.writer.add_scalar(f"train/{tag}", opts[name].param_groups[0]["lr"], trainer.step)
 
     def on_evaluate(self, trainer, evaluation) -> None:
         self.writer.add_scalar("eval/mean_reward", evaluation.mean_return, trainer.step)

@@ -233,6 +233,8 @@ def implausible_plan(plan: Plan, key) -> str | None:
         return "arrays of the wrong shapes"
     if not all(np.isfinite(a).all() for a in (plan.t, plan.mass, *vectors)):
         return "values that are not finite"
+    if not (np.isfinite(plan.fuel) and 0.0 <= plan.fuel <= mass):
+        return f"a propellant of {plan.fuel} kg"
     if plan.t[0] != 0.0 or not (np.diff(plan.t) > 0).all():
         return "times that do not start at 0 and increase"
     start = np.frombuffer(state, dtype=float)

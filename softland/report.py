@@ -4,16 +4,20 @@ from __future__ import annotations
 
 import csv
 import hashlib
+import io
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
 
+from softland import optimal, plotting
 from softland.checkpoint import write_bytes_atomic, write_json
-from softland.config import from_dict
+from softland.config import from_dict, to_dict
+from softland.env import vector
 from softland.env.vector import OUTCOME_NAMES, Outcome
 from softland.plotting import row_colours
-from softland.scenario import DispersionConfig
+from softland.scenario import DispersionConfig, load_scenario
 
 PAPER_SUCCESS = {"ddpg": 0.74, "td3": 0.92, "sac": 0.96}  # Table 5
 FIG7_LANDERS = 30  # trajectories drawn in Fig. 7, and kept in a trial record
@@ -232,10 +236,11 @@ FIGURES_VERSION = 1  # of the figure records (figures.json): bump when what a fi
 def _figures(groups: dict, data: dict, records: Path, out: Path, bounds: dict, study) -> list[tuple[str, str, str | None]]:
     """Draw and save Figs. 5-8 and the fuel figures; (title, file, note) of each for the report.
 
-    The figures are a pure function of the records they draw, so ``figures.json`` keeps the
-    SHA-256 of those records (and of this module, the bounds, the landers and matplotlib's
-    version) beside the PNGs' own: a report rebuilt from the same records, with its PNGs
-    untouched, reuses them instead of drawing them again."""
+    The figures are a function of the records they draw, the bounds, the landers, the code that
+    draws them (this module, the colours, the outcome names, the optimum's solver), the paper's
+    scenario and matplotlib's version; ``figures.json`` keeps all of those (files as SHA-256)
+    beside the PNGs' own, and a report rebuilt from the same, with its PNGs untouched, reuses
+    them instead of drawing them again."""
     import matplotlib
 
     from softland.checkpoint import KeyedRecords, sha256_of
@@ -247,10 +252,13 @@ def _figures(groups: dict, data: dict, records: Path, out: Path, bounds: dict, s
                     if (records / f"{r.name}-seed{r.seed}" / f).exists()},
         "rows": list(groups), "bounds": hashlib.sha256(json.dumps({k: [None if np.isnan(b) else float(b) for b in v]
                                                                   for k, v in bounds.items()}).encode()).hexdigest(),
-        "landers": [study.eval_episodes, study.eval_seed], "report_module": sha256_of(__file__), "matplotlib": matplotlib.__version__,
+        "landers": [study.eval_episodes, study.eval_seed], "matplotlib": matplotlib.__version__,
+        # the code that draws them, and what the optimum figure solves from (the paper's landers)
+        "code": {m.__name__: sha256_of(m.__file__) for m in (sys.modules[__name__], plotting, optimal, vector)},
+        "paper_scenario": to_dict(load_scenario()),
     }
 
-    def untouched(result) -> str | None:
+    def untouched(result) -> str | None:  # (a result of another shape is refused by KeyedRecords.read)
         for fname, digest in result["png_sha256"].items():
             if not (out / fname).is_file() or sha256_of(out / fname) != digest:
                 return f"{fname} is not the figure it drew"
@@ -295,8 +303,10 @@ def _draw_figures(groups: dict, data: dict, records: Path, out: Path, bounds: di
     for fig, _, fname, _ in drawn:
         if fig.get_layout_engine() is None:  # a figure that lays itself out keeps its own
             fig.tight_layout()
-        fig.savefig(out / fname, dpi=100)
+        png = io.BytesIO()
+        fig.savefig(png, format="png", dpi=100)
         plt.close(fig)
+        write_bytes_atomic(out / fname, [png.getvalue()])
     return [(title, fname, note) for _, title, fname, note in drawn]
 
 

@@ -60,12 +60,16 @@ def load(name: str, url: str | None = None):
 
     want = card(name)["sha256"]
     cached = cache_dir("zoo") / f"{name}.pt"
+    other = []
     for path in (CLONE_POLICIES / f"{name}.pt", cached):
-        if path.is_file() and sha256_of(path) == want:
-            return load_policy(path)
+        if path.is_file():
+            if sha256_of(path) == want:
+                return load_policy(path)
+            other.append(str(path))
     base = url or os.environ.get("SOFTLAND_ZOO_URL")
     if not base:
-        raise ValueError(f"{name} is not in this installation: set SOFTLAND_ZOO_URL to a base URL that holds {name}.pt "
+        found = f" ({', '.join(other)} is another file: its SHA-256 is not the card's)" if other else ""
+        raise ValueError(f"{name} is not in this installation{found}: set SOFTLAND_ZOO_URL to a base URL that holds {name}.pt "
                          "(the repository's raw results/policies/), or pass url=")
     with urllib.request.urlopen(f"{base.rstrip('/')}/{name}.pt", timeout=60) as response:  # noqa: S310 - the user's URL
         data = response.read(MAX_BYTES + 1)

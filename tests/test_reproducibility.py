@@ -88,6 +88,7 @@ def test_evaluations_and_run_configs_record_the_kernel(tmp_path):
 def test_keyed_records_refuse_other_inputs_implausible_results_and_survive_an_unwritable_directory(tmp_path):
     records = KeyedRecords(tmp_path, "demo", 1)
     inputs = {"seed": 3, "landers": (1, 2)}
+    records_inputs = {"landers": [1, 2], "seed": 3}
     assert records.load(inputs) is None
     assert records.save(inputs, {"x": [1.0, 2.0]})
     assert records.load({"seed": 3, "landers": [1, 2]}) == {"x": [1.0, 2.0]}  # tuples and lists are the same data
@@ -100,6 +101,12 @@ def test_keyed_records_refuse_other_inputs_implausible_results_and_survive_an_un
     records.save(inputs, {"x": [-1.0]})
     with pytest.warns(UserWarning, match="implausible: negative"):
         assert records.load(inputs, check=lambda r: "negative" if min(r["x"]) < 0 else None) is None
+    records.save(inputs, {"y": 1.0})  # a result of another shape than the check reads: refused, not a traceback
+    with pytest.warns(UserWarning, match="implausible: not of this record's shape"):
+        assert records.load(inputs, check=lambda r: "negative" if min(r["x"]) < 0 else None) is None
+    path.write_text(json.dumps({"kind": "demo", "version": 1, "inputs": records_inputs}))
+    with pytest.warns(UserWarning, match="without a result"):
+        assert records.load(inputs) is None
     assert KeyedRecords(tmp_path, "demo", 2).load(inputs) is None  # another version never answers
     blocked = tmp_path / "file"
     blocked.write_text("")

@@ -116,11 +116,28 @@ def test_a_study_record_of_other_landers_or_of_impossible_counts_is_refused_in_o
         assert experiments.main([str(other), "--report-only", "--no-progress"]) == 2
         err = capsys.readouterr().err.strip()
         assert why in err and len(err.splitlines()) == 1
-    stored["result"]["table5"]["outcomes"]["landed"] += 5
-    record.write_text(json.dumps(stored))
-    assert experiments.main([str(path), "--no-progress"]) == 2
-    assert "implausible" in capsys.readouterr().err
-    assert json.loads(record.read_text()) == stored  # refused, not overwritten
+    # a record from before a key existed answers for that key's default, and for nothing else
+    older = json.loads(json.dumps(stored))
+    del older["inputs"]["scenario"]["reward"]["landing_error"]
+    record.write_text(json.dumps(older))
+    assert experiments.main([str(path), "--report-only", "--no-progress"]) == 0
+    other.write_text(yaml.safe_dump({**yaml.safe_load(path.read_text()), "overrides": ["env.reward.landing_error=-1.0"]}))
+    capsys.readouterr()
+    assert experiments.main([str(other), "--report-only", "--no-progress"]) == 2
+    assert "reward.landing_error: 0.0 -> -1.0" in capsys.readouterr().err
+    for damage in ("landed", "name", "unknown field"):
+        bad = json.loads(json.dumps(stored))
+        if damage == "landed":
+            bad["result"]["table5"]["outcomes"]["landed"] += 5
+        elif damage == "name":
+            bad["result"]["name"] = "lcvx"  # a copied record
+        else:
+            bad["result"]["flux"] = 1.0
+        record.write_text(json.dumps(bad))
+        assert experiments.main([str(path), "--no-progress"]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and ("implausible" in err or "not a trial record this softland reads" in err), err
+        assert json.loads(record.read_text()) == bad  # refused, not overwritten
 
 
 # ----------------------------------------------------------------------------- YAML
