@@ -371,18 +371,16 @@ def config_changes(recorded, wanted) -> list[str]:
 
 
 def _implausible_record(spec: TrialSpec, result) -> str | None:
-    """What makes ``result`` no record of ``spec``'s landings, or None."""
-    try:
-        if (result["name"], result["seed"]) != (spec.name, spec.seed):
-            return f"the record of {result['name']} seed {result['seed']}"
-        table5 = result["table5"]
-        if table5["episodes"] != spec.eval_episodes or sum(table5["outcomes"].values()) != spec.eval_episodes:
-            return f"{table5['episodes']} landings, {sum(table5['outcomes'].values())} outcomes, for {spec.eval_episodes} Table 5 landers"
-        if abs(table5["success_rate"] - table5["outcomes"]["landed"] / spec.eval_episodes) > 1e-9:
-            return f"a success rate of {table5['success_rate']} for {table5['outcomes']['landed']} landed"
-        recorded = result["policy_sha256"]
-    except (TypeError, KeyError, AttributeError) as e:
-        return f"not a trial result ({e!r} missing or wrong)"
+    """What makes ``result`` no record of ``spec``'s landings, or None (a result of another shape
+    is refused by :meth:`KeyedRecords.read`, which runs this check)."""
+    if (result["name"], result["seed"]) != (spec.name, spec.seed):
+        return f"the record of {result['name']} seed {result['seed']}"
+    table5 = result["table5"]
+    if table5["episodes"] != spec.eval_episodes or sum(table5["outcomes"].values()) != spec.eval_episodes:
+        return f"{table5['episodes']} landings, {sum(table5['outcomes'].values())} outcomes, for {spec.eval_episodes} Table 5 landers"
+    if abs(table5["success_rate"] - table5["outcomes"]["landed"] / spec.eval_episodes) > 1e-9:
+        return f"a success rate of {table5['success_rate']} for {table5['outcomes']['landed']} landed"
+    recorded = result["policy_sha256"]
     if spec.config is not None:
         policy = Path(spec.policy_path)
         if not policy.is_file():
