@@ -141,7 +141,9 @@ class FuelOptimalDescent:
         try:
             with warnings.catch_warnings():  # "optimal_inaccurate" is judged below, not printed
                 warnings.simplefilter("ignore", UserWarning)
-                self.problem.solve(solver=cp.CLARABEL)
+                # no warm start: cvxpy would update one Clarabel solver in place, whose result then
+                # depends on the problems solved before it in this process (by up to ~0.1 m of a plan)
+                self.problem.solve(solver=cp.CLARABEL, warm_start=False)
         except cp.SolverError:
             return None
         if self.problem.status not in ("optimal", "optimal_inaccurate") or self.w.value is None:
@@ -253,7 +255,7 @@ class PlanCache(dict):
     velocity bytes, initial mass). A record of other inputs, or a plan that is not its lander's
     (:func:`implausible_plan`), is solved again."""
 
-    VERSION = 3  # bump when the planner or its solve changes: old records are then never used
+    VERSION = 4  # bump when the planner or its solve changes: old records are then never used
 
     def __init__(self, directory: Path):
         from softland.checkpoint import KeyedRecords

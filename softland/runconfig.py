@@ -53,6 +53,7 @@ class TrainConfig:
     checkpoint_every: int = 10_000  # env steps between checkpoints (0: only at the end)
     log_every: int = 1_000  # env steps between tensorboard scalars
     torch_threads: int = 1  # small networks run fastest on one thread per process
+    plan_workers: int = 0  # precision task: processes that solve the landers' next plans while they fly (0: each reset solves its own)
     seed: int = 0
     # fine-tuning: start from the agent (networks, targets, optimisers) of the run directory here,
     # relative to the directory holding this run's (a sibling run: "sac-precision-seed{seed}");
@@ -77,9 +78,10 @@ class TrainConfig:
         check(self.checkpoint_every >= 0, "checkpoint_every", "must be >= 0")
         check(self.log_every >= 1, "log_every", "must be >= 1")
         check(self.torch_threads >= 1, "torch_threads", "must be >= 1")
+        check(self.plan_workers >= 0, "plan_workers", "must be >= 0")
         check_bounds(self, total_steps=(1, 10**10), num_envs=(1, 100_000), warmup_steps=(0, 10**10), updates_per_step=(0.0, 100.0),
                      n_step=(1, 1000), buffer_size=(1, 10**9), eval_episodes=(1, 10**6),
-                     torch_threads=(1, 1024), seed=(0, MAX_SEED - 16), eval_seed=(0, MAX_SEED - 16))
+                     torch_threads=(1, 1024), plan_workers=(0, 64), seed=(0, MAX_SEED - 16), eval_seed=(0, MAX_SEED - 16))
 
 
 @dataclass(frozen=True)
@@ -138,13 +140,16 @@ def from_mapping(data: dict) -> RunConfig:
     if gym_env is not None:
         check_gym_id(gym_env)
         check(data.get("env") is None, "env", f"a run trains on the lander (env) or on a Gymnasium env (gym_env {gym_env!r}), not both")
-    return RunConfig(
+    cfg = RunConfig(
         algo=algo,
         agent=from_dict(ALGORITHMS[algo].config, data.get("agent"), "agent"),
         train=from_dict(TrainConfig, data.get("train"), "train"),
         env=None if gym_env is not None else from_dict(ScenarioConfig, inline_dispersions(data.get("env"), Path.cwd(), "env.dispersions"), "env"),
         gym_env=gym_env,
     )
+    if cfg.train.plan_workers and (cfg.env is None or cfg.env.reference.mode != "optimal"):
+        raise ConfigError("train.plan_workers", "solves precision plans, and this run's env has none (only env.reference.mode: optimal has)")
+    return cfg
 
 
 def default_config(algo: str, paper: bool = False) -> Path:

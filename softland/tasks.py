@@ -64,6 +64,9 @@ class Task:
         """What a policy file records to fly again: ``scenario`` (lander) and ``gym_env``."""
         return {"scenario": None, "gym_env": None}
 
+    def close(self) -> None:
+        """Release what the task's envs hold outside this process (the lander's plan workers)."""
+
 
 class LanderTask(Task):
     """The paper's landing task on ``scenario``; evaluations are the batched Monte Carlo report."""
@@ -71,12 +74,18 @@ class LanderTask(Task):
     name = "lander"
     episode_fields = ("outcome", *(f"reward_{k}" for k in REWARD_TERMS))
 
-    def __init__(self, scenario: ScenarioConfig):
+    def __init__(self, scenario: ScenarioConfig, plan_workers: int = 0):
         self.scenario = scenario
         self.plan_memo: dict = {}  # the precision task's plans of the evaluation landers, solved once a run
+        self.plan_workers = plan_workers
+        self.planner = None  # with plan_workers: the pool that solves the training landers' next plans
 
     def make_env(self, num_envs: int):
-        return EpisodeStatistics(VectorLanderEnv(num_envs, self.scenario))
+        if self.plan_workers and self.planner is None:
+            from softland.env.planning import PlanPool
+
+            self.planner = PlanPool(self.scenario, self.plan_workers)
+        return EpisodeStatistics(VectorLanderEnv(num_envs, self.scenario, planner=self.planner))
 
     def evaluate(self, policy: Policy, episodes: int, seed: int) -> Evaluation:
         from softland.evaluate import run_episodes, summarize_landings
@@ -96,6 +105,10 @@ class LanderTask(Task):
     def policy_metadata(self) -> dict:
         # the task, not how this machine computed it: a policy flies with any kernel (the run's config.yaml names the one that trained it)
         return {"scenario": with_kernel(self.scenario, "auto"), "gym_env": None}
+
+    def close(self) -> None:
+        if self.planner is not None:
+            self.planner.close()
 
 
 class GymTask(Task):
@@ -139,4 +152,4 @@ def _evaluation(episodes: list[tuple[float, int]]) -> Evaluation:
 
 def make_task(cfg) -> Task:
     """The task of a :class:`~softland.runconfig.RunConfig`: the lander, or its Gymnasium env."""
-    return GymTask(cfg.gym_env) if cfg.gym_env is not None else LanderTask(cfg.env)
+    return GymTask(cfg.gym_env) if cfg.gym_env is not None else LanderTask(cfg.env, cfg.train.plan_workers)

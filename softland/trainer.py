@@ -197,6 +197,7 @@ class Trainer:
         finally:
             with contextlib.ExitStack() as stack:  # every one of these runs, whatever raises
                 stack.callback(self.lock.release)
+                stack.callback(self.task.close)
                 if old_handler is not None:
                     stack.callback(signal.signal, signal.SIGINT, old_handler)
                 for hook in self.hooks:

@@ -193,7 +193,7 @@ def test_a_plan_memo_gives_the_same_plans_without_solving_again(monkeypatch):
     first.reset(seed=5)
     assert len(memo) == 2
     second = VectorLanderEnv(2, scenario, plan_memo=memo)
-    monkeypatch.setattr(second._planner, "solve_free_time", lambda *a, **k: pytest.fail("solved again"))
+    monkeypatch.setattr(second.planner.problem, "solve_free_time", lambda *a, **k: pytest.fail("solved again"))
     second.reset(seed=5)
     for a, b in zip(first.plan, second.plan):
         np.testing.assert_array_equal(a, b)
@@ -216,7 +216,7 @@ def test_a_plan_memo_serves_every_campaign_that_keeps_the_initial_state(monkeypa
     for other in (dataclasses.replace(scenario, dispersions=DispersionConfig(misalignment_deg=0.5)), remembering):
         env = VectorLanderEnv(2, other, plan_memo=memo)
         with monkeypatch.context() as m:
-            m.setattr(env._planner, "solve_free_time", lambda *a, **k: pytest.fail("solved again"))
+            m.setattr(env.planner.problem, "solve_free_time", lambda *a, **k: pytest.fail("solved again"))
             env.reset(seed=5)
         for a, b in zip(nominal.plan, env.plan):
             np.testing.assert_array_equal(a, b)
@@ -241,7 +241,7 @@ def test_a_plan_cache_on_disk_serves_another_process_the_same_plans(monkeypatch,
     files = sorted(tmp_path.glob("*.json"))
     assert len(files) == 2
     second = VectorLanderEnv(2, scenario, plan_memo=PlanCache(tmp_path))
-    monkeypatch.setattr(second._planner, "solve_free_time", lambda *a, **k: pytest.fail("solved again"))
+    monkeypatch.setattr(second.planner.problem, "solve_free_time", lambda *a, **k: pytest.fail("solved again"))
     second.reset(seed=5)
     for a, b in zip(first.plan, second.plan):
         np.testing.assert_array_equal(a, b)

@@ -8,6 +8,7 @@ new episode's first, and ``info["final_obs"]`` holds the one the episode ended o
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import enum
 import math
@@ -18,10 +19,11 @@ import numpy as np
 from softland.config import ConfigError
 from softland.env import dispersions as disp
 from softland.env import kernel as compiled
+from softland.env.planning import Planner, PlanStart
 from softland.env.reference import PlanReference, plan_reference, reference_velocity
 from softland.env.reward import REWARD_TERMS, reward_terms
 from softland.env.wind import WindParams, wind_force, wind_from_uniforms, wind_uniforms
-from softland.optimal import PlanSettings, flight_plan_problem, plan_inputs
+from softland.optimal import plan_inputs
 from softland.scenario import ScenarioConfig, load_scenario
 from softland.sim.dynamics import MASS, POS, QUAT, RATE, STATE_DIM, VEL, LanderParams, flow, fuel_limited_thrust, make_params, rk4_step
 from softland.sim.rotation import dcm_earth_to_body, euler_trig_from_dcm, quat_from_euler
@@ -217,7 +219,8 @@ class VectorLanderEnv:
     ``self.scenario.sim.kernel`` say which one runs.
     """
 
-    def __init__(self, num_envs: int = 1, scenario: ScenarioConfig | None = None, plan_memo: dict | None = None, kernel: str | None = None):
+    def __init__(self, num_envs: int = 1, scenario: ScenarioConfig | None = None, plan_memo: dict | None = None, kernel: str | None = None,
+                 planner: Planner | None = None):
         if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
         scenario = scenario if scenario is not None else load_scenario()
@@ -237,12 +240,16 @@ class VectorLanderEnv:
         self.last_action = np.zeros((self.num_envs, ACT_DIM))  # observation.previous_action: the policy's last action, clipped; else zeros
         self.plan: PlanReference | None = None  # reference.mode optimal: each lander's plan
         ref = self.scenario.reference
-        self._planner = flight_plan_problem(self.scenario, PlanSettings(thrust_margin=ref.plan_thrust_margin)) if ref.mode == "optimal" else None
+        self._plan_key = plan_inputs(self.scenario)  # with the initial state: what a plan depends on
+        self.planner = None  # reference.mode optimal: what solves the plans (a PlanPool solves the next ones ahead)
+        if ref.mode == "optimal":
+            if planner is not None and planner.inputs != self._plan_key:
+                raise ValueError("the planner given solves the plans of another lander, gravity, thrust margin or t_final than this env's scenario")
+            self.planner = planner if planner is not None else Planner(self.scenario)
         self.retired = np.zeros(self.num_envs, dtype=bool)  # landers whose next episodes no longer matter
         self.plan_memo = plan_memo  # optional: plans by plan_inputs and initial state, for envs that fly the same landers
-        self._plan_key = plan_inputs(self.scenario)  # with the initial state: what a plan depends on
         if self.kernel == "numba":
-            descent = -self._planner.v_target[2] if self._planner is not None else 0.0
+            descent = -self.planner.problem.v_target[2] if self.planner is not None else 0.0
             self._constants = compiled.kernel_constants(self.scenario, self.params, descent)
             self._shared_lander = compiled.lander_arrays(self.params)
             self._no_plan = PlanReference(np.zeros(1), *(np.zeros((1, 2, 3)) for _ in range(3)))
@@ -269,8 +276,32 @@ class VectorLanderEnv:
         if idx.size == 0:
             return
         cfg = self.scenario
+        r0, v0, q, rates, wind = self._initial_draws([self._rngs[i] for i in idx])
+        s = self.state
+        s[idx, POS] = r0
+        s[idx, VEL] = v0
+        s[idx, QUAT] = q
+        s[idx, 10:12] = rates  # p, q; r = 0
+        s[idx, 12] = 0.0
+        s[idx, MASS] = cfg.lander.wet_mass
+        self.last_action[idx] = 0.0
+        if self.dispersions is not None:
+            self._disperse_where(idx)
+            s[idx, MASS] = self.dispersed.wet_mass[idx]
+            wind = WindParams(*(a * self.dispersions.wind_scale for a in wind[:2]), *wind[2:])
+        if self.wind is None:
+            self.wind = WindParams(*(np.zeros((self.num_envs,) + a.shape[1:]) for a in wind))
+        for full, part in zip(self.wind, wind):
+            full[idx] = part
+        self.time[idx] = 0.0
+        if self.planner is not None:
+            self._plan_where(idx)
+
+    def _initial_draws(self, rngs: list[np.random.Generator]):
+        """Initial position, velocity, attitude, rates and wind of a new episode for each generator."""
+        cfg = self.scenario
         n_base, n_wind = _base_uniforms(), wind_uniforms(cfg.wind)
-        u = np.stack([self._rngs[i].random(n_base + n_wind) for i in idx])
+        u = np.stack([g.random(n_base + n_wind) for g in rngs])
         init = cfg.initial
         lo, hi = np.asarray(init.position_low), np.asarray(init.position_high)
         r0 = lo + (hi - lo) * u[:, 0:3]
@@ -282,26 +313,20 @@ class VectorLanderEnv:
         c_eb = dcm_earth_to_body(q)
         v0 = reference_velocity(r0, cfg.reference) + np.einsum("nji,nj->ni", c_eb, dv_b)
         rates = init.rate * (2.0 * u[:, 9:11] - 1.0)
-        s = self.state
-        s[idx, POS] = r0
-        s[idx, VEL] = v0
-        s[idx, QUAT] = q
-        s[idx, 10:12] = rates  # p, q; r = 0
-        s[idx, 12] = 0.0
-        s[idx, MASS] = cfg.lander.wet_mass
-        self.last_action[idx] = 0.0
-        wind = wind_from_uniforms(u[:, n_base:], cfg.wind)
+        return r0, v0, q, rates, wind_from_uniforms(u[:, n_base:], cfg.wind)
+
+    def _next_starts(self, idx: np.ndarray) -> list[PlanStart]:
+        """Where the next episodes of landers ``idx`` will start, drawn from copies of their generators
+        (theirs are left as they are)."""
+        if idx.size == 0:
+            return []
+        r0, v0, *_ = self._initial_draws([copy.deepcopy(self._rngs[i]) for i in idx])
+        mass = np.full(idx.size, self.scenario.lander.wet_mass)
         if self.dispersions is not None:
-            self._disperse_where(idx)
-            s[idx, MASS] = self.dispersed.wet_mass[idx]
-            wind = WindParams(*(a * self.dispersions.wind_scale for a in wind[:2]), *wind[2:])
-        if self.wind is None:
-            self.wind = WindParams(*(np.zeros((self.num_envs,) + a.shape[1:]) for a in wind))
-        for full, part in zip(self.wind, wind):
-            full[idx] = part
-        self.time[idx] = 0.0
-        if self._planner is not None:
-            self._plan_where(idx)
+            steps = episode_steps(self.scenario)
+            u = np.stack([disp.draw(copy.deepcopy(self._dispersion_rngs[i]), self.dispersions, steps)[0] for i in idx])
+            mass = disp.dispersed(u, self.dispersions, self.scenario, self.params).wet_mass
+        return [PlanStart(r0[j], v0[j], float(mass[j])) for j in range(idx.size)]
 
     def _disperse_where(self, idx: np.ndarray) -> None:
         """Draw the landers of ``idx`` for their new episodes (softland.env.dispersions); retired
@@ -334,26 +359,30 @@ class VectorLanderEnv:
         return np.rint(self.time / self.scenario.sim.dt).astype(np.int64)
 
     def _plan_where(self, idx: np.ndarray) -> None:
-        """Solve the fuel-optimal plan of each lander in ``idx`` from its initial state."""
-        k = self._planner.nodes + 1
+        """Solve the fuel-optimal plan of each lander in ``idx`` from its initial state, and tell the
+        planner where each lander's next episode will start."""
+        k = self.planner.problem.nodes + 1
         if self.plan is None:
             self.plan = PlanReference(np.zeros(self.num_envs), *(np.zeros((self.num_envs, k, 3)) for _ in range(3)))
-        for i in idx:
-            s = self.state[i]
-            if self.retired[i]:
-                p = None
-            else:
-                key = (self._plan_key, s[:6].tobytes(), float(s[MASS]))
-                p = self.plan_memo.get(key) if self.plan_memo is not None else None
-                if p is None:
-                    p = self._planner.solve_free_time(s[POS], s[VEL], s[MASS], (2.0, self.scenario.sim.t_final), grid=8, tol=0.2)
-                    if self.plan_memo is not None and p is not None:
-                        self.plan_memo[key] = p
-            if p is None:  # no feasible plan: the reference is the straight descent past a plan's end
+        self.plan.final_time[idx[self.retired[idx]]] = 0.0  # retired landers fly the straight descent past a plan's end
+        idx = idx[~self.retired[idx]]
+        s = self.state[idx]
+        keys = [(self._plan_key, row[:6].tobytes(), float(row[MASS])) for row in s]
+        plans = [self.plan_memo.get(key) if self.plan_memo is not None else None for key in keys]
+        unsolved = [j for j, p in enumerate(plans) if p is None]
+        solved = self.planner.solve([PlanStart(s[j, POS], s[j, VEL], s[j, MASS]) for j in unsolved]) if unsolved else []
+        for j, p in zip(unsolved, solved):
+            plans[j] = p
+            if self.plan_memo is not None and p is not None:
+                self.plan_memo[keys[j]] = p
+        for i, p in zip(idx, plans):
+            if p is None:  # no feasible plan: the same
                 self.plan.final_time[i] = 0.0
                 continue
             self.plan.final_time[i] = p.final_time
             self.plan.position[i], self.plan.velocity[i], self.plan.acceleration[i] = p.position, p.velocity, p.acceleration
+        if self.planner.solves_ahead:
+            self.planner.expect(self._next_starts(idx))
 
     def reference(self, idx=slice(None)):
         """(r_ref, v_plan, u_ref) of an optimal reference for landers ``idx`` now; None for the other modes.
@@ -361,7 +390,7 @@ class VectorLanderEnv:
         if self.plan is None:
             return None
         plan = PlanReference(*(a[idx] for a in self.plan))
-        return plan_reference(plan, self.time[idx], -self._planner.v_target[2], self.params.gravity)
+        return plan_reference(plan, self.time[idx], -self.planner.problem.v_target[2], self.params.gravity)
 
     def state_dict(self) -> dict:
         """Everything needed to continue bit for bit: states, clocks, wind, generators."""

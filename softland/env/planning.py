@@ -1,0 +1,126 @@
+"""Each lander's precision plan (``reference.mode: optimal``): the fuel-optimal descent from its
+initial state (:func:`softland.optimal.flight_plan_problem`), solved in this process when a reset
+asks for it (:class:`Planner`), or ahead of need in worker processes (:class:`PlanPool`).
+
+A plan costs about 140 ms of CPU (a search over the final time of some 18 convex solves), and a
+lander that crashes within a second of its reset asks for a new one. A pool solves each lander's
+*next* plan while it flies its current episode: the env knows the next initial state at a reset,
+since it draws it from a copy of the lander's generator. A plan is handed over only for exactly
+the initial state and mass it was solved for, and the worker's solve is the same function of
+them, so a run flies the same plans, and learns the same weights, with and without a pool.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+from collections import OrderedDict
+from concurrent.futures import Future, ProcessPoolExecutor
+from typing import NamedTuple
+
+import numpy as np
+
+from softland.optimal import FuelOptimalDescent, Plan, PlanSettings, flight_plan_problem, plan_inputs
+from softland.scenario import ScenarioConfig
+
+
+class PlanStart(NamedTuple):
+    """Where a plan starts: a lander's initial position, velocity (m, m/s) and mass (kg)."""
+
+    position: np.ndarray
+    velocity: np.ndarray
+    mass: float
+
+    @property
+    def key(self) -> tuple[bytes, float]:
+        return np.concatenate([self.position, self.velocity]).tobytes(), float(self.mass)
+
+
+def precision_planner(scenario: ScenarioConfig) -> FuelOptimalDescent:
+    """The descent problem of the precision task's reference: the flight plan with the scenario's thrust margin."""
+    return flight_plan_problem(scenario, PlanSettings(thrust_margin=scenario.reference.plan_thrust_margin))
+
+
+def solve_plan(problem: FuelOptimalDescent, start: PlanStart, t_final: float) -> Plan | None:
+    """The plan of one lander: the optimum over final times up to the episode's limit; None where none is feasible."""
+    return problem.solve_free_time(start.position, start.velocity, start.mass, (2.0, t_final), grid=8, tol=0.2)
+
+
+class Planner:
+    """Plans solved in this process, one after another, when a reset asks for them."""
+
+    solves_ahead = False  # whether :meth:`expect` does anything: the env skips drawing next starts where not
+
+    def __init__(self, scenario: ScenarioConfig):
+        self.inputs = plan_inputs(scenario)  # what every plan it solves depends on besides its start
+        self.problem = precision_planner(scenario)
+        self.t_final = scenario.sim.t_final
+
+    def solve(self, starts: list[PlanStart]) -> list[Plan | None]:
+        return [solve_plan(self.problem, s, self.t_final) for s in starts]
+
+    def expect(self, starts: list[PlanStart]) -> None:
+        """A hint: these plans will be asked for soon. Here: nothing to do until they are."""
+
+    def close(self) -> None:
+        pass
+
+
+class PlanPool(Planner):
+    """Plans solved in ``workers`` processes: those that are expected, while their landers still fly
+    their current episodes, and those asked for, side by side. At most ``pending`` expected plans
+    wait at once; beyond that the oldest is dropped (a lander retired or reset otherwise)."""
+
+    solves_ahead = True
+
+    def __init__(self, scenario: ScenarioConfig, workers: int, pending: int = 4096):
+        if not isinstance(workers, int) or workers < 1:
+            raise ValueError(f"a plan pool needs at least one worker, got {workers!r}")
+        super().__init__(scenario)
+        # spawn, not fork: the parent may hold torch's threads, which a forked child cannot use
+        self._executor = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
+                                             initializer=_start_worker, initargs=(scenario,))
+        self._pending: OrderedDict[tuple, Future] = OrderedDict()
+        self._limit = pending
+        self._closed = False
+        self.unexpected = 0  # plans asked for that no expect() announced: each costs its lander a wait
+
+    def _submit(self, start: PlanStart) -> Future:
+        key = start.key
+        if key not in self._pending:
+            self._pending[key] = self._executor.submit(_solve_in_worker, start)
+            while len(self._pending) > self._limit:
+                self._pending.popitem(last=False)[1].cancel()
+        return self._pending[key]
+
+    def expect(self, starts: list[PlanStart]) -> None:
+        if not self._closed:
+            for s in starts:
+                self._submit(s)
+
+    def solve(self, starts: list[PlanStart]) -> list[Plan | None]:
+        if self._closed:  # after its run: the env still flies, solving here
+            return super().solve(starts)
+        self.unexpected += sum(s.key not in self._pending for s in starts)
+        futures = [self._submit(s) for s in starts]  # all in flight before the first wait
+        plans = [f.result() for f in futures]
+        for s in starts:
+            self._pending.pop(s.key, None)
+        return plans
+
+    def close(self) -> None:
+        self._closed = True
+        self._pending.clear()
+        self._executor.shutdown(wait=False, cancel_futures=True)
+
+
+_worker_problem: tuple[FuelOptimalDescent, float] | None = None  # a worker process's own problem, built once
+
+
+def _start_worker(scenario: ScenarioConfig) -> None:
+    global _worker_problem
+    _worker_problem = (precision_planner(scenario), scenario.sim.t_final)
+
+
+def _solve_in_worker(start: PlanStart) -> Plan | None:
+    problem, t_final = _worker_problem
+    return solve_plan(problem, start, t_final)

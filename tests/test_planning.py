@@ -1,0 +1,118 @@
+"""Precision plans solved ahead of need (softland.env.planning): each plan a function of its
+lander's start alone, so that a pool of worker processes hands over the very plans a reset would
+solve, and a run with plan workers learns the same weights as one without."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+pytest.importorskip("cvxpy")
+pytest.importorskip("clarabel")
+
+from softland.config import ConfigError  # noqa: E402
+from softland.env.planning import PlanPool, PlanStart, precision_planner, solve_plan  # noqa: E402
+from softland.env.vector import VectorLanderEnv  # noqa: E402
+from softland.scenario import SCENARIO_DIR, DispersionConfig, load_scenario  # noqa: E402
+
+PRECISION = load_scenario(SCENARIO_DIR / "precision.yaml")
+
+
+def _starts(n: int, seed: int) -> list[PlanStart]:
+    """The starts of n landers' first episodes, unsolved."""
+    env = VectorLanderEnv(n, PRECISION)
+    env._rngs = [np.random.default_rng(c) for c in np.random.SeedSequence(seed).spawn(n)]
+    return env._next_starts(np.arange(n))
+
+
+def test_a_plan_does_not_depend_on_what_its_planner_solved_before():
+    """With cvxpy's default warm start, one Clarabel solver is updated in place and a plan moved by
+    up to ~0.1 m with the first problem its process had solved."""
+    a, b = _starts(2, seed=1)
+    t_final = PRECISION.sim.t_final
+    alone = solve_plan(precision_planner(PRECISION), b, t_final)
+    after = precision_planner(PRECISION)
+    solve_plan(after, a, t_final)
+    behind = solve_plan(after, b, t_final)
+    for x, y in zip(dataclasses.astuple(alone), dataclasses.astuple(behind)):
+        np.testing.assert_array_equal(x, y)
+
+
+def _fly(planner, steps: int, scenario=PRECISION):
+    env = VectorLanderEnv(4, scenario, planner=planner)
+    env.reset(seed=3)
+    actions = np.random.default_rng(0).uniform(-1.0, 1.0, (steps, 4, 6))
+    plans, episodes = [], 0
+    for a in actions:
+        _, _, terminated, truncated, _ = env.step(a)
+        episodes += int((terminated | truncated).sum())
+        plans.append([x.copy() for x in env.plan])
+    return plans, episodes
+
+
+@pytest.mark.parametrize("scenario", [PRECISION, dataclasses.replace(PRECISION, dispersions=DispersionConfig(wet_mass_pct=5.0))],
+                         ids=["nominal", "dispersed mass"])
+def test_a_pool_hands_over_the_plans_a_reset_solves_and_expects_every_next_episode(scenario):
+    """Random thrust crashes a lander every few steps: each reset's plan must be the one solved
+    here, and each (but the first reset's) must have been announced by the reset before it,
+    the dispersed initial mass included."""
+    here, episodes = _fly(None, 30, scenario)
+    pool = PlanPool(scenario, workers=2)
+    try:
+        there, again = _fly(pool, 30, scenario)
+    finally:
+        pool.close()
+    assert episodes == again and episodes >= 8
+    for step_here, step_there in zip(here, there):
+        for a, b in zip(step_here, step_there):
+            np.testing.assert_array_equal(a, b)
+    assert pool.unexpected == 4  # the first reset's landers
+
+
+def test_a_closed_pool_solves_in_this_process():
+    pool = PlanPool(PRECISION, workers=1)
+    pool.close()
+    env = VectorLanderEnv(1, PRECISION, planner=pool)
+    env.reset(seed=3)
+    assert env.plan.final_time[0] > 0
+
+
+def test_a_pool_of_another_lander_or_no_workers_is_refused():
+    other = dataclasses.replace(PRECISION, reference=dataclasses.replace(PRECISION.reference, plan_thrust_margin=(0.12, 0.3)))
+    pool = PlanPool(other, workers=1)
+    try:
+        with pytest.raises(ValueError, match="another lander, gravity, thrust margin or t_final"):
+            VectorLanderEnv(1, PRECISION, planner=pool)
+    finally:
+        pool.close()
+    with pytest.raises(ValueError, match="at least one worker"):
+        PlanPool(PRECISION, workers=0)
+
+
+def test_plan_workers_on_a_scenario_without_plans_is_refused_in_one_line():
+    from softland.runconfig import load_run_config
+
+    with pytest.raises(ConfigError, match="train.plan_workers.*reference.mode: optimal"):
+        load_run_config(algo="sac", overrides=["train.plan_workers=1"])
+    assert load_run_config("sac-precision", overrides=["train.plan_workers=1"]).train.plan_workers == 1
+
+
+def test_a_run_with_plan_workers_learns_the_same_weights(tmp_path):
+    """Four landers under random thrust, then updates: every plan handed over by the worker is the
+    plan the reset would have solved, so the buffer, and the weights, are the same."""
+    import torch
+
+    from softland.runconfig import load_run_config
+    from softland.trainer import Trainer
+
+    weights, episodes = [], []
+    for workers in (0, 1):
+        cfg = load_run_config("sac-precision", overrides=[
+            "train.total_steps=240", "train.warmup_steps=120", "train.num_envs=4", "train.eval_every=0", "train.selection.mode=last",
+            "train.checkpoint_every=0", "agent.hidden=[16, 16]", "agent.batch_size=16", f"train.plan_workers={workers}"])
+        trainer = Trainer(cfg, tmp_path / f"w{workers}", progress=False)
+        trainer.run()
+        weights.append([p.detach().clone() for m in trainer.agent.modules().values() for p in m.parameters()])
+        episodes.append(trainer.episodes)
+    assert episodes[0] == episodes[1] >= 8
+    assert all(torch.equal(a, b) for a, b in zip(*weights))
