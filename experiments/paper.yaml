@@ -24,6 +24,10 @@ trials:                         # longest first, so parallel workers finish toge
   - {name: td3-precision, config: td3-precision.yaml}
   - {name: ddpg-precision, config: ddpg-precision.yaml}
   - {name: lcvx, controller: lcvx}   # the convex fuel-optimal controller, re-planned every second
+  # Fast precision rows (issue 31): 16 landers at once, batch 512, plans solved ahead on the other core
+  - {name: sac-precision-fast, config: sac-precision-fast.yaml}
+  - {name: td3-precision-fast, config: td3-precision-fast.yaml}
+  - {name: ddpg-precision-fast, config: ddpg-precision-fast.yaml}
   # Robust rows (issue 20): trained under experiments/dispersions/nominal.yaml; their Table 5 row is
   # flown under that campaign too (results/robustness.md has them nominal and per dispersion)
   - {name: sac-robust, config: sac-robust.yaml}
@@ -42,3 +46,4 @@ quick:                          # --quick: the same pipeline on tiny budgets (a 
     - train.checkpoint_every=0
     - agent.hidden=[32, 32]
     - agent.batch_size=32
+    - train.plan_workers=0        # starting worker processes costs more than a tiny run's plans

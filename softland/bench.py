@@ -3,7 +3,7 @@
     python -m softland.bench sim [--dispersions F] [--json OUT]   env-steps/s for N = 1, 64, 1024, 4096 (NumPy and numba
                                                          steps); one Gymnasium env
                                                          against LunarLanderContinuous-v3
-    python -m softland.bench update [--algo ...] [--json OUT]   gradient updates/s, FLOPs, matmul fraction
+    python -m softland.bench update [--algo ...] [--batch B] [--threads T] [--json OUT]   gradient updates/s, FLOPs, matmul fraction
     python -m softland.bench train [--steps N] [--json OUT]     end-to-end SAC env-steps/s vs Stable-Baselines3
     python -m softland.bench train --config FILE [--json OUT]   one run of FILE: env-steps/s, updates/s, and the
                                                          wall-clock until it lands 95% of validation landers
@@ -140,6 +140,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--json", type=Path)
     p = sub.add_parser("update", help="gradient updates/s of each algorithm")
     p.add_argument("--algo", nargs="+", default=["ddpg", "td3", "sac"], choices=["ddpg", "td3", "sac"])
+    p.add_argument("--batch", type=int, default=256, help="samples per update (Tables 2-4: 256)")
+    p.add_argument("--threads", type=int, default=1, help="torch threads (train.torch_threads)")
     p.add_argument("--json", type=Path)
     p = sub.add_parser("train", help="end-to-end SAC training env-steps/s, softland vs Stable-Baselines3; or one run of --config")
     p.add_argument("--steps", type=int, default=3000)
@@ -163,7 +165,10 @@ def main(argv: list[str] | None = None) -> int:
     elif args.what == "update":
         from softland.bench_agents import bench_update
 
-        result = bench_update(args.algo)
+        if not (1 <= args.batch <= 65536 and 1 <= args.threads <= 256):
+            ap.error(f"--batch must be in [1, 65536] and --threads in [1, 256], got {args.batch} and {args.threads}")
+        torch.set_num_threads(args.threads)
+        result = bench_update(args.algo, batch=args.batch)
     elif args.config is not None:
         import tempfile
 

@@ -1,4 +1,4 @@
-"""Agent benchmarks behind ``python -m softland.bench update|train`` (single thread)."""
+"""Agent benchmarks behind ``python -m softland.bench update|train`` (one torch thread unless told)."""
 
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ from softland.hooks import Hook
 
 
 def matmul_rate(batch: int = 256, width: int = 200, repeats: int = 5, count: int = 200) -> float:
-    """Single-thread FLOP/s of a (batch x width) @ (width x width) matmul, median of repeats."""
+    """FLOP/s of a (batch x width) @ (width x width) matmul on torch's threads, median of repeats."""
     a, w = torch.randn(batch, width), torch.randn(width, width)
     for _ in range(20):
         a @ w
@@ -40,12 +40,17 @@ def _filled_buffer(obs_dim: int, act_dim: int, n: int = 20_000) -> ReplayBuffer:
     return buf
 
 
-def bench_update(algos, obs_dim: int = 16, act_dim: int = 6, count: int = 40, repeats: int = 5) -> list[dict]:
-    rate = matmul_rate()
-    print(f"single-thread matmul 256x200 @ 200x200: {rate / 1e9:.1f} GFLOP/s")
+def bench_update(algos, obs_dim: int = 16, act_dim: int = 6, count: int = 40, repeats: int = 5, batch: int = 256) -> list[dict]:
+    """Updates/s of each algorithm's Tables 2-4 networks at ``batch``, on torch's threads as set."""
+    import dataclasses
+
+    rate = matmul_rate(batch)
+    threads = torch.get_num_threads()
+    print(f"matmul {batch}x200 @ 200x200 on {threads} thread(s): {rate / 1e9:.1f} GFLOP/s")
     rows = []
+    count = max(8, count * 256 // batch)
     for algo in algos:
-        cfg = ALGORITHMS[algo].config()  # Tables 2-4 defaults: 3 x 200 networks, batch 256
+        cfg = dataclasses.replace(ALGORITHMS[algo].config(), batch_size=batch)  # Tables 2-4 networks: 3 x 200
         agent = make_agent(algo, obs_dim, act_dim, cfg, seed=0)
         buf = _filled_buffer(obs_dim, act_dim)
         for _ in range(5):
@@ -65,8 +70,10 @@ def bench_update(algos, obs_dim: int = 16, act_dim: int = 6, count: int = 40, re
             speeds.append(count / (time.perf_counter() - t0))
         ups = statistics.median(speeds)
         frac = flops * ups / rate
-        rows.append({"algo": algo, "updates_per_s": ups, "flops_per_update": flops, "matmul_flops_per_s": rate, "matmul_fraction": frac})
-        print(f"{algo}: {ups:7.1f} updates/s, {flops / 1e6:6.0f} MFLOP/update, {frac:.0%} of the matmul rate")
+        rows.append({"algo": algo, "batch": batch, "threads": threads, "updates_per_s": ups, "us_per_sample": 1e6 / (ups * batch),
+                     "flops_per_update": flops, "matmul_flops_per_s": rate, "matmul_fraction": frac})
+        print(f"{algo}: {ups:7.1f} updates/s of batch {batch} ({1e6 / (ups * batch):.1f} us a sample), {flops / 1e6:6.0f} MFLOP/update, "
+              f"{frac:.0%} of the matmul rate")
     return rows
 
 

@@ -31,3 +31,21 @@ def test_bench_train_refuses_a_config_without_evaluations(tmp_path, capsys):
     config.write_text(yaml.safe_dump({**TINY, "train": {**TINY["train"], "eval_every": 0}}))
     assert bench.main(["train", "--config", str(config)]) == 2
     assert "eval_every is 0" in capsys.readouterr().err
+
+
+def test_bench_update_times_a_chosen_batch_on_chosen_threads_and_refuses_a_bad_one(tmp_path, capsys):
+    import pytest
+    import torch
+
+    from softland.bench_agents import bench_update
+
+    threads = torch.get_num_threads()
+    try:
+        torch.set_num_threads(1)
+        (row,) = bench_update(["ddpg"], count=8, repeats=1, batch=64)
+    finally:
+        torch.set_num_threads(threads)
+    assert row["batch"] == 64 and row["threads"] == 1 and row["us_per_sample"] == pytest.approx(1e6 / (64 * row["updates_per_s"]))
+    with pytest.raises(SystemExit):
+        bench.main(["update", "--batch", "0"])
+    assert "--batch must be in [1, 65536]" in capsys.readouterr().err
