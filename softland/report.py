@@ -43,6 +43,14 @@ def _names(specs) -> str:
     return ", ".join(f"{s.name} seed {s.seed}" for s in specs)
 
 
+def _wall_clock(minutes: list[float]) -> str:
+    """The rows' training wall-clock: the mean, then each seed's where there are several."""
+    if not minutes:
+        return "–"
+    each = f"; {', '.join(_fmt(m) for m in minutes)}" if len(minutes) > 1 else ""
+    return f"{_fmt(float(np.mean(minutes)))}{each}"
+
+
 def _fmt(x, spec=".3g") -> str:
     if isinstance(x, (list, tuple)):
         return "×".join(str(v) for v in x)
@@ -132,7 +140,7 @@ def write_report(study, base: Path, results: list, missing: list = ()) -> Path:
         *([f"Not run yet (no result): {_names(missing)}.", ""] if missing else []),
         "| trial | seeds | paper | success (mean ± std over seeds) | pooled | 95% Wilson | outcomes (land/hard/attitude/fuel/timeout) "
         "| landing error m (median, p95) | touchdown speed m/s (median, p95) | fuel kg (median) | flight s (median) "
-        "| env steps | train wall-clock min |",
+        "| env steps | train wall-clock min (mean; each seed) |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name, rows in groups.items():
@@ -154,7 +162,7 @@ def write_report(study, base: Path, results: list, missing: list = ()) -> Path:
         lines.append(
             f"| {name} | {seeds} | {paper} | {np.mean(rates):.1%}{std} | {landed}/{n} | [{lo:.1%}, {hi:.1%}] | {counts} "
             f"| {_fmt(err['median'])}, {_fmt(err['p95'])} | {_fmt(spd['median'])}, {_fmt(spd['p95'])} | {_fmt(fuel['median'])} "
-            f"| {_fmt(flight['median'])} | {int(np.mean(steps)) if steps else '–'} | {_fmt(np.mean(wall) if wall else None)} |"
+            f"| {_fmt(flight['median'])} | {int(np.mean(steps)) if steps else '–'} | {_wall_clock(wall)} |"
         )
     lines += ["", "Landing error and touchdown speed are over touchdowns (landed or hard); fuel and flight time over all episodes.", ""]
     fuel_lines, bounds = _fuel_and_precision(groups, data, study, out)

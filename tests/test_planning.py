@@ -69,12 +69,15 @@ def test_a_pool_hands_over_the_plans_a_reset_solves_and_expects_every_next_episo
     assert pool.unexpected == 4  # the first reset's landers
 
 
-def test_a_closed_pool_solves_in_this_process():
+def test_a_closed_pool_solves_in_this_process_and_a_copied_env_shares_its_pool():
+    import copy
+
     pool = PlanPool(PRECISION, workers=1)
     pool.close()
     env = VectorLanderEnv(1, PRECISION, planner=pool)
     env.reset(seed=3)
     assert env.plan.final_time[0] > 0
+    assert copy.deepcopy(env).planner is pool  # an evaluation's copy (EnvTask) hands plans over by exact start too
 
 
 def test_a_pool_of_another_lander_or_no_workers_is_refused():

@@ -107,6 +107,9 @@ class PlanPool(Planner):
             self._pending.pop(s.key, None)
         return plans
 
+    def __deepcopy__(self, memo):
+        return self  # a copy of an env (an evaluation's) shares its pool: plans are handed over by exact start
+
     def close(self) -> None:
         self._closed = True
         self._pending.clear()

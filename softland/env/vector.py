@@ -217,6 +217,10 @@ class VectorLanderEnv:
     arithmetic compiled into one loop (:mod:`softland.env.kernel`, the ``fast`` extra), equal to
     rounding and several times faster; ``"auto"``: numba where installed. ``self.kernel`` and
     ``self.scenario.sim.kernel`` say which one runs.
+
+    ``planner`` (``reference.mode: optimal``): what solves each reset's plan; by default a
+    :class:`~softland.env.planning.Planner` here, or a :class:`~softland.env.planning.PlanPool`
+    that solves each lander's next plan in worker processes while it flies (the same plans).
     """
 
     def __init__(self, num_envs: int = 1, scenario: ScenarioConfig | None = None, plan_memo: dict | None = None, kernel: str | None = None,
