@@ -109,6 +109,7 @@ class LanderTask(Task):
     def close(self) -> None:
         if self.planner is not None:
             self.planner.close()
+            self.planner = None
 
 
 class GymTask(Task):

@@ -59,6 +59,8 @@ class Trainer:
         try:
             self._build(progress, env, agent, hooks)
         except BaseException:
+            if hasattr(self, "task"):
+                self.task.close()  # its plan workers, if it has started them
             self.lock.release()
             raise
 

@@ -69,6 +69,17 @@ def test_a_pool_hands_over_the_plans_a_reset_solves_and_expects_every_next_episo
     assert pool.unexpected == 4  # the first reset's landers
 
 
+def _plans_here(starts):
+    problem = precision_planner(PRECISION)
+    return [solve_plan(problem, s, PRECISION.sim.t_final) for s in starts]
+
+
+def _assert_same_plans(xs, ys):
+    for x, y in zip(xs, ys, strict=True):
+        for a, b in zip(dataclasses.astuple(x), dataclasses.astuple(y)):
+            np.testing.assert_array_equal(a, b)
+
+
 def test_a_closed_pool_solves_in_this_process_and_a_copied_env_shares_its_pool():
     import copy
 
@@ -76,8 +87,61 @@ def test_a_closed_pool_solves_in_this_process_and_a_copied_env_shares_its_pool()
     pool.close()
     env = VectorLanderEnv(1, PRECISION, planner=pool)
     env.reset(seed=3)
-    assert env.plan.final_time[0] > 0
+    start = PlanStart(env.state[0, 0:3].copy(), env.state[0, 3:6].copy(), float(env.state[0, 13]))
+    _assert_same_plans(pool.solve([start]), _plans_here([start]))
     assert copy.deepcopy(env).planner is pool  # an evaluation's copy (EnvTask) hands plans over by exact start too
+
+
+def test_a_pool_beyond_its_expectations_drops_only_expectations():
+    """More starts than ``pending`` in one expect, then in one solve: the oldest expectations are
+    dropped, and a solve never waits on a dropped one."""
+    starts = _starts(4, seed=2)
+    pool = PlanPool(PRECISION, workers=1, pending=2)
+    try:
+        pool.expect(starts)
+        assert len(pool._expected) == 2
+        _assert_same_plans(pool.solve(starts), _plans_here(starts))
+        assert pool.unexpected == 2 and not pool._expected
+    finally:
+        pool.close()
+
+
+def test_a_pool_survives_ctrl_c_and_solves_here_once_its_workers_are_killed():
+    import os
+    import signal
+
+    a, b = _starts(2, seed=4)
+    pool = PlanPool(PRECISION, workers=1)
+    try:
+        pool.solve([a])  # starts the worker
+        (pid,) = list(pool._executor._processes)
+        os.kill(pid, signal.SIGINT)  # a terminal's Ctrl-C reaches the whole process group: the run checkpoints, the workers go on
+        _assert_same_plans(pool.solve([b]), _plans_here([b]))
+        os.kill(pid, signal.SIGKILL)
+        with pytest.warns(RuntimeWarning, match="plan workers stopped"):
+            plans = pool.solve([a])
+        _assert_same_plans(plans, _plans_here([a]))
+    finally:
+        pool.close()
+
+
+def test_retired_landers_leave_no_expectations_behind():
+    """An evaluation retires its landers after their first reset: what was expected of their next
+    episodes is forgotten at the resets that follow, not solved in vain."""
+    pool = PlanPool(PRECISION, workers=1)
+    try:
+        env = VectorLanderEnv(4, PRECISION, planner=pool)
+        env.reset(seed=3)
+        assert len(pool._expected) == 4
+        env.retire(np.ones(4, dtype=bool))
+        ended = np.zeros(4, dtype=bool)
+        rng = np.random.default_rng(1)
+        while not ended.all():
+            _, _, terminated, truncated, _ = env.step(rng.uniform(-1.0, 1.0, (4, 6)))
+            ended |= terminated | truncated
+        assert not pool._expected
+    finally:
+        pool.close()
 
 
 def test_a_pool_of_another_lander_or_no_workers_is_refused():
@@ -114,7 +178,10 @@ def test_a_run_with_plan_workers_learns_the_same_weights(tmp_path):
             "train.total_steps=240", "train.warmup_steps=120", "train.num_envs=4", "train.eval_every=0", "train.selection.mode=last",
             "train.checkpoint_every=0", "agent.hidden=[16, 16]", "agent.batch_size=16", f"train.plan_workers={workers}"])
         trainer = Trainer(cfg, tmp_path / f"w{workers}", progress=False)
+        pool = trainer.task.planner
         trainer.run()
+        if workers:
+            assert pool.unexpected == 4  # the first reset's landers: every later plan was solved ahead
         weights.append([p.detach().clone() for m in trainer.agent.modules().values() for p in m.parameters()])
         episodes.append(trainer.episodes)
     assert episodes[0] == episodes[1] >= 8

@@ -13,8 +13,12 @@ them, so a run flies the same plans, and learns the same weights, with and witho
 from __future__ import annotations
 
 import multiprocessing
+import signal
+import warnings
+import weakref
 from collections import OrderedDict
 from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from typing import NamedTuple
 
 import numpy as np
@@ -61,6 +65,9 @@ class Planner:
     def expect(self, starts: list[PlanStart]) -> None:
         """A hint: these plans will be asked for soon. Here: nothing to do until they are."""
 
+    def forget(self, keys) -> None:
+        """Of the expected plans, those (by :attr:`PlanStart.key`) that will not be asked for."""
+
     def close(self) -> None:
         pass
 
@@ -68,52 +75,74 @@ class Planner:
 class PlanPool(Planner):
     """Plans solved in ``workers`` processes: those that are expected, while their landers still fly
     their current episodes, and those asked for, side by side. At most ``pending`` expected plans
-    wait at once; beyond that the oldest is dropped (a lander retired or reset otherwise)."""
+    wait at once; beyond that the oldest expectation is dropped. Where the workers are gone (one
+    killed, say), it warns once and solves here: the same plans."""
 
     solves_ahead = True
 
     def __init__(self, scenario: ScenarioConfig, workers: int, pending: int = 4096):
         if not isinstance(workers, int) or workers < 1:
             raise ValueError(f"a plan pool needs at least one worker, got {workers!r}")
+        if not isinstance(pending, int) or pending < 1:
+            raise ValueError(f"a plan pool keeps at least one expected plan, got pending={pending!r}")
         super().__init__(scenario)
         # spawn, not fork: the parent may hold torch's threads, which a forked child cannot use
         self._executor = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
                                              initializer=_start_worker, initargs=(scenario,))
-        self._pending: OrderedDict[tuple, Future] = OrderedDict()
+        # a pool nobody closed is shut down when it is collected, its queue dropped (not drained at exit)
+        self._finalizer = weakref.finalize(self, self._executor.shutdown, wait=False, cancel_futures=True)
+        self._expected: OrderedDict[tuple, Future] = OrderedDict()
         self._limit = pending
         self._closed = False
         self.unexpected = 0  # plans asked for that no expect() announced: each costs its lander a wait
 
-    def _submit(self, start: PlanStart) -> Future:
-        key = start.key
-        if key not in self._pending:
-            self._pending[key] = self._executor.submit(_solve_in_worker, start)
-            while len(self._pending) > self._limit:
-                self._pending.popitem(last=False)[1].cancel()
-        return self._pending[key]
-
     def expect(self, starts: list[PlanStart]) -> None:
-        if not self._closed:
+        if self._closed:
+            return
+        try:
             for s in starts:
-                self._submit(s)
+                if s.key not in self._expected:
+                    self._expected[s.key] = self._executor.submit(_solve_in_worker, s)
+        except BrokenProcessPool as e:
+            self._broken(e)
+            return
+        while len(self._expected) > self._limit:
+            self._expected.popitem(last=False)[1].cancel()
+
+    def forget(self, keys) -> None:
+        """Expectations that will not be asked for (their landers retired or started elsewhere)."""
+        for key in keys:
+            future = self._expected.pop(key, None)
+            if future is not None:
+                future.cancel()
 
     def solve(self, starts: list[PlanStart]) -> list[Plan | None]:
-        if self._closed:  # after its run: the env still flies, solving here
+        if self._closed:  # after its run, or without workers: the env still flies, solving here
             return super().solve(starts)
-        self.unexpected += sum(s.key not in self._pending for s in starts)
-        futures = [self._submit(s) for s in starts]  # all in flight before the first wait
-        plans = [f.result() for f in futures]
-        for s in starts:
-            self._pending.pop(s.key, None)
-        return plans
+        try:
+            futures = []
+            for s in starts:  # all in flight before the first wait
+                future = self._expected.pop(s.key, None)
+                if future is None or future.cancelled():
+                    self.unexpected += 1
+                    future = self._executor.submit(_solve_in_worker, s)
+                futures.append(future)
+            return [f.result() for f in futures]
+        except BrokenProcessPool as e:
+            self._broken(e)
+            return super().solve(starts)
+
+    def _broken(self, error: Exception) -> None:
+        warnings.warn(f"the plan workers stopped ({error}); solving the plans in this process from now on", RuntimeWarning, stacklevel=3)
+        self.close()
 
     def __deepcopy__(self, memo):
         return self  # a copy of an env (an evaluation's) shares its pool: plans are handed over by exact start
 
     def close(self) -> None:
         self._closed = True
-        self._pending.clear()
-        self._executor.shutdown(wait=False, cancel_futures=True)
+        self._expected.clear()
+        self._finalizer()
 
 
 _worker_problem: tuple[FuelOptimalDescent, float] | None = None  # a worker process's own problem, built once
@@ -121,6 +150,7 @@ _worker_problem: tuple[FuelOptimalDescent, float] | None = None  # a worker proc
 
 def _start_worker(scenario: ScenarioConfig) -> None:
     global _worker_problem
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C stops the run at a checkpoint: the parent's to handle, not the workers'
     _worker_problem = (precision_planner(scenario), scenario.sim.t_final)
 
 

@@ -246,6 +246,7 @@ class VectorLanderEnv:
         ref = self.scenario.reference
         self._plan_key = plan_inputs(self.scenario)  # with the initial state: what a plan depends on
         self.planner = None  # reference.mode optimal: what solves the plans (a PlanPool solves the next ones ahead)
+        self._announced: dict[int, tuple] = {}  # lander -> the start of its next episode, as told to the planner
         if ref.mode == "optimal":
             if planner is not None and planner.inputs != self._plan_key:
                 raise ValueError("the planner given solves the plans of another lander, gravity, thrust margin or t_final than this env's scenario")
@@ -369,12 +370,12 @@ class VectorLanderEnv:
         if self.plan is None:
             self.plan = PlanReference(np.zeros(self.num_envs), *(np.zeros((self.num_envs, k, 3)) for _ in range(3)))
         self.plan.final_time[idx[self.retired[idx]]] = 0.0  # retired landers fly the straight descent past a plan's end
-        idx = idx[~self.retired[idx]]
+        everyone, idx = idx, idx[~self.retired[idx]]
         s = self.state[idx]
         keys = [(self._plan_key, row[:6].tobytes(), float(row[MASS])) for row in s]
         plans = [self.plan_memo.get(key) if self.plan_memo is not None else None for key in keys]
         unsolved = [j for j, p in enumerate(plans) if p is None]
-        solved = self.planner.solve([PlanStart(s[j, POS], s[j, VEL], s[j, MASS]) for j in unsolved]) if unsolved else []
+        solved = self.planner.solve([PlanStart(s[j, POS], s[j, VEL], float(s[j, MASS])) for j in unsolved]) if unsolved else []
         for j, p in zip(unsolved, solved):
             plans[j] = p
             if self.plan_memo is not None and p is not None:
@@ -386,7 +387,11 @@ class VectorLanderEnv:
             self.plan.final_time[i] = p.final_time
             self.plan.position[i], self.plan.velocity[i], self.plan.acceleration[i] = p.position, p.velocity, p.acceleration
         if self.planner.solves_ahead:
-            self.planner.expect(self._next_starts(idx))
+            # what these landers were expected to start from and did not (retired, or rounded otherwise)
+            self.planner.forget([self._announced.pop(i) for i in everyone if i in self._announced])
+            starts = self._next_starts(idx)
+            self.planner.expect(starts)
+            self._announced.update((i, start.key) for i, start in zip(idx, starts))
 
     def reference(self, idx=slice(None)):
         """(r_ref, v_plan, u_ref) of an optimal reference for landers ``idx`` now; None for the other modes.
@@ -421,6 +426,9 @@ class VectorLanderEnv:
             for g, st in zip(self._rngs, d["rngs"]):
                 g.bit_generator.state = st
         self.plan = PlanReference(*(a.copy() for a in d["plan"])) if d.get("plan") is not None else None
+        if self._announced:  # the next starts told before this state was loaded are not this state's
+            self.planner.forget(self._announced.values())
+            self._announced = {}
         if d.get("dispersion_rngs") is not None:
             self._dispersion_rngs = [np.random.default_rng() for _ in d["dispersion_rngs"]]
             for g, st in zip(self._dispersion_rngs, d["dispersion_rngs"]):
