@@ -40,6 +40,7 @@ from softland.report import FIG7_LANDERS
 from softland.runconfig import MAX_SEED
 from softland.rundir import DirectoryBusy, DirectoryLock, clear_run_files
 from softland.version import __version__
+from softland.workers import end_with_parent
 
 
 @dataclass(frozen=True)
@@ -432,7 +433,7 @@ def run_study(study: StudyConfig, specs: list[TrialSpec], workers: int | None = 
     done0, total = _progress(specs)
     bar = tqdm(total=max(total, 1), initial=done0, unit="step", disable=not progress, dynamic_ncols=True, desc=study.name)
     ctx = multiprocessing.get_context("spawn")
-    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=end_with_parent) as pool:  # no orphan trains on
         futures = {pool.submit(run_trial, s): s for s in specs}
         pending = set(futures)
         while pending:

@@ -186,3 +186,39 @@ def test_a_run_with_plan_workers_learns_the_same_weights(tmp_path):
         episodes.append(trainer.episodes)
     assert episodes[0] == episodes[1] >= 8
     assert all(torch.equal(a, b) for a, b in zip(*weights))
+
+
+def test_plan_workers_end_with_a_killed_parent(tmp_path):
+    """``kill -9`` of a training process must not leave its plan workers solving for nobody."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    script = tmp_path / "parent.py"
+    script.write_text(
+        "import sys, time\n"
+        "from softland.env.planning import PlanPool\n"
+        "from softland.scenario import SCENARIO_DIR, load_scenario\n"
+        "if __name__ == '__main__':\n"
+        "    pool = PlanPool(load_scenario(SCENARIO_DIR / 'precision.yaml'), workers=1)\n"
+        "    pool._executor.submit(int).result()\n"  # the worker is up
+        "    print(*pool._executor._processes, flush=True)\n"
+        "    time.sleep(60)\n")
+    root = str(Path(__file__).resolve().parent.parent)
+    parent = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True,
+                              env={**os.environ, "PYTHONPATH": root})
+    worker = int(parent.stdout.readline())
+    os.kill(parent.pid, signal.SIGKILL)
+    parent.wait()
+    deadline = time.monotonic() + 20
+    while time.monotonic() < deadline:
+        try:
+            os.kill(worker, 0)
+        except ProcessLookupError:
+            return
+        time.sleep(0.1)
+    os.kill(worker, signal.SIGKILL)
+    pytest.fail(f"plan worker {worker} outlived its killed parent by 20 s")

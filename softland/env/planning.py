@@ -25,6 +25,7 @@ import numpy as np
 
 from softland.optimal import FuelOptimalDescent, Plan, PlanSettings, flight_plan_problem, plan_inputs
 from softland.scenario import ScenarioConfig
+from softland.workers import end_with_parent
 
 
 class PlanStart(NamedTuple):
@@ -150,6 +151,7 @@ _worker_problem: tuple[FuelOptimalDescent, float] | None = None  # a worker proc
 
 def _start_worker(scenario: ScenarioConfig) -> None:
     global _worker_problem
+    end_with_parent()
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C stops the run at a checkpoint: the parent's to handle, not the workers'
     _worker_problem = (precision_planner(scenario), scenario.sim.t_final)
 
