@@ -43,7 +43,7 @@ def test_quick_study_writes_every_table_figure_and_record(quick):
         assert (results / "policies" / f"{algo}_seed0.pt").exists()
     assert "| baseline |" in report
     records = sorted((results / "trials").glob("*/result.json"))
-    assert len(records) == len(study["trials"]) == 12  # 10 learning trials and the two controllers, one seed each
+    assert len(records) == len(study["trials"]) == 15  # 13 learning trials and the two controllers, one seed each
     for p in records:
         assert 0 < json.loads(p.read_text())["result"]["eval_wall_s"] < 600
         assert (p.parent / "eval_trajectories.npz").exists()
@@ -163,7 +163,7 @@ def _committed_groups() -> list[tuple[str, ...]]:
     """One test a policy, so the two workers share them; the precision rows' policies together,
     so that their landers' plans (the same task, the same landers) are solved once (``plan_memo``)."""
     keys = _committed_rows()
-    precision = tuple(k for k in keys if k.rsplit("_seed", 1)[0].endswith("-precision"))
+    precision = tuple(k for k in keys if "-precision" in k.rsplit("_seed", 1)[0])  # sac-precision, sac-precision-fast, ...
     return [(k,) for k in keys if k not in precision] + ([precision] if precision else [])
 
 
