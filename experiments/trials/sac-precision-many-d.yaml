@@ -1,6 +1,6 @@
 # Not a study row: a trial for issue 31 (docs/experiments-log.md, seventeenth session).
 # experiments/trials/sac-precision-many-c.yaml with two torch threads: one SAC update of batch 512
-# took 36 ms on one thread and 18.5 ms on two (/tmp scratch timing, seventeenth session).
+# took 32.4 ms on one thread and 19.1 ms on two (python -m softland.bench update --algo sac --batch 512 --threads 1|2).
 #   python -m softland.bench train --config experiments/trials/sac-precision-many-d.yaml --json runs/bench/many-d.json
 algo: sac
 agent:
