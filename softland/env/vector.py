@@ -371,11 +371,11 @@ class VectorLanderEnv:
             self.plan = PlanReference(np.zeros(self.num_envs), *(np.zeros((self.num_envs, k, 3)) for _ in range(3)))
         self.plan.final_time[idx[self.retired[idx]]] = 0.0  # retired landers fly the straight descent past a plan's end
         everyone, idx = idx, idx[~self.retired[idx]]
-        s = self.state[idx]
-        keys = [(self._plan_key, row[:6].tobytes(), float(row[MASS])) for row in s]
+        starts = [PlanStart(row[POS], row[VEL], float(row[MASS])) for row in self.state[idx]]
+        keys = [(self._plan_key, *start.key) for start in starts]  # the memo's key: the plan's inputs and its start
         plans = [self.plan_memo.get(key) if self.plan_memo is not None else None for key in keys]
         unsolved = [j for j, p in enumerate(plans) if p is None]
-        solved = self.planner.solve([PlanStart(s[j, POS], s[j, VEL], float(s[j, MASS])) for j in unsolved]) if unsolved else []
+        solved = self.planner.solve([starts[j] for j in unsolved]) if unsolved else []
         for j, p in zip(unsolved, solved):
             plans[j] = p
             if self.plan_memo is not None and p is not None:
