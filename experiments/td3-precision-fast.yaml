@@ -1,9 +1,11 @@
 # TD3 on the precision task from 16 landers at once (issue 31): experiments/sac-precision-fast.yaml's
-# collection and update schedule (16 landers, batch 512, one update per 8 env steps, 2,000
-# warm-up steps, plans solved ahead by two workers) with TD3's networks and noise of
-# experiments/td3-precision.yaml, at SAC's learning rates and 3-step returns (3e-4 had lifted TD3
-# out of its short-crash phase on the paper task; docs/experiments-log.md, configuration Y).
-# One configuration, fixed before it was trained, not searched.
+# collection (16 landers, batch 512, 2,000 warm-up steps, plans solved ahead by two workers) with
+# TD3's networks and noise of experiments/td3-precision.yaml, at SAC's learning rates and 3-step
+# returns (3e-4 had lifted TD3 out of its short-crash phase on the paper task; docs/experiments-log.md,
+# configuration Y), and one update per 4 env steps.
+# Two configurations tried, chosen on validation landers only (docs/experiments-log.md, seventeenth
+# session): one update per 8 env steps peaked at 8% of validation landers (seed 0); one per 4
+# (experiments/trials/td3-precision-fast-b.yaml) reached 95% after 610 s.
 algo: td3
 agent:
   hidden: [200, 200, 200]   # Fig. 4
@@ -19,7 +21,7 @@ agent:
 train:
   total_steps: 100000
   num_envs: 16
-  updates_per_step: 0.125
+  updates_per_step: 0.25
   warmup_steps: 2000
   n_step: 3
   eval_every: 5000
