@@ -49,7 +49,8 @@ def find_config(name: str | Path, kind: str, base_dir: Path | None = None) -> Pa
     path = Path(name)
     given = path if path.is_absolute() or base_dir is None else base_dir / path
     tries = [given, given.with_name(given.name + ".yaml")]
-    if not path.is_absolute():
+    explicit = path.is_absolute() or str(name).startswith(("./", "../", "~"))  # Path() drops a leading ./
+    if not explicit:
         for folder in (EXPERIMENTS_DIR / SHIPPED[kind], EXPERIMENTS_DIR):  # a shipped name, never a mistyped path's last part
             tries += [folder / path, folder / (str(path) + ".yaml")]
     for p in tries:

@@ -444,7 +444,8 @@ def run_study(study: StudyConfig, specs: list[TrialSpec], workers: int | None = 
                     bar.write(f"skipped {result.name} seed {result.seed}: {result.why}")
                 else:
                     results.append(result)
-            running = sum(1 for f in pending if f.running())
+            # the pool marks a queued call running one ahead of a free worker
+            running = min(workers, sum(1 for f in pending if f.running()))
             done, _ = _progress(specs)
             bar.n = min(done, total)
             bar.set_postfix_str(f"trials done {len(results)}/{len(specs)}, running {running}, left {len(pending) - running}")
@@ -546,7 +547,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seeds", type=int, nargs="+", help="run only these seeds; the report still shows every finished one")
     ap.add_argument("--trials", nargs="+", metavar="NAME", help="run only these trials; the report still shows every finished one")
     ap.add_argument("--report-only", action="store_true", help="train nothing; rewrite the report from finished trials")
-    ap.add_argument("--no-progress", action="store_true")
+    ap.add_argument("--no-progress", action="store_true", help="no tqdm bar")
     ap.add_argument("--executor", choices=("local", "ray"), default="local",
                     help="local worker processes (default) or Ray tasks (the ray extra; docs/scale-out.md)")
     ap.add_argument("--address", help="with --executor ray: the cluster to join (e.g. auto, or host:6379); default: a local Ray")

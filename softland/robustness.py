@@ -244,7 +244,8 @@ def engine_out_figure(cells: dict, rows: list[str], out: Path) -> Path | None:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m softland.robustness", description=" ".join(__doc__.split("\n\n")[0].split()).replace(":mod:", ""))
     ap.add_argument("--version", action="version", version=f"%(prog)s (softland) {__version__}")
-    ap.add_argument("--campaign", type=Path, default=EXPERIMENTS_DIR / "dispersions" / "nominal.yaml")
+    ap.add_argument("--campaign", type=Path, default=EXPERIMENTS_DIR / "dispersions" / "nominal.yaml",
+                    help="the dispersion campaign: a file or a shipped name (default nominal)")
     ap.add_argument("--rows", nargs="+", default=list(DEFAULT_ROWS))
     ap.add_argument("--landers", type=int, default=1000, help="landers per cell and flier (default 1000)")
     ap.add_argument("--together", type=int, default=10000, help="landers for 'everything together' (default 10000)")

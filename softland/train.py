@@ -3,7 +3,7 @@
     python -m softland.train --algo sac                       # experiments/sac-tuned.yaml: the SAC that lands
     python -m softland.train --algo sac --paper               # experiments/sac.yaml: Table 4 as printed
     python -m softland.train --algo td3 --steps 50000 --seed 1 --set agent.batch_size=128
-    python -m softland.train --resume runs/sac-lander-seed0   # continue exactly where it stopped
+    python -m softland.train --resume runs/sac-tuned-seed0   # continue exactly where it stopped
     python -m softland.train --algo sac --env Pendulum-v1     # any Gymnasium env with Box spaces (Table 4's agent)
 
 Torch uses one thread per process by default (fastest for these small networks on
@@ -19,7 +19,7 @@ from pathlib import Path
 from softland.agents import ALGORITHMS
 from softland.checkpoint import CheckpointError
 from softland.config import ConfigError, apply_overrides, read_yaml, shipped_names
-from softland.runconfig import from_mapping, load_run_config
+from softland.runconfig import default_config, from_mapping, load_run_config
 from softland.rundir import DirectoryBusy
 from softland.version import __version__
 
@@ -36,7 +36,7 @@ def parse_args(argv):
     ap.add_argument("--seed", type=int, help="train.seed")
     ap.add_argument("--num-envs", type=int, help="landers collected together (train.num_envs)")
     ap.add_argument("--env", help="a Gymnasium id to train on instead of the lander, e.g. Pendulum-v1")
-    ap.add_argument("--run-dir", type=Path, help="where to write (default runs/{algo}-{env}-seed{seed}, env: lander or the Gymnasium id)")
+    ap.add_argument("--run-dir", type=Path, help="where to write (default runs/{config}-seed{seed}, or runs/{algo}-{Gymnasium id}-seed{seed})")
     ap.add_argument("--resume", type=Path, metavar="RUN_DIR", help="continue the run in RUN_DIR from its checkpoint")
     ap.add_argument("--device", default="cpu", help="cpu (default), cuda, or auto (cuda where torch sees a GPU)")
     ap.add_argument("--no-progress", action="store_true", help="no tqdm bar")
@@ -102,8 +102,9 @@ def main(argv: list[str] | None = None) -> int:
                 cfg = _fit_warmup(cfg, args.steps, own.train.total_steps)
             else:
                 cfg = _fit_warmup(cfg, None, cfg.train.total_steps)
-            env_name = cfg.gym_env.replace("/", "-") if cfg.gym_env else "lander"
-            run_dir = args.run_dir or Path("runs") / f"{cfg.algo}-{env_name}-seed{cfg.train.seed}"
+            # named after what differs: the Gymnasium env, or the lander's run config (sac-precision)
+            name = f"{cfg.algo}-{cfg.gym_env.replace('/', '-')}" if cfg.gym_env else Path(args.config or default_config(cfg.algo, paper)).stem
+            run_dir = args.run_dir or Path("runs") / f"{name}-seed{cfg.train.seed}"
         from softland.trainer import Trainer
 
         trainer = Trainer(cfg, run_dir, resume=bool(args.resume), progress=not args.no_progress, device=args.device)
@@ -113,7 +114,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.resume and trainer.step >= cfg.train.total_steps and _finished_at(run_dir) == trainer.step:
         trainer.lock.release()
         print(f"softland: the run in {run_dir} finished at step {trainer.step}: nothing to do "
-              f"(--steps {trainer.step + (cfg.train.eval_every or trainer.step)} or more trains it further)")
+              f"(pass --steps above {trainer.step} to train it further)")
         return 0
     if args.resume:
         print(f"softland: resuming {cfg.algo} ({cfg.gym_env or 'lander'}) in {run_dir} from step {trainer.step} of {cfg.train.total_steps}")
@@ -128,7 +129,7 @@ def main(argv: list[str] | None = None) -> int:
     if not summary["finished"]:
         print(f"stopped at step {summary['step']}; checkpoint saved. Continue with: python -m softland.train --resume {run_dir}")
         return 130
-    print(f"done: {summary['episodes']} episodes; policy at {run_dir / 'policy.pt'}")
+    print(f"done: {summary['episodes']} episode{'' if summary['episodes'] == 1 else 's'}; policy at {run_dir / 'policy.pt'}")
     return 0
 
 

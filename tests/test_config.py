@@ -106,3 +106,6 @@ def test_shipped_configs_are_found_by_name_from_any_directory_and_a_mistyped_pat
     assert load_run_config("mine.yaml").env == cfg.env
     with pytest.raises(ConfigError, match="no scenario 'my/dir/paper.yaml'.*precision"):
         find_config("my/dir/paper.yaml", "scenario")
+    for missing in ("./sac-precision.yaml", "./nominal"):  # a path to the working directory, never the shipped file of its name
+        with pytest.raises(ConfigError, match=f"no campaign '{missing}'"):
+            find_config(missing, "campaign")

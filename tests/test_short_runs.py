@@ -11,11 +11,11 @@ def test_steps_inside_the_warm_up_scale_it_and_say_so_and_a_finished_resume_has_
     monkeypatch.chdir(tmp_path)
     assert train.main(["--algo", "sac", "--paper", "--steps", "400", *TINY]) == 0
     out = capsys.readouterr()
-    run = tmp_path / "runs" / "sac-lander-seed0"  # the env in the name: a Pendulum run beside it does not collide
+    run = tmp_path / "runs" / "sac-seed0"  # the config in the name (sac.yaml): a Pendulum run or another config beside it does not collide
     warmup = read_yaml(run / "config.yaml")["train"]["warmup_steps"]
     assert 1 <= warmup < 400 and "--steps 400 is within the warm-up" in out.err and f"the warm-up is {warmup} here" in out.err
     assert train.main(["--resume", str(run), "--no-progress"]) == 0
-    assert "finished at step 400: nothing to do" in capsys.readouterr().out
+    assert "finished at step 400: nothing to do (pass --steps above 400" in capsys.readouterr().out
 
 
 def test_a_config_whose_run_is_all_warm_up_is_warned_about(tmp_path, capsys):
