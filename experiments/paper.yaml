@@ -1,7 +1,7 @@
 # The whole study: Tables 2-5 and Figures 5-8.  python -m softland.experiments experiments/paper.yaml
 name: paper
 seeds: [0, 1, 2]
-workers: 2                      # trials in parallel, one torch thread each
+workers: 2                      # trials in parallel, one torch thread each (the budget rows: two)
 runs_dir: ../runs/paper         # one run directory per (trial, seed); reruns skip or resume them
 results_dir: ../results         # report.md, figures, policies
 eval_episodes: 100              # Table 5: landings per trained policy
@@ -11,6 +11,11 @@ trials:                         # longest first, so parallel workers finish toge
   - {name: sac, config: sac.yaml}
   - {name: td3, config: td3.yaml}
   - {name: ddpg, config: ddpg.yaml}
+  # The same agents at the paper's own budget (1.1M env steps for SAC and TD3, 4.4M for DDPG):
+  # docs/paper-notes.md derives it; 16 landers at once and two torch threads fit it in an hour a seed
+  - {name: sac-budget, config: sac-budget.yaml}
+  - {name: td3-budget, config: td3-budget.yaml}
+  - {name: ddpg-budget, config: ddpg-budget.yaml}
   - {name: baseline, controller: baseline}   # classical reference row of Table 5
   # Tuned rows: documented deviations from Tables 2-4 and from the paper scenario's unstated
   # choices (docs/paper-notes.md); how each was found, and what else was tried, is in
@@ -47,3 +52,4 @@ quick:                          # --quick: the same pipeline on tiny budgets (a 
     - agent.hidden=[32, 32]
     - agent.batch_size=32
     - train.plan_workers=0        # starting worker processes costs more than a tiny run's plans
+    - train.torch_threads=1       # two trials share the two cores

@@ -43,7 +43,7 @@ def test_quick_study_writes_every_table_figure_and_record(quick):
         assert (results / "policies" / f"{algo}_seed0.pt").exists()
     assert "| baseline |" in report
     records = sorted((results / "trials").glob("*/result.json"))
-    assert len(records) == len(study["trials"]) == 15  # 13 learning trials and the two controllers, one seed each
+    assert len(records) == len(study["trials"]) == 18  # 16 learning trials and the two controllers, one seed each
     for p in records:
         assert 0 < json.loads(p.read_text())["result"]["eval_wall_s"] < 600
         assert (p.parent / "eval_trajectories.npz").exists()
