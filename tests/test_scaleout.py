@@ -1,5 +1,6 @@
-"""Ray executor and sweeps (issue 21) on a local Ray instance with two CPUs."""
+"""Ray executor and sweeps on a local Ray instance with two CPUs."""
 
+import importlib.util
 import json
 import os
 import shutil
@@ -12,13 +13,12 @@ from pathlib import Path
 import pytest
 import yaml
 
-pytest.importorskip("ray")
-pytest.importorskip("optuna")
-
-from softland import experiments  # noqa: E402
+from softland import experiments
 
 ROOT = Path(__file__).resolve().parent.parent
-pytestmark = pytest.mark.xdist_group("ray")  # one worker runs these: one Ray at a time (the quick study runs beside them)
+# found, not imported: Ray takes seconds to import, and the worker that collects these tests may not run them
+pytestmark = [pytest.mark.xdist_group("ray"),  # one worker runs these: one Ray at a time (the quick study runs beside them)
+              pytest.mark.skipif(not all(importlib.util.find_spec(m) for m in ("ray", "optuna")), reason="needs ray[tune] and optuna")]
 ENV = {**os.environ, "RAY_ACCEPT_CLUSTER_VERSION_MISMATCH": "1", "PYTHONPATH": str(ROOT)}
 
 
