@@ -25,9 +25,9 @@ from pathlib import Path
 
 import numpy as np
 
+from softland.analysis.engine_out import balanced_thrust_range, vertical_landing_possible
 from softland.checkpoint import KeyedRecords, sha256_of
 from softland.config import EXPERIMENTS_DIR, to_dict
-from softland.control.engine_out import balanced_thrust_range, vertical_landing_possible
 from softland.control.recovery import RecoveryGains, recovering
 from softland.env.vector import OUTCOME_NAMES, Outcome
 from softland.evaluate import baseline_policy, cache_dir, run_episodes

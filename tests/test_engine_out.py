@@ -1,4 +1,5 @@
-"""What a lander with a thruster off can still do (softland.control.engine_out), and the robustness table."""
+"""What a lander with a thruster off can still do (softland.analysis.engine_out), its allocation
+(softland.control.allocation), and the robustness table."""
 
 import dataclasses
 import json
@@ -9,7 +10,8 @@ import pytest
 
 pytest.importorskip("cvxpy")
 
-from softland.control.engine_out import FailedThrusterAllocation, balanced_thrust_range, vertical_landing_possible  # noqa: E402
+from softland.analysis.engine_out import balanced_thrust_range, vertical_landing_possible  # noqa: E402
+from softland.control.allocation import FailedThrusterAllocation  # noqa: E402
 from softland.env.vector import Outcome, VectorLanderEnv  # noqa: E402
 from softland.scenario import DispersionConfig, EngineOutConfig  # noqa: E402
 from softland.sim.thrusters import force_matrix, torque_matrix  # noqa: E402

@@ -1,4 +1,4 @@
-"""The yaw torque a misaligned lander cannot cancel (softland.control.misalignment), by hand."""
+"""The yaw torque a misaligned lander cannot cancel (softland.analysis.misalignment), by hand."""
 
 import math
 
@@ -7,7 +7,7 @@ import pytest
 
 pytest.importorskip("cvxpy")
 
-from softland.control.misalignment import least_final_yaw_rate, least_yaw_torque, yaw_torque_range  # noqa: E402
+from softland.analysis.misalignment import least_final_yaw_rate, least_yaw_torque, yaw_torque_range  # noqa: E402
 from softland.env import dispersions as disp  # noqa: E402
 from softland.scenario import DispersionConfig  # noqa: E402
 from softland.sim.dynamics import make_params  # noqa: E402

@@ -9,9 +9,9 @@ import pytest
 
 pytest.importorskip("cvxpy")
 
+from softland.analysis.engine_out import balanced_thrust_range  # noqa: E402
 from softland.control.attitude import ThrustVectorControl  # noqa: E402
 from softland.control.baseline import BaselineController  # noqa: E402
-from softland.control.engine_out import balanced_thrust_range  # noqa: E402
 from softland.control.recovery import EngineOutRecovery, WithRecovery  # noqa: E402
 from softland.env.dispersions import thruster_out  # noqa: E402
 from softland.env.vector import Outcome, VectorLanderEnv  # noqa: E402

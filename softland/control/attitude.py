@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from softland.control.engine_out import FailedThrusterAllocation
+from softland.control.allocation import FailedThrusterAllocation
 from softland.env.dispersions import thruster_out
 from softland.env.vector import VectorLanderEnv
 from softland.sim.dynamics import MASS, QUAT, RATE, inertia
@@ -18,7 +18,7 @@ class ThrustVectorControl:
     force (a PD law on the attitude error, natural frequency ``bandwidth`` rad/s), then allocate:
     the torque first, the axial force within the thrust range that is left. A lander whose thruster
     has failed (dispersions' engine-out; the controller is told which and when) is allocated over
-    the five that work (:class:`softland.control.engine_out.FailedThrusterAllocation`)."""
+    the five that work (:class:`softland.control.allocation.FailedThrusterAllocation`)."""
 
     def __init__(self, env: VectorLanderEnv, bandwidth: float = 1.5, damping: float = 1.0):
         self.env, self.bandwidth, self.damping = env, bandwidth, damping
