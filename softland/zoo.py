@@ -84,9 +84,10 @@ def load(name: str, url: str | None = None):
 def write_cards(study: Path = EXPERIMENTS_DIR / "paper.yaml", out: Path = CARDS) -> dict:
     """Write to ``out`` the cards of every policy the study's records hold, from those records (in a clone)."""
     from softland.config import from_dict
-    from softland.experiments import finished_results, load_study, plan_trials
     from softland.scenario import DispersionConfig
     from softland.stats import wilson_interval
+    from softland.study.config import load_study, plan_trials
+    from softland.study.records import finished_results
 
     loaded, base = load_study(study)
     specs = [s for s in plan_trials(loaded, base) if s.config is not None]

@@ -50,8 +50,9 @@ def test_quick_study_writes_every_table_figure_and_record(quick):
 
 
 def test_the_figures_draw_the_records(quick):
-    from softland.experiments import finished_results, load_study, plan_trials
     from softland.report import _load, fig5_training_curves, fig8_landing_points
+    from softland.study.config import load_study, plan_trials
+    from softland.study.records import finished_results
 
     _, _, study_path, results = quick
     specs = plan_trials(*load_study(study_path, quick=True))
@@ -201,18 +202,19 @@ def test_controller_trials_take_env_overrides_only(tmp_path):
     import pytest
 
     from softland.config import ConfigError
+    from softland.study.config import load_study, plan_trials
 
     study = {"trials": [{"name": "base-fast", "controller": "baseline", "overrides": ["env.reference.r1=[0.0, 0.0, -100.0]"]}],
              "seeds": [0, 1], "name": "t"}
     path = tmp_path / "study.yaml"
     path.write_text(yaml.safe_dump(study))
-    specs = experiments.plan_trials(*experiments.load_study(path))
+    specs = plan_trials(*load_study(path))
     assert len(specs) == 1 and specs[0].config is None  # a controller is flown once, not per seed
     assert specs[0].scenario["reference"]["r1"] == [0.0, 0.0, -100.0]
     study["trials"][0]["overrides"] = ["agent.batch_size=3"]
     path.write_text(yaml.safe_dump(study))
     with pytest.raises(ConfigError, match="only env"):
-        experiments.plan_trials(*experiments.load_study(path))
+        plan_trials(*load_study(path))
 
 
 def test_a_training_log_without_a_finished_episode_draws_no_curve_and_no_crash(tmp_path):

@@ -14,6 +14,8 @@ import pytest
 import yaml
 
 from softland import experiments
+from softland.study.config import load_study, plan_trials
+from softland.study.executors import run_study
 
 ROOT = Path(__file__).resolve().parent.parent
 # found, not imported: Ray takes seconds to import, and the worker that collects these tests may not run them
@@ -44,9 +46,9 @@ def test_the_quick_study_on_ray_writes_the_local_executors_records(tmp_path):
         paths[executor] = exp / f"paper-{executor}.yaml"
         paths[executor].write_text(yaml.safe_dump(study))
     trials = ["sac", "baseline"]  # a learning trial and a controller: what an executor can change (more rows only cost time)
-    study_local, base = experiments.load_study(paths["local"], quick=True)
-    local = [s for s in experiments.plan_trials(study_local, base) if s.name in trials]
-    experiments.run_study(study_local, local, workers=1, progress=False)  # the local executor's records (its report is not under test)
+    study_local, base = load_study(paths["local"], quick=True)
+    local = [s for s in plan_trials(study_local, base) if s.name in trials]
+    run_study(study_local, local, workers=1, progress=False)  # the local executor's records (its report is not under test)
     try:
         assert experiments.main([str(paths["ray"]), "--quick", "--no-progress", "--workers", "2", "--executor", "ray", "--trials", *trials]) == 0
     finally:

@@ -193,11 +193,11 @@ def test_paper_configs_load_with_the_paper_tables():
 
 
 def test_the_default_configs_are_the_tuned_rows_of_the_study():
-    from softland import experiments
     from softland.config import EXPERIMENTS_DIR
+    from softland.study.config import load_study, plan_trials
 
-    study, base = experiments.load_study(EXPERIMENTS_DIR / "paper.yaml")
-    rows = {s.name: s for s in experiments.plan_trials(study, base) if s.seed == 0}
+    study, base = load_study(EXPERIMENTS_DIR / "paper.yaml")
+    rows = {s.name: s for s in plan_trials(study, base) if s.seed == 0}
     for algo in ("ddpg", "td3", "sac"):
         default = load_run_config(algo=algo)
         assert default == from_mapping(rows[f"{algo}-tuned"].config)  # the study trains exactly this file
