@@ -30,6 +30,8 @@ from softland.stats import summarize, wilson_interval
 from softland.version import __version__
 
 Policy = Callable[[np.ndarray], np.ndarray]
+# what each lander's episode ends with
+_EPISODE_KEYS = ("episode_return", "episode_length", "landing_error", "touchdown_speed", "fuel_used", "flight_time")
 
 
 def run_episodes(
@@ -54,9 +56,36 @@ def run_episodes(
     env = EpisodeStatistics(lander)
     obs, _ = env.reset(seed=seed)
     lander.retire(np.ones(episodes, dtype=bool))  # one episode each: the autoresets after it solve no plan
-    n = episodes
-    keys = ("episode_return", "episode_length", "landing_error", "touchdown_speed", "fuel_used", "flight_time")
-    out = {k: np.full(n, np.nan) for k in keys}
+    out = _unfinished_results(lander, episodes)
+    d = lander.dispersed
+    watch = d is not None and bool((d.failed >= 0).any())
+    finished = np.zeros(episodes, dtype=bool)
+    traj_pos, traj_dv = [lander.state[:, POS].copy()], [obs[:, 0:3].copy()]
+    while not finished.all():
+        if watch:
+            now = thruster_out(d, lander.time) & ~finished & np.isnan(out["failure_state"][:, 0])
+            out["failure_state"][now] = lander.state[now]
+        obs, _, terminated, truncated, info = env.step(policy(obs))
+        done = (terminated | truncated) & ~finished
+        if record:
+            pos, dv = _trajectory_step(lander, obs, info, finished, done)
+            traj_pos.append(pos)
+            traj_dv.append(dv)
+        if done.any():
+            for k in (*_EPISODE_KEYS, "outcome", "final_position", "final_state"):
+                out[k][done] = info[k][done]
+            finished |= done
+            if hasattr(policy, "retire"):
+                policy.retire(finished)
+    if record:
+        out["trajectory_position"] = np.stack(traj_pos, axis=1)  # (n, T, 3), NaN after the end
+        out["trajectory_dv_body"] = np.stack(traj_dv, axis=1)
+    return out
+
+
+def _unfinished_results(lander: VectorLanderEnv, n: int) -> dict:
+    """:func:`run_episodes`'s result before any lander's episode ends: NaN, and the start each flies from."""
+    out = {k: np.full(n, np.nan) for k in _EPISODE_KEYS}
     out["outcome"] = np.zeros(n, dtype=np.int8)
     out["kernel"] = lander.kernel
     out["final_position"] = np.full((n, 3), np.nan)
@@ -66,37 +95,19 @@ def run_episodes(
     if d is not None:  # which thruster fails and when (-1: none), for engine-out studies
         out["failed_thruster"], out["fail_time"] = d.failed.copy(), np.where(d.failed >= 0, d.fail_time, np.nan)
         out["failure_state"] = np.full((n, lander.state.shape[1]), np.nan)  # the true state as the thruster goes out
-    watch = d is not None and bool((d.failed >= 0).any())
-    finished = np.zeros(n, dtype=bool)
-    traj_pos, traj_dv = [lander.state[:, POS].copy()], [obs[:, 0:3].copy()]
-    while not finished.all():
-        if watch:
-            now = thruster_out(d, lander.time) & ~finished & np.isnan(out["failure_state"][:, 0])
-            out["failure_state"][now] = lander.state[now]
-        obs, _, terminated, truncated, info = env.step(policy(obs))
-        done = (terminated | truncated) & ~finished
-        if record:
-            alive = ~finished
-            pos = np.where(alive[:, None], lander.state[:, POS], np.nan)
-            dv = np.where(alive[:, None], obs[:, 0:3], np.nan)
-            if done.any():
-                pos[done] = np.nan
-                dv[done] = info["final_obs"][done, 0:3]
-            traj_pos.append(pos)
-            traj_dv.append(dv)
-        if done.any():
-            for k in keys:
-                out[k][done] = info[k][done]
-            out["outcome"][done] = info["outcome"][done]
-            out["final_position"][done] = info["final_position"][done]
-            out["final_state"][done] = info["final_state"][done]
-            finished |= done
-            if hasattr(policy, "retire"):
-                policy.retire(finished)
-    if record:
-        out["trajectory_position"] = np.stack(traj_pos, axis=1)  # (n, T, 3), NaN after the end
-        out["trajectory_dv_body"] = np.stack(traj_dv, axis=1)
     return out
+
+
+def _trajectory_step(lander: VectorLanderEnv, obs: np.ndarray, info: dict, finished: np.ndarray, done: np.ndarray):
+    """One step of the recorded trajectories: (positions, body-frame velocity errors), NaN once a
+    lander's episode is over; an episode ending now keeps its final observation's error."""
+    alive = ~finished
+    pos = np.where(alive[:, None], lander.state[:, POS], np.nan)
+    dv = np.where(alive[:, None], obs[:, 0:3], np.nan)
+    if done.any():
+        pos[done] = np.nan
+        dv[done] = info["final_obs"][done, 0:3]
+    return pos, dv
 
 
 def summarize_landings(results: dict) -> dict:
@@ -275,21 +286,7 @@ def _evaluate_gym_policy(loaded, args) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m softland.evaluate", description=" ".join(__doc__.split("\n\n")[0].split()))
-    ap.add_argument("--version", action="version", version=f"%(prog)s (softland) {__version__}")
-    src = ap.add_mutually_exclusive_group(required=True)
-    src.add_argument("--controller", choices=sorted(CONTROLLERS), help="a classical controller (lcvx needs the optimal extra)")
-    src.add_argument("--policy", type=Path, help="a run directory or a policy file (.pt)")
-    ap.add_argument("--episodes", type=int, default=100)
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--scenario", type=Path, help="scenario: a YAML file or a shipped name (default: the policy's own, else the paper's): "
-                    + ", ".join(shipped_names("scenario")))
-    ap.add_argument("--dispersions", type=Path, help="a dispersion campaign, a YAML file or a shipped name: "
-                    + ", ".join(shipped_names("campaign")) + "; every lander is drawn from it, from its own seed")
-    ap.add_argument("--json", type=Path, help="write the report, and every lander under per_episode, as JSON here")
-    ap.add_argument("--device", default="cpu", help="where the policy network runs: cpu (default), cuda or auto")
-    ap.add_argument("--fuel-bound", action="store_true",
-                    help="solve every lander's convex fuel optimum and report fuel used / bound (needs the optimal extra)")
+    ap = _parser()
     args = ap.parse_args(argv)
     if not 1 <= args.episodes <= 10**6:
         ap.error(f"--episodes must be in [1, 1000000], got {args.episodes}")
@@ -325,6 +322,30 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, OSError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    return _fly_and_report(args, scenario, make_policy, title)
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="python -m softland.evaluate", description=" ".join(__doc__.split("\n\n")[0].split()))
+    ap.add_argument("--version", action="version", version=f"%(prog)s (softland) {__version__}")
+    src = ap.add_mutually_exclusive_group(required=True)
+    src.add_argument("--controller", choices=sorted(CONTROLLERS), help="a classical controller (lcvx needs the optimal extra)")
+    src.add_argument("--policy", type=Path, help="a run directory or a policy file (.pt)")
+    ap.add_argument("--episodes", type=int, default=100)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--scenario", type=Path, help="scenario: a YAML file or a shipped name (default: the policy's own, else the paper's): "
+                    + ", ".join(shipped_names("scenario")))
+    ap.add_argument("--dispersions", type=Path, help="a dispersion campaign, a YAML file or a shipped name: "
+                    + ", ".join(shipped_names("campaign")) + "; every lander is drawn from it, from its own seed")
+    ap.add_argument("--json", type=Path, help="write the report, and every lander under per_episode, as JSON here")
+    ap.add_argument("--device", default="cpu", help="where the policy network runs: cpu (default), cuda or auto")
+    ap.add_argument("--fuel-bound", action="store_true",
+                    help="solve every lander's convex fuel optimum and report fuel used / bound (needs the optimal extra)")
+    return ap
+
+
+def _fly_and_report(args: argparse.Namespace, scenario: ScenarioConfig, make_policy, title: str) -> int:
+    """Fly the landers, print their report and write it as JSON where asked: 0, or 1 where the fuel bounds or the JSON meet an OS error."""
     results = run_episodes(scenario, make_policy, args.episodes, args.seed)
     if args.fuel_bound:
         try:

@@ -119,8 +119,6 @@ def pooled_landings(arrays: list[dict]) -> dict:
 
 def write_report(study, base: Path, results: list, missing: list = ()) -> Path:
     """Write report.md, table5.json and the PNG figures under the study's results_dir, from its trial records."""
-    from softland.evaluate import summarize_landings
-
     out = (base / study.results_dir).resolve()
     records = out / "trials"
     groups: dict[str, list] = {}
@@ -143,27 +141,7 @@ def write_report(study, base: Path, results: list, missing: list = ()) -> Path:
         "| env steps | train wall-clock min (mean; each seed) |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for name, rows in groups.items():
-        rates = [r.table5["success_rate"] for r in rows]
-        pooled = summarize_landings(pooled_landings(data[name]))  # the same summary as every evaluation
-        landed, n = pooled["outcomes"]["landed"], pooled["episodes"]
-        lo, hi = pooled["success_ci95"]
-        err, spd = pooled["landing_error_m"], pooled["touchdown_speed_mps"]
-        fuel, flight = pooled["fuel_used_kg"], pooled["flight_time_s"]
-        counts = "/".join(str(c) for c in pooled["outcomes"].values())
-        algo, task = rows[0].algo, rows[0].scenario or {}
-        paper_task = (task.get("reference", {}).get("mode", "guidance") == "guidance"
-                      and not from_dict(DispersionConfig, task.get("dispersions", {})).active)
-        paper = f"{PAPER_SUCCESS[algo]:.0%}" if algo in PAPER_SUCCESS and paper_task else "–"  # the paper's figure is of its own task
-        steps = [r.train.env_steps for r in rows if r.train]
-        wall = [r.train.wall_s / 60 for r in rows if r.train]
-        std = f" ± {np.std(rates):.1%}" if len(rates) > 1 else ""
-        seeds = ", ".join(str(r.seed) for r in rows)
-        lines.append(
-            f"| {name} | {seeds} | {paper} | {np.mean(rates):.1%}{std} | {landed}/{n} | [{lo:.1%}, {hi:.1%}] | {counts} "
-            f"| {_fmt(err['median'])}, {_fmt(err['p95'])} | {_fmt(spd['median'])}, {_fmt(spd['p95'])} | {_fmt(fuel['median'])} "
-            f"| {_fmt(flight['median'])} | {int(np.mean(steps)) if steps else '–'} | {_wall_clock(wall)} |"
-        )
+    lines += [_table5_row(name, rows, data[name]) for name, rows in groups.items()]
     lines += ["", "Landing error and touchdown speed are over touchdowns (landed or hard); fuel and flight time over all episodes.", ""]
     fuel_lines, bounds = _fuel_and_precision(groups, data, study, out)
     lines += fuel_lines
@@ -188,6 +166,32 @@ def write_report(study, base: Path, results: list, missing: list = ()) -> Path:
     write_bytes_atomic(path, ["\n".join(lines).encode()])
     _write_table5_json(study, results, out)
     return path
+
+
+def _table5_row(name: str, rows: list, arrays: list[dict]) -> str:
+    """One trial's row of Table 5: its seeds' success rates, and their landings pooled."""
+    from softland.evaluate import summarize_landings
+
+    rates = [r.table5["success_rate"] for r in rows]
+    pooled = summarize_landings(pooled_landings(arrays))  # the same summary as every evaluation
+    landed, n = pooled["outcomes"]["landed"], pooled["episodes"]
+    lo, hi = pooled["success_ci95"]
+    err, spd = pooled["landing_error_m"], pooled["touchdown_speed_mps"]
+    fuel, flight = pooled["fuel_used_kg"], pooled["flight_time_s"]
+    counts = "/".join(str(c) for c in pooled["outcomes"].values())
+    algo, task = rows[0].algo, rows[0].scenario or {}
+    paper_task = (task.get("reference", {}).get("mode", "guidance") == "guidance"
+                  and not from_dict(DispersionConfig, task.get("dispersions", {})).active)
+    paper = f"{PAPER_SUCCESS[algo]:.0%}" if algo in PAPER_SUCCESS and paper_task else "–"  # the paper's figure is of its own task
+    steps = [r.train.env_steps for r in rows if r.train]
+    wall = [r.train.wall_s / 60 for r in rows if r.train]
+    std = f" ± {np.std(rates):.1%}" if len(rates) > 1 else ""
+    seeds = ", ".join(str(r.seed) for r in rows)
+    return (
+        f"| {name} | {seeds} | {paper} | {np.mean(rates):.1%}{std} | {landed}/{n} | [{lo:.1%}, {hi:.1%}] | {counts} "
+        f"| {_fmt(err['median'])}, {_fmt(err['p95'])} | {_fmt(spd['median'])}, {_fmt(spd['p95'])} | {_fmt(fuel['median'])} "
+        f"| {_fmt(flight['median'])} | {int(np.mean(steps)) if steps else '–'} | {_wall_clock(wall)} |"
+    )
 
 
 def _write_table5_json(study, results: list[dict], out: Path) -> None:

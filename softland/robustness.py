@@ -242,15 +242,7 @@ def engine_out_figure(cells: dict, rows: list[str], out: Path) -> Path | None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m softland.robustness", description=" ".join(__doc__.split("\n\n")[0].split()).replace(":mod:", ""))
-    ap.add_argument("--version", action="version", version=f"%(prog)s (softland) {__version__}")
-    ap.add_argument("--campaign", type=Path, default=EXPERIMENTS_DIR / "dispersions" / "nominal.yaml",
-                    help="the dispersion campaign: a file or a shipped name (default nominal)")
-    ap.add_argument("--rows", nargs="+", default=list(DEFAULT_ROWS))
-    ap.add_argument("--landers", type=int, default=1000, help="landers per cell and flier (default 1000)")
-    ap.add_argument("--together", type=int, default=10000, help="landers for 'everything together' (default 10000)")
-    ap.add_argument("--results", type=Path, default=Path("results"),
-                    help="the results directory: the rows' policies/, and where robustness.md, its figure and the cell cache go")
+    ap = _parser()
     args = ap.parse_args(argv)
     try:
         campaign = load_dispersions(args.campaign)
@@ -263,10 +255,31 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, OSError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    cols = columns(campaign)
+    cells = _fly_cells(args, cols, policies_dir)
+    md = _write_markdown(args, cells, cols)
+    print(f"wrote {md}")
+    return 0
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="python -m softland.robustness", description=" ".join(__doc__.split("\n\n")[0].split()).replace(":mod:", ""))
+    ap.add_argument("--version", action="version", version=f"%(prog)s (softland) {__version__}")
+    ap.add_argument("--campaign", type=Path, default=EXPERIMENTS_DIR / "dispersions" / "nominal.yaml",
+                    help="the dispersion campaign: a file or a shipped name (default nominal)")
+    ap.add_argument("--rows", nargs="+", default=list(DEFAULT_ROWS))
+    ap.add_argument("--landers", type=int, default=1000, help="landers per cell and flier (default 1000)")
+    ap.add_argument("--together", type=int, default=10000, help="landers for 'everything together' (default 10000)")
+    ap.add_argument("--results", type=Path, default=Path("results"),
+                    help="the results directory: the rows' policies/, and where robustness.md, its figure and the cell cache go")
+    return ap
+
+
+def _fly_cells(args: argparse.Namespace, cols: dict, policies_dir: Path) -> dict:
+    """Every (row, column) cell: from its record where one was made from the same inputs, else flown and recorded."""
     from softland.scenario import load_scenario
 
     baseline_scenario = load_scenario()
-    cols = columns(campaign)
     records = KeyedRecords(args.results / "robustness", "robustness-cell", CELL_VERSION)
     cells = {}
     plan_memo = PlanCache(cache_dir("plans"))  # the precision rows' plans: one solve per lander and initial mass, kept on disk
@@ -282,6 +295,11 @@ def main(argv: list[str] | None = None) -> int:
             cells[(r, c)] = cell = fly_cell(r, c, d, n, policies_dir, baseline_scenario, plan_memo, recovery=c == "engine_out_recovery")
             records.save(inputs, cell, name=name)
             print(f"{r:14s} {c:18s} {100 * cell['success_rate']:5.1f}% of {cell['episodes']} ({time.perf_counter() - t0:.0f} s)", flush=True)
+    return cells
+
+
+def _write_markdown(args: argparse.Namespace, cells: dict, cols: dict) -> Path:
+    """robustness.md and its engine-out figure, from the cells."""
     md = args.results / "robustness.md"
     fig = engine_out_figure(cells, args.rows, args.results / "robustness_engine_out.png")
     shown = os.path.relpath(args.campaign) if not os.path.relpath(args.campaign).startswith("..") else args.campaign
@@ -309,8 +327,7 @@ def main(argv: list[str] | None = None) -> int:
     if fig is not None:
         lines += ["", f"![success against the failure time]({fig.name})"]
     md.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    print(f"wrote {md}")
-    return 0
+    return md
 
 
 if __name__ == "__main__":
