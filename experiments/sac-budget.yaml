@@ -1,7 +1,7 @@
 # The paper's SAC at the paper's own budget: every value Tables 2-4 print and the scenario of
 # experiments/sac.yaml, trained for 5,000 episodes of about 220 steps (1,100,000 env steps; the derivation
 # is in docs/paper-notes.md). Only what the paper leaves unstated changed, to fit one hour a seed on
-# two cores: 16 landers at once, batch 512, 0.125 updates per env step, a 10,000-step warm-up, two
+# two cores: 16 landers at once, batch 512, 0.0625 updates per env step, a 10,000-step warm-up, two
 # torch threads. One configuration, fixed before it was trained, not searched.
 algo: sac
 agent:
@@ -19,7 +19,7 @@ train:
   total_steps: 1100000      # the paper's budget (docs/paper-notes.md)
   num_envs: 16              # unstated: 16 landers at once, as the fast precision rows
   warmup_steps: 10000       # unstated: uniform random actions fill the buffer first
-  updates_per_step: 0.125  # unstated: what fits one hour a seed with two threads
+  updates_per_step: 0.0625  # unstated: what fits one hour a seed with two threads
   n_step: 1                 # one-step targets, as Eqs. (15), (16), (25) print them
   buffer_size: 1000000      # D, Table 4
   eval_every: 50000
