@@ -1,8 +1,10 @@
 # DDPG on the precision task from 16 landers at once (issue 31): experiments/sac-precision-fast.yaml's
-# collection and update schedule (16 landers, batch 512, one update per 8 env steps, 2,000
-# warm-up steps, plans solved ahead by two workers) with experiments/ddpg-precision.yaml's
-# networks, learning rates, noise, rho and 3-step returns. One configuration, fixed before it was
-# trained, not searched.
+# collection (16 landers, batch 512, 2,000 warm-up steps, plans solved ahead by two workers) with
+# experiments/ddpg-precision.yaml's networks, learning rates, noise, rho and 3-step returns, and one
+# update per 4 env steps, as the TD3 fast row.
+# Two configurations tried, chosen on validation landers only (docs/experiments-log.md): one update
+# per 8 env steps peaked at 30% of the validation landers (seed 0); one per 4
+# (experiments/trials/ddpg-precision-fast-b.yaml) at 88% of 100 (seed 0).
 algo: ddpg
 agent:
   hidden: [200, 200, 200]   # Fig. 4
@@ -15,7 +17,7 @@ agent:
 train:
   total_steps: 100000
   num_envs: 16
-  updates_per_step: 0.125
+  updates_per_step: 0.25
   warmup_steps: 2000
   n_step: 3
   eval_every: 5000
