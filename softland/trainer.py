@@ -14,7 +14,6 @@ and with ``train.selection`` ``policy_best.pt`` or ``candidates/`` and ``selecti
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 import os
 import signal
 import threading
@@ -23,21 +22,19 @@ from pathlib import Path
 
 import numpy as np
 import torch
-import yaml
 
 from softland.agents import make_agent, resolve_device
 from softland.agents.base import deterministic_actions
 from softland.buffers import ReplayBuffer
-from softland.checkpoint import CheckpointError, load_file, save_file, write_bytes_atomic, write_json
-from softland.config import ConfigError, to_dict
-from softland.hooks import BestEvaluation, CsvLog, Episode, FreshSelection, Hook, Progress, RecentEpisodes, Tensorboard, deliver, write_rows
-from softland.runconfig import RunConfig, from_mapping, with_resolved_kernel
+from softland.checkpoint import CheckpointError, write_json
+from softland.config import ConfigError
+from softland.hooks import BestEvaluation, CsvLog, Episode, FreshSelection, Hook, Progress, RecentEpisodes, Tensorboard, deliver
+from softland.runconfig import RunConfig, with_resolved_kernel
 from softland.rundir import DirectoryLock
 from softland.tasks import EnvTask, make_task
+from softland.trainer_state import init_agent_from, resume, save_checkpoint, write_config
 
-CHECKPOINT_FORMAT = "softland-checkpoint"
 RUN_FILES = ("checkpoint.pt", "policy.pt", "episodes.csv")  # a fresh run refuses a directory holding any of them
-RESUMABLE_KEYS = ("total_steps",)  # train.* keys a resume may change: extending a run
 
 
 class Trainer:
@@ -91,13 +88,14 @@ class Trainer:
                                   Progress(self.run_dir, recent, progress), *([self.selection] if self.selection else []), *hooks]
         self.recent = recent
         if self.resumed:
-            self._load_checkpoint()
+            loop = resume(self.run_dir, cfg, self.agent, self.buffer, self.env, self.rng, self.hooks)
+            self.step, self.episodes, self.update_credit, self.wall_s = loop["step"], loop["episodes"], loop["update_credit"], loop["wall_s"]
+            self.evaluated_at, self.obs = loop["evaluated_at"], loop["obs"]
         else:
             if tc.init_from is not None:
-                source = Path(tc.init_from.replace("{seed}", str(tc.seed))).expanduser()
-                self._init_agent(self.run_dir.resolve().parent / source)  # an absolute path stays itself
+                init_agent_from(self.agent, cfg, self.run_dir)
             self.obs, _ = self.env.reset(seed=tc.seed)
-            self._write_config()
+            write_config(self.run_dir, cfg)
 
     # ---------------------------------------------------------------- the loop
     def run(self) -> dict:
@@ -217,105 +215,12 @@ class Trainer:
         save_policy(self.agent.actor, self.cfg.algo, self.cfg.agent, self.env.obs_dim, self.env.act_dim,
                     meta["scenario"], meta["gym_env"], path)
 
-    def _write_config(self) -> None:
-        write_bytes_atomic(self.run_dir / "config.yaml", [yaml.safe_dump(to_dict(self.cfg), sort_keys=False).encode()])
-
     def save_checkpoint(self) -> None:
         self.wall_s = self._clock[1] + time.perf_counter() - self._clock[0]
         self._emit("on_checkpoint")
-        trainer = {"step": self.step, "episodes": self.episodes, "update_credit": self.update_credit, "wall_s": self.wall_s,
-                   "rng": self.rng.bit_generator.state, "obs": self.obs, "evaluated_at": self.evaluated_at}
-        save_file(self.run_dir / "checkpoint.pt", CHECKPOINT_FORMAT, {
-            "config": to_dict(self.cfg), "agent": self.agent.state_dict(), "buffer": self.buffer.state_dict(),
-            "env": self.env.state_dict(), "trainer": trainer, "hooks": {h.name: h.state_dict() for h in self.hooks if h.name}})
-
-    def _init_agent(self, run_dir: Path) -> None:
-        """``train.init_from``: the networks, targets and optimiser moments of another run's last
-        checkpoint, which must be the same algorithm with the same networks and observation and
-        action sizes. This run keeps its own learning rates, its own SAC alpha (a learnt one is
-        inherited), its own generator and an update count from 0. ``init_from.json`` says which."""
-        path = run_dir / "checkpoint.pt"
-        if not path.is_file():
-            raise ConfigError("train.init_from", f"no checkpoint at {path}: train that run first")
-        ck = load_file(path, CHECKPOINT_FORMAT)
-        source = ck.get("config", {})
-        if source.get("algo") != self.cfg.algo:
-            raise ConfigError("train.init_from", f"{path} is a {source.get('algo')!r} run; this run trains {self.cfg.algo!r}")
-        agent = self.agent
-        own = agent.state_dict()
-        lrs = {k: [g["lr"] for g in o.param_groups] for k, o in agent.optimizers().items()}
-        try:
-            agent.load_state_dict(ck["agent"])
-        except (KeyError, RuntimeError, ValueError) as e:
-            raise ConfigError("train.init_from", f"{path}: its agent does not fit this one ({' '.join(str(e).split())[:200]})") from None
-        for k, o in agent.optimizers().items():
-            for g, lr in zip(o.param_groups, lrs[k]):
-                g["lr"] = lr
-        agent.generator.set_state(own["generator"])
-        agent.updates = 0
-        if not getattr(self.cfg.agent, "autotune", True):  # a fixed alpha is this run's config, not the source's
-            agent.load_extra_state(own["extra"])
-        write_json(self.run_dir / "init_from.json", {"checkpoint": str(path.resolve()), "source_step": int(ck["trainer"]["step"])})
-
-    def _load_checkpoint(self) -> None:
-        path = self.run_dir / "checkpoint.pt"
-        ck = load_file(path, CHECKPOINT_FORMAT)
-        try:
-            saved = from_mapping(ck["config"] if isinstance(ck.get("config"), dict) else {})
-        except ConfigError as e:
-            raise CheckpointError(f"{path} was written by another softland version ({e}); start a new run") from None
-        changes = resume_changes(saved, self.cfg, self.run_dir)
-        step = ck["trainer"].get("step") if isinstance(ck.get("trainer"), dict) else None
-        if isinstance(step, int) and self.cfg.train.total_steps < step:  # before anything of the run is rewritten
-            raise ConfigError("train.total_steps", f"{self.cfg.train.total_steps} is below the run's step {step}: "
-                                                   f"a resume can only go on (--steps {step} or more)")
-        try:
-            self._restore(ck)
-        except (KeyError, IndexError, TypeError, ValueError, RuntimeError, AttributeError) as e:
-            raise CheckpointError(f"{path} is not a checkpoint this run can resume ({type(e).__name__}: "
-                                  f"{' '.join(str(e).split())[:200]}); start a new run") from None
-        if changes:
-            self._write_config()
-        note = "; ".join(f"train.{k}: {a!r} -> {b!r}" for k, (a, b) in changes.items()) or "no change"
-        write_rows(self.run_dir / "resume.log", [[f"step {self.step}: resumed ({note})"]])
-
-    def _restore(self, ck: dict) -> None:
-        """The run's state from a checkpoint's payload."""
-        self.agent.load_state_dict(ck["agent"])
-        self.buffer.load_state_dict(ck["buffer"])
-        t = ck["trainer"]
-        self.step, self.episodes, self.update_credit, self.wall_s = t["step"], t["episodes"], t["update_credit"], t["wall_s"]
-        self.rng.bit_generator.state = t["rng"]
-        self.evaluated_at = t.get("evaluated_at")  # absent from checkpoints written before it was kept
-        if ck["env"]["env"] is not None:
-            self.env.load_state_dict(ck["env"])
-            self.obs = t["obs"]
-        else:  # a Gymnasium env cannot be restored: episodes in flight restart, so no n-step window runs on past them
-            self.obs, _ = self.env.reset(seed=self.cfg.train.seed + self.step)
-            if len(self.buffer):
-                self.buffer.end[(self.buffer.ptr - 1 - np.arange(self.num_envs)) % self.buffer.capacity] = True
-        for hook in self.hooks:
-            if hook.name in ck["hooks"]:
-                hook.load_state_dict(ck["hooks"][hook.name])
-
-
-def resume_changes(saved: RunConfig, wanted: RunConfig, run_dir: Path) -> dict[str, tuple]:
-    """``{key: (saved, wanted)}`` of the train.* values a resume of ``run_dir`` changes; raises
-    for a change a resume cannot make (anything but :data:`RESUMABLE_KEYS`)."""
-    saved, wanted = with_resolved_kernel(saved), with_resolved_kernel(wanted)
-    if saved.env is not None and wanted.env is not None and saved.env.sim.kernel != wanted.env.sim.kernel:
-        raise ConfigError("env.sim.kernel", f"the run in {run_dir} was trained with the {saved.env.sim.kernel} kernel, not "
-                                            f"{wanted.env.sim.kernel}; a resume runs the same kernel to stay exact")
-    if (saved.algo, saved.agent, saved.env, saved.gym_env) != (wanted.algo, wanted.agent, wanted.env, wanted.gym_env):
-        raise CheckpointError(f"the run in {run_dir} was trained with a different algorithm, agent or scenario config")
-    changes = {f.name: (getattr(saved.train, f.name), getattr(wanted.train, f.name)) for f in dataclasses.fields(saved.train)
-               if getattr(saved.train, f.name) != getattr(wanted.train, f.name)}
-    fixed = [k for k in changes if k not in RESUMABLE_KEYS]
-    if fixed:
-        old, new = changes[fixed[0]]
-        raise ConfigError(f"train.{fixed[0]}", f"the run in {run_dir} was trained with {old!r}, not {new!r}; "
-                                               f"a resume may change only {', '.join('train.' + k for k in RESUMABLE_KEYS)}")
-    return changes
+        loop = {"step": self.step, "episodes": self.episodes, "update_credit": self.update_credit, "wall_s": self.wall_s,
+                "rng": self.rng.bit_generator.state, "obs": self.obs, "evaluated_at": self.evaluated_at}
+        save_checkpoint(self.run_dir, self.cfg, self.agent, self.buffer, self.env, self.hooks, loop)
 
 
 def _make_selection(selection, run_dir: Path) -> BestEvaluation | FreshSelection | None:

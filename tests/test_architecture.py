@@ -44,4 +44,7 @@ def test_no_module_imports_a_higher_layer():
 
 
 def test_the_training_loop_knows_no_lander():
-    assert not {d for d in _imports()["softland.trainer"] if d.startswith(("softland.env", "softland.sim", "softland.scenario"))}
+    imports = _imports()
+    for module in ("softland.trainer", "softland.trainer_state"):
+        assert not {d for d in imports[module] if d.startswith(("softland.env", "softland.sim", "softland.scenario"))}, module
+    assert "softland.trainer" not in imports["softland.trainer_state"]

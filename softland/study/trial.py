@@ -117,7 +117,7 @@ def evaluate_trial(spec: TrialSpec, make_policy, train_info: TrainInfo | None = 
 def check_resumable(specs: list[TrialSpec]) -> None:
     """Refuse, before any training, a trial whose run directory was trained with other train.* values."""
     from softland.runconfig import from_mapping
-    from softland.trainer import resume_changes
+    from softland.trainer_state import resume_changes
 
     for s in specs:
         run_dir = Path(s.run_dir)
