@@ -46,10 +46,11 @@ def find_config(name: str | Path, kind: str, base_dir: Path | None = None) -> Pa
     """A config file by path (relative to ``base_dir`` if given, else to the working directory), or a
     shipped one by name, with or without ``.yaml`` and its folder (``sac-precision``, ``nominal``,
     ``scenarios/precision``): what a clone's ``experiments/`` and an installed wheel both hold."""
-    path = Path(name)
+    path = Path(name).expanduser()
     given = path if path.is_absolute() or base_dir is None else base_dir / path
     tries = [given, given.with_name(given.name + ".yaml")]
-    explicit = path.is_absolute() or str(name).startswith(("./", "../", "~"))  # Path() drops a leading ./
+    # Path() drops a leading ./, so the CLIs pass their config arguments on as strings
+    explicit = path.is_absolute() or str(name).startswith(("./", "../"))
     if not explicit:
         for folder in (EXPERIMENTS_DIR / SHIPPED[kind], EXPERIMENTS_DIR):  # a shipped name, never a mistyped path's last part
             tries += [folder / path, folder / (str(path) + ".yaml")]

@@ -333,9 +333,9 @@ def _parser() -> argparse.ArgumentParser:
     src.add_argument("--policy", type=Path, help="a run directory or a policy file (.pt)")
     ap.add_argument("--episodes", type=int, default=100)
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--scenario", type=Path, help="scenario: a YAML file or a shipped name (default: the policy's own, else the paper's): "
+    ap.add_argument("--scenario", type=str, help="scenario: a YAML file or a shipped name (default: the policy's own, else the paper's): "
                     + ", ".join(shipped_names("scenario")))
-    ap.add_argument("--dispersions", type=Path, help="a dispersion campaign, a YAML file or a shipped name: "
+    ap.add_argument("--dispersions", type=str, help="a dispersion campaign, a YAML file or a shipped name: "
                     + ", ".join(shipped_names("campaign")) + "; every lander is drawn from it, from its own seed")
     ap.add_argument("--json", type=Path, help="write the report, and every lander under per_episode, as JSON here")
     ap.add_argument("--device", default="cpu", help="where the policy network runs: cpu (default), cuda or auto")

@@ -265,7 +265,7 @@ def main(argv: list[str] | None = None) -> int:
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m softland.robustness", description=" ".join(__doc__.split("\n\n")[0].split()).replace(":mod:", ""))
     ap.add_argument("--version", action="version", version=f"%(prog)s (softland) {__version__}")
-    ap.add_argument("--campaign", type=Path, default=EXPERIMENTS_DIR / "dispersions" / "nominal.yaml",
+    ap.add_argument("--campaign", type=str, default=EXPERIMENTS_DIR / "dispersions" / "nominal.yaml",
                     help="the dispersion campaign: a file or a shipped name (default nominal)")
     ap.add_argument("--rows", nargs="+", default=list(DEFAULT_ROWS))
     ap.add_argument("--landers", type=int, default=1000, help="landers per cell and flier (default 1000)")

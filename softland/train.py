@@ -28,7 +28,7 @@ def parse_args(argv):
     ap = argparse.ArgumentParser(prog="python -m softland.train", description="Train DDPG, TD3 or SAC on the soft-landing task.")
     ap.add_argument("--version", action="version", version=f"%(prog)s (softland) {__version__}")
     ap.add_argument("--algo", choices=sorted(ALGORITHMS))
-    ap.add_argument("--config", type=Path, help="run config: a YAML file or a shipped name (default {algo}-tuned): "
+    ap.add_argument("--config", type=str, help="run config: a YAML file or a shipped name (default {algo}-tuned): "
                     + ", ".join(shipped_names("run config")))
     ap.add_argument("--paper", action="store_true", help="the paper's agent and scenario as printed: experiments/{algo}.yaml")
     ap.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help="override a config key (repeatable)")

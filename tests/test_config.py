@@ -92,7 +92,7 @@ def test_overrides_are_typed_and_checked():
         apply_overrides({"lander": {"t_min": 1.0}}, ["lander.t_min.x=3"])
 
 
-def test_shipped_configs_are_found_by_name_from_any_directory_and_a_mistyped_path_is_not(tmp_path, monkeypatch):
+def test_shipped_configs_are_found_by_name_from_any_directory_and_a_mistyped_path_is_not(tmp_path, monkeypatch, capsys):
     from softland.config import find_config
     from softland.runconfig import load_run_config
     from softland.scenario import load_dispersions, load_scenario
@@ -109,3 +109,9 @@ def test_shipped_configs_are_found_by_name_from_any_directory_and_a_mistyped_pat
     for missing in ("./sac-precision.yaml", "./nominal"):  # a path to the working directory, never the shipped file of its name
         with pytest.raises(ConfigError, match=f"no campaign '{missing}'"):
             find_config(missing, "campaign")
+    from softland import train
+
+    assert train.main(["--config", "./sac-precision", "--no-progress"]) == 2  # the CLI keeps the ./ (argparse's Path() would drop it)
+    assert "no run config './sac-precision'" in capsys.readouterr().err and not (tmp_path / "runs").exists()
+    monkeypatch.setenv("HOME", str(tmp_path))
+    assert find_config("~/mine.yaml", "run config") == tmp_path / "mine.yaml"  # ~ is the user's home, not a folder named ~
