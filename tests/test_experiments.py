@@ -168,29 +168,42 @@ def _committed_groups() -> list[tuple[str, ...]]:
     return [(k,) for k in keys if k not in precision] + ([precision] if precision else [])
 
 
-@pytest.mark.parametrize("keys", _committed_groups(), ids=lambda keys: keys[0] if len(keys) == 1 else "precision-rows")
-def test_committed_policies_reproduce_the_committed_table5(keys):
-    """Re-evaluating each committed policy on the report's landers gives the report's counts.
+REFLOWN = 25  # of each row's 100 Table 5 landers: the first ones, which start where they started in the batch of 100
 
-    Same machine, same counts; across CPUs (AVX2 or AVX-512 kernels in torch and numpy) the
-    last bits of the network outputs differ, and a chaotic policy may flip a few borderline
-    landers between failure modes (seen: attitude crash <-> timeout, up to 3 of 100 for the
-    paper-faithful DDPG). So the landings must agree within 2 and each failure count within 5.
+
+def _recorded_outcomes(key: str) -> np.ndarray:
+    name, seed = key.rsplit("_seed", 1)
+    return np.load(ROOT / "results" / "trials" / f"{name}-seed{seed}" / "eval_trajectories.npz")["outcome"]
+
+
+@pytest.mark.parametrize("keys", _committed_groups(), ids=lambda keys: keys[0] if len(keys) == 1 else "precision-rows")
+def test_committed_policies_land_each_lander_as_their_records_say(keys):
+    """Each committed policy flown again on the first Table 5 landers lands the landers its trial
+    record says it landed, and the record's 100 outcomes are the table's counts.
+
+    Same machine and batch size, same outcomes; across batch sizes and CPUs (AVX2 or AVX-512
+    kernels in torch and numpy) the last bits of the network outputs differ, and a chaotic policy
+    may flip a borderline lander between failure modes (seen: 4 of these 25 landers between
+    attitude crash, hard landing and timeout for the paper-faithful DDPG, flown 25 rather than 100
+    at a time). So at most 2 of the 25 may land or fail otherwise, and each failure mode's count
+    stays within 5 (docs/reproducibility.md).
     """
-    from softland.evaluate import run_episodes, summarize_landings
+    from softland.evaluate import run_episodes
     from softland.policy import load_policy
 
     table, memo = json.loads((ROOT / "results" / "table5.json").read_text()), {}
     for key in keys:
-        row = table[key]
+        row, recorded = table[key], _recorded_outcomes(key)
+        counts = {label: int((recorded == code).sum()) for code, label in OUTCOME_NAMES.items()}
+        assert recorded.size == row["episodes"] and counts == row["outcomes"], (key, counts, row["outcomes"])
         policy = load_policy(ROOT / "results" / row["policy"])
         if policy.scenario.reference.mode == "optimal":
             pytest.importorskip("cvxpy")
-        rep = summarize_landings(run_episodes(policy.scenario, lambda env, p=policy: p, row["episodes"], row["eval_seed"], plan_memo=memo))
-        now, then = rep["outcomes"], row["outcomes"]
-        assert now.keys() == then.keys(), key
-        assert abs(now["landed"] - then["landed"]) <= 2, (key, now, then)
-        assert all(abs(now[k] - then[k]) <= 5 for k in now), (key, now, then)
+        now = run_episodes(policy.scenario, lambda env, p=policy: p, REFLOWN, row["eval_seed"], plan_memo=memo)["outcome"]
+        then = recorded[:REFLOWN]
+        landed_now, landed_then = now == Outcome.LANDED, then == Outcome.LANDED
+        assert (landed_now != landed_then).sum() <= 2, (key, now, then)
+        assert all(abs(int((now == code).sum()) - int((then == code).sum())) <= 5 for code in OUTCOME_NAMES), (key, now, then)
 
 
 def test_every_committed_learning_row_has_its_policies():
