@@ -45,7 +45,8 @@ def resume(run_dir: Path, cfg: RunConfig, agent, buffer, env, rng: np.random.Gen
         raise CheckpointError(f"{path} was written by another softland version ({e}); start a new run") from None
     changes = resume_changes(saved, cfg, run_dir)
     step = ck["trainer"].get("step") if isinstance(ck.get("trainer"), dict) else None
-    if isinstance(step, int) and cfg.train.total_steps < step:  # before anything of the run is rewritten
+    # before anything of the run is rewritten; a run of many landers ends past its own total (finished: nothing to do)
+    if isinstance(step, int) and cfg.train.total_steps < step and cfg.train.total_steps != saved.train.total_steps:
         raise ConfigError("train.total_steps", f"{cfg.train.total_steps} is below the run's step {step}: "
                                                f"a resume can only go on (--steps {step} or more)")
     try:

@@ -40,3 +40,15 @@ def test_a_run_stopped_in_its_last_step_is_finished_by_its_resume(tmp_path, caps
     assert (tmp_path / "run" / "policy.pt").exists() and not (tmp_path / "run" / "summary.json").exists()
     assert train.main(["--resume", str(tmp_path / "run"), "--no-progress"]) == 0
     assert "nothing to do" not in capsys.readouterr().out and (tmp_path / "run" / "summary.json").exists()
+
+
+def test_a_finished_run_of_many_landers_past_its_total_has_nothing_to_do_on_resume(tmp_path, capsys):
+    """Eight landers a step end a 410-step run at step 416: its resume has nothing to do, and is not
+    refused for a total below the run's step (which only a lower --steps asks for)."""
+    run = tmp_path / "run"
+    assert train.main(["--algo", "sac", "--paper", "--steps", "410", "--num-envs", "8", "--run-dir", str(run), *TINY]) == 0
+    capsys.readouterr()
+    assert train.main(["--resume", str(run), "--no-progress"]) == 0
+    assert "finished at step 416: nothing to do (pass --steps above 416" in capsys.readouterr().out
+    assert train.main(["--resume", str(run), "--steps", "400", "--no-progress"]) == 2
+    assert "400 is below the run's step 416" in capsys.readouterr().err
