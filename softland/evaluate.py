@@ -205,6 +205,16 @@ def cache_dir(kind: str) -> Path:
     return Path(os.environ.get("SOFTLAND_CACHE", "~/.cache/softland")).expanduser() / kind
 
 
+def plan_cache():
+    """The precision task's plans kept in ``$SOFTLAND_CACHE/plans`` (:class:`~softland.optimal.PlanCache`)
+    for every process that flies the same landers: robustness cells, a study's trials (those of one
+    seed and lander count start their training episodes alike, and all fly the same validation and
+    Table 5 landers), a sweep's trials."""
+    from softland.optimal import PlanCache
+
+    return PlanCache(cache_dir("plans"))
+
+
 def bound_cache_dir() -> Path:
     """Where :func:`fuel_bounds` keeps its solves (its ``cache_dir`` argument shadows :func:`cache_dir`)."""
     return cache_dir("bounds")

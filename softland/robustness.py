@@ -30,8 +30,7 @@ from softland.checkpoint import KeyedRecords, sha256_of
 from softland.config import EXPERIMENTS_DIR, to_dict
 from softland.control.recovery import RecoveryGains, recovering
 from softland.env.vector import OUTCOME_NAMES, Outcome
-from softland.evaluate import baseline_policy, cache_dir, run_episodes
-from softland.optimal import PlanCache
+from softland.evaluate import baseline_policy, plan_cache, run_episodes
 from softland.plotting import row_colours
 from softland.scenario import DispersionConfig, EngineOutConfig, ScenarioConfig, load_dispersions
 from softland.stats import wilson_interval
@@ -282,7 +281,7 @@ def _fly_cells(args: argparse.Namespace, cols: dict, policies_dir: Path) -> dict
     baseline_scenario = load_scenario()
     records = KeyedRecords(args.results / "robustness", "robustness-cell", CELL_VERSION)
     cells = {}
-    plan_memo = PlanCache(cache_dir("plans"))  # the precision rows' plans: one solve per lander and initial mass, kept on disk
+    plan_memo = plan_cache()  # the precision rows' plans: one solve per lander and initial mass, kept on disk
     for r in args.rows:
         for c, d in cols.items():
             n = args.together if c == "together" else args.landers

@@ -196,6 +196,7 @@ def train_trial(params: dict, sweep: dict, base: dict, runs: str) -> None:
     import torch
     from ray import tune
 
+    from softland.evaluate import plan_cache
     from softland.runconfig import from_mapping
     from softland.trainer import Trainer
 
@@ -203,6 +204,7 @@ def train_trial(params: dict, sweep: dict, base: dict, runs: str) -> None:
     sw = from_dict(SweepConfig, sweep)
     root = Path(runs) / tune.get_context().get_trial_id()
     cfgs = [from_mapping(with_params(base, sw, params, seed=s)) for s in range(sw.seeds)]
+    plans = plan_cache() if cfgs[0].gym_env is None and cfgs[0].env.reference.mode == "optimal" else None  # shared by the sweep's trials
     reported = 0
     checkpoint = tune.get_checkpoint()
     if checkpoint is not None:
@@ -219,7 +221,7 @@ def train_trial(params: dict, sweep: dict, base: dict, runs: str) -> None:
             done = {int(k): v for k, v in validations(run_dir).items() if int(k) >= target}
             if not done:
                 hook = ValidationHook(run_dir, sw.validation.episodes, sw.validation.seed, target)
-                Trainer(cfg, run_dir, resume=clear_unresumable(run_dir), progress=False, hooks=[hook]).run()
+                Trainer(cfg, run_dir, resume=clear_unresumable(run_dir), progress=False, hooks=[hook], plan_memo=plans).run()
                 done = {int(k): v for k, v in validations(run_dir).items() if int(k) >= target}
             step = min(done)
             successes.append(done[step])

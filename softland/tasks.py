@@ -74,9 +74,12 @@ class LanderTask(Task):
     name = "lander"
     episode_fields = ("outcome", *(f"reward_{k}" for k in REWARD_TERMS))
 
-    def __init__(self, scenario: ScenarioConfig, plan_workers: int = 0):
+    def __init__(self, scenario: ScenarioConfig, plan_workers: int = 0, plan_memo: dict | None = None):
         self.scenario = scenario
-        self.plan_memo: dict = {}  # the precision task's plans of the evaluation landers, solved once a run
+        # the precision task's plans by start: shared with the runs that fly the same landers (``plan_memo``,
+        # a study's or a sweep's PlanCache) for training and evaluation; else the evaluation landers', solved once a run
+        self.shared_plans = plan_memo
+        self.plan_memo: dict = plan_memo if plan_memo is not None else {}
         self.plan_workers = plan_workers
         self.planner = None  # with plan_workers: the pool that solves the training landers' next plans
 
@@ -85,7 +88,7 @@ class LanderTask(Task):
             from softland.env.planning import PlanPool
 
             self.planner = PlanPool(self.scenario, self.plan_workers)
-        return EpisodeStatistics(VectorLanderEnv(num_envs, self.scenario, planner=self.planner))
+        return EpisodeStatistics(VectorLanderEnv(num_envs, self.scenario, planner=self.planner, plan_memo=self.shared_plans))
 
     def evaluate(self, policy: Policy, episodes: int, seed: int) -> Evaluation:
         from softland.evaluate import run_episodes, summarize_landings
@@ -151,6 +154,7 @@ def _evaluation(episodes: list[tuple[float, int]]) -> Evaluation:
                       report={"episodes": len(episodes), "episode_return": {"mean": float(returns.mean()), "median": float(np.median(returns))}})
 
 
-def make_task(cfg) -> Task:
-    """The task of a :class:`~softland.runconfig.RunConfig`: the lander, or its Gymnasium env."""
-    return GymTask(cfg.gym_env) if cfg.gym_env is not None else LanderTask(cfg.env, cfg.train.plan_workers)
+def make_task(cfg, plan_memo: dict | None = None) -> Task:
+    """The task of a :class:`~softland.runconfig.RunConfig`: the lander (``plan_memo``: see
+    :class:`LanderTask`), or its Gymnasium env."""
+    return GymTask(cfg.gym_env) if cfg.gym_env is not None else LanderTask(cfg.env, cfg.train.plan_workers, plan_memo)

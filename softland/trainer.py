@@ -46,29 +46,31 @@ class Trainer:
     ``hooks``: extra :class:`~softland.hooks.Hook` objects, called after the built-in ones.
     ``device``: where the networks learn (``cpu``, ``cuda``, ``auto``); not part of the config, since
     a run may resume on another device.
+    ``plan_memo``: the precision task's plans, shared with other runs that fly the same landers (a
+    :class:`~softland.optimal.PlanCache`: a study's trials of one seed start their episodes alike).
     """
 
     def __init__(self, cfg: RunConfig, run_dir: str | Path, resume: bool = False, progress: bool = True,
-                 env=None, agent=None, hooks: tuple[Hook, ...] | list[Hook] = (), device: str = "cpu"):
+                 env=None, agent=None, hooks: tuple[Hook, ...] | list[Hook] = (), device: str = "cpu", plan_memo: dict | None = None):
         self.cfg, self.run_dir, self.resumed = with_resolved_kernel(cfg), Path(run_dir), resume
         self.device = resolve_device(device)  # before the lock: a bad device costs nothing
         self.lock = DirectoryLock(self.run_dir).acquire()  # refuses a directory another live process trains in
         try:
-            self._build(progress, env, agent, hooks)
+            self._build(progress, env, agent, hooks, plan_memo)
         except BaseException:
             if hasattr(self, "task"):
                 self.task.close()  # its plan workers, if it has started them
             self.lock.release()
             raise
 
-    def _build(self, progress: bool, env, agent, hooks) -> None:
+    def _build(self, progress: bool, env, agent, hooks, plan_memo) -> None:
         cfg, tc = self.cfg, self.cfg.train
         held = [name for name in RUN_FILES if (self.run_dir / name).exists()]
         if held and not self.resumed:
             raise CheckpointError(f"{self.run_dir} already holds {', '.join(held)}: continue it with "
                                   f"python -m softland.train --resume {self.run_dir}, or train into another directory")
         torch.set_num_threads(tc.torch_threads)
-        self.task = EnvTask(env) if env is not None else make_task(cfg)
+        self.task = EnvTask(env) if env is not None else make_task(cfg, plan_memo)
         self.env = self.task.make_env(tc.num_envs)
         self.num_envs, obs_dim, act_dim = self.env.num_envs, self.env.obs_dim, self.env.act_dim
         _check_buffer_memory(tc, obs_dim, act_dim)

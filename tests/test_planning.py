@@ -164,28 +164,36 @@ def test_plan_workers_on_a_scenario_without_plans_is_refused_in_one_line():
     assert load_run_config("sac-precision", overrides=["train.plan_workers=1"]).train.plan_workers == 1
 
 
-def test_a_run_with_plan_workers_learns_the_same_weights(tmp_path):
+def test_a_run_with_plan_workers_learns_the_same_weights(tmp_path, monkeypatch):
     """Four landers under random thrust, then updates: every plan handed over by the worker is the
-    plan the reset would have solved, so the buffer, and the weights, are the same."""
+    plan the reset would have solved, so the buffer, and the weights, are the same. A run that shares
+    a plan cache with the first (a study's trial of the same seed) solves none of them again, and
+    learns the same weights too."""
     import torch
 
+    from softland.env import planning
+    from softland.optimal import PlanCache
     from softland.runconfig import load_run_config
     from softland.trainer import Trainer
 
     weights, episodes = [], []
-    for workers in (0, 1):
+    for name, workers in (("w0", 0), ("w1", 1), ("shared", 0)):
         cfg = load_run_config("sac-precision", overrides=[
             "train.total_steps=240", "train.warmup_steps=120", "train.num_envs=4", "train.eval_every=0", "train.selection.mode=last",
             "train.checkpoint_every=0", "agent.hidden=[16, 16]", "agent.batch_size=16", f"train.plan_workers={workers}"])
-        trainer = Trainer(cfg, tmp_path / f"w{workers}", progress=False)
+        if name == "shared":
+            monkeypatch.setattr(planning, "solve_plan", lambda *a, **k: pytest.fail("a plan the first run solved was solved again"))
+        plans = None if name == "w1" else PlanCache(tmp_path / "plans")
+        trainer = Trainer(cfg, tmp_path / name, progress=False, plan_memo=plans)
         pool = trainer.task.planner
         trainer.run()
         if workers:
             assert pool.unexpected == 4  # the first reset's landers: every later plan was solved ahead
         weights.append([p.detach().clone() for m in trainer.agent.modules().values() for p in m.parameters()])
         episodes.append(trainer.episodes)
-    assert episodes[0] == episodes[1] >= 8
-    assert all(torch.equal(a, b) for a, b in zip(*weights))
+    assert episodes[0] == episodes[1] == episodes[2] >= 8
+    assert len(list((tmp_path / "plans").glob("*.json"))) == episodes[0] + 4  # each episode's plan and the next starts'
+    assert all(torch.equal(a, b) for a, b in zip(*weights[:2])) and all(torch.equal(a, b) for a, b in zip(weights[0], weights[2]))
 
 
 def test_plan_workers_end_with_a_killed_parent(tmp_path):

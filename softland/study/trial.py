@@ -59,13 +59,14 @@ def train_and_evaluate(spec: TrialSpec, run_dir: Path) -> TrialOutput:
     """Train (or resume) one trial in ``run_dir`` and evaluate it; return its record as data."""
     import torch
 
-    from softland.evaluate import CONTROLLERS
+    from softland.evaluate import CONTROLLERS, plan_cache
 
     torch.set_num_threads(1)
     run_dir.mkdir(parents=True, exist_ok=True)
     if not (run_dir / "checkpoint.pt").exists():  # scratch of a trial killed before its first checkpoint
         clear_run_files(run_dir, keep=(".lock", ".worker_pid"))  # the lock file stays: it is what other processes lock
     train_info = None
+    plans = plan_cache() if spec.scenario["reference"]["mode"] == "optimal" else None  # shared with the study's other trials
     if spec.controller is not None:
         make_policy = CONTROLLERS[spec.controller]
     else:
@@ -75,27 +76,28 @@ def train_and_evaluate(spec: TrialSpec, run_dir: Path) -> TrialOutput:
 
         cfg = from_mapping(spec.config)
         resume = (run_dir / "checkpoint.pt").exists()
-        trainer = Trainer(cfg, run_dir, resume=resume, progress=False)
+        trainer = Trainer(cfg, run_dir, resume=resume, progress=False, plan_memo=plans)
         summary = trainer.run()
         if not summary["finished"]:
             raise RuntimeError(f"trial {spec.name} seed {spec.seed} stopped at step {summary['step']}")
         policy = load_policy(run_dir)
         make_policy = lambda env: policy  # noqa: E731
         train_info = TrainInfo(summary["step"], summary["episodes"], summary["wall_s"])
-    result, arrays = evaluate_trial(spec, make_policy, train_info)
+    result, arrays = evaluate_trial(spec, make_policy, train_info, plans)
     learned = spec.config is not None
     return TrialOutput(result, arrays, (run_dir / "episodes.csv").read_bytes() if learned else None,
                        (run_dir / "policy.pt").read_bytes() if learned else None)
 
 
-def evaluate_trial(spec: TrialSpec, make_policy, train_info: TrainInfo | None = None) -> tuple[TrialResult, dict]:
-    """Table 5 and Fig. 6 landings of one policy: (its result, arrays for Figs. 6-8)."""
+def evaluate_trial(spec: TrialSpec, make_policy, train_info: TrainInfo | None = None, plans: dict | None = None) -> tuple[TrialResult, dict]:
+    """Table 5 and Fig. 6 landings of one policy: (its result, arrays for Figs. 6-8); ``plans``: a
+    plan memo (:func:`study_plans`)."""
     from softland.evaluate import run_episodes, summarize_landings
     from softland.scenario import ScenarioConfig
 
     scenario = from_dict(ScenarioConfig, spec.scenario)
     t_eval = time.perf_counter()
-    res = run_episodes(scenario, make_policy, spec.eval_episodes, spec.eval_seed, record=True)
+    res = run_episodes(scenario, make_policy, spec.eval_episodes, spec.eval_seed, record=True, plan_memo=plans)
     # Fig. 6 flies the trial's policy, so the tracking scenario takes the trial's observation layout;
     # a policy that tracks its own plan (reference.mode optimal) has no constant-v_ref test to fly
     if scenario.reference.mode == "optimal":
