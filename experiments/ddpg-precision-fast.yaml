@@ -2,10 +2,11 @@
 # collection (16 landers, batch 512, 2,000 warm-up steps, plans solved ahead by two workers) with
 # experiments/ddpg-precision.yaml's networks, learning rates, noise, rho and 3-step returns, and one
 # update per 4 env steps, as the TD3 fast row.
-# Three configurations tried, chosen on validation landers only (docs/experiments-log.md): one update
+# Four configurations tried, chosen on validation landers only (docs/experiments-log.md): one update
 # per 8 env steps peaked at 30% of the validation landers (seed 0); one per 4
 # (experiments/trials/ddpg-precision-fast-b.yaml) at 88% of 100 (seed 0); one per 2
-# (experiments/trials/ddpg-precision-fast-c.yaml) at 58% of 100 (seed 0, stopped at 70k env steps).
+# (experiments/trials/ddpg-precision-fast-c.yaml) at 58% of 100 (seed 0, stopped at 70k env steps); one
+# per 4 for 150k env steps (experiments/trials/ddpg-precision-fast-d.yaml) levelled off at 76-89%.
 algo: ddpg
 agent:
   hidden: [200, 200, 200]   # Fig. 4

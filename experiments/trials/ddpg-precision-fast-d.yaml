@@ -2,6 +2,7 @@
 # experiments/ddpg-precision-fast.yaml (one update per 4 env steps) trained for 150,000 env steps instead of
 # 100,000: its validation curve was still rising at 100k (81%, 87%, 88% from 75k; ddpg-precision-fast-b.yaml).
 #   python -m softland.bench train --config experiments/trials/ddpg-precision-fast-d.yaml --json runs/bench/ddpg-fast-d.json
+# Result (seed 0): the same curve to 100k, then 76-89% to 130k; stopped there (docs/experiments-log.md).
 algo: ddpg
 agent:
   hidden: [200, 200, 200]   # Fig. 4
