@@ -291,14 +291,21 @@ def _draw_figures(groups: dict, data: dict, records: Path, out: Path, bounds: di
     import matplotlib.pyplot as plt
 
     learners = [n for n, rows in groups.items() if rows[0].config]
+    budget = [n for n in learners if n.endswith("-budget")]  # 1.1M-4.4M env steps: against episodes, in a figure of their own
     drawn = []
-    if learners:
-        fig, unlogged = fig5_training_curves(groups, learners, records)
+    if [n for n in learners if n not in budget]:
+        fig, unlogged = fig5_training_curves(groups, [n for n in learners if n not in budget], records)
         note = (f"No training log is recorded for {', '.join(unlogged)}: these trials ran before records were "
                 "committed and their run directories are gone; re-running them costs about 40 core-minutes each "
                 "and would retrain policies whose Table 5 rows are committed (docs/experiments-log.md).") if unlogged else None
         drawn.append((fig, "Fig. 5: episode reward during training (one panel per reward; mean and min–max over seeds)",
                       "fig5_rewards.png", note))
+    if budget and any(_episode_curve(records / f"{n}-seed{r.seed}") is not None for n in budget for r in groups[n]):
+        drawn.append((fig5_as_printed(groups, budget, records),
+                      "Fig. 5 as the paper draws it: the budget rows' reward of each training episode (grey: seed by seed) "
+                      "and its 50-episode mean (red: mean over seeds), against episodes", "fig5_budget_rewards.png",
+                      "Dashed: what the paper's text says of its Fig. 5 (DDPG between 100 and 400, TD3 converging at 450, "
+                      "SAC at 500)."))
     drawn += [
         (fig6_velocity_tracking(groups, data), "Fig. 6: velocity tracking, v_d = 0, v_b0 = (−2, 2, 10) m/s", "fig6_velocity_tracking.png", None),
         (fig7_trajectories(data), f"Fig. 7: landing trajectories ({FIG7_LANDERS} landers, first seed), coloured by outcome",
@@ -356,6 +363,34 @@ def fig5_training_curves(groups: dict, learners: list[str], records: Path):
         ax.set(xlabel="env steps", ylabel="episode reward (50-episode mean)")
         ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2, frameon=False)
     return fig, unlogged
+
+
+PAPER_FIG5 = {"ddpg": (100.0, 400.0), "td3": (450.0, 450.0), "sac": (500.0, 500.0)}  # the text beside the paper's Fig. 5
+
+
+def fig5_as_printed(groups: dict, rows: list[str], records: Path):
+    """Fig. 5 as the paper draws it, for ``rows`` (the budget rows: the paper's agents at its
+    budget): one panel a row, each training episode's reward (grey, every seed) and its 50-episode
+    trailing mean (red: the mean over seeds, to the fewest episodes any seed has), against the
+    episode's number; dashed, the paper's reading of its own curves (``PAPER_FIG5``)."""
+    fig, axes = _grid(len(rows), panel=(4.4, 3.2), cols=3, layout="constrained")
+    for ax, name in zip(axes, rows):
+        curves = [c[1] for r in groups[name] if (c := _episode_curve(records / f"{name}-seed{r.seed}")) is not None and c[1].size]
+        for returns in curves:
+            ax.plot(np.arange(1, returns.size + 1), returns, color="0.6", lw=0.3, alpha=0.5)
+        if curves:
+            n = min(c.size for c in curves)
+            ax.plot(np.arange(1, n + 1), np.mean([_smooth(c[:n], 50) for c in curves], axis=0), color="darkred", lw=1.3,
+                    label=f"50-episode mean ({len(curves)} seed{'s' * (len(curves) > 1)})")
+        algo = groups[name][0].config["algo"] if groups[name][0].config else None
+        if algo in PAPER_FIG5:
+            lo, hi = PAPER_FIG5[algo]
+            for k, y in enumerate(sorted({lo, hi})):
+                ax.axhline(y, color="k", ls="--", lw=0.8, label="the paper's Fig. 5 (its text)" if k == 0 else None)
+        ax.set_title(f"{name}", fontsize=9)
+        ax.set(xlabel="episode", ylabel="episode reward")
+        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2, frameon=False)  # outside the data
+    return fig
 
 
 def fig6_velocity_tracking(groups: dict, data: dict):

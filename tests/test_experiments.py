@@ -37,7 +37,7 @@ def test_quick_study_writes_every_table_figure_and_record(quick):
     report = (results / "report.md").read_text()
     for heading in ("Table 5", "Table 2", "Table 3", "Table 4", "Fig. 5", "Fig. 6", "Fig. 7", "Fig. 8"):
         assert heading in report
-    for png in ("fig5_rewards.png", "fig6_velocity_tracking.png", "fig7_trajectories.png", "fig8_landing_points.png"):
+    for png in ("fig5_rewards.png", "fig5_budget_rewards.png", "fig6_velocity_tracking.png", "fig7_trajectories.png", "fig8_landing_points.png"):
         assert f"]({png})" in report
     for algo in ("ddpg", "td3", "sac"):
         assert (results / "policies" / f"{algo}_seed0.pt").exists()
@@ -87,6 +87,20 @@ def test_the_figures_draw_the_records(quick):
         x = line.get_xdata()
         assert x[0] == 0 and x[-1] == steps[-1]  # against env steps
         np.testing.assert_allclose(line.get_ydata(), np.interp(x, steps, trailing), rtol=1e-6)
+    # the budget rows as the paper draws Fig. 5: each episode's reward and its 50-episode mean against the episode's number
+    from softland.report import PAPER_FIG5, _smooth, fig5_as_printed
+
+    budget = [n for n in groups if n.endswith("-budget")]
+    assert budget == ["sac-budget", "td3-budget", "ddpg-budget"]
+    panels = [ax for ax in fig5_as_printed(groups, budget, results / "trials").axes if ax.get_visible()]
+    for ax, name in zip(panels, budget):
+        returns = np.loadtxt(results / "trials" / f"{name}-seed0" / "episodes.csv", delimiter=",", skiprows=1, usecols=(2,), ndmin=1)
+        grey, red = ax.lines[0], ax.lines[1]
+        np.testing.assert_array_equal(grey.get_xdata(), np.arange(1, returns.size + 1))
+        np.testing.assert_allclose(grey.get_ydata(), returns)
+        np.testing.assert_allclose(red.get_ydata(), _smooth(returns, 50))
+        assert sorted({line.get_ydata()[0] for line in ax.lines[2:]}) == sorted(set(PAPER_FIG5[name.split("-")[0]]))
+        assert ax.get_title() == name
     # a row without a training log, alone under its reward, leaves no empty panel: it is named instead
     import dataclasses
 
