@@ -292,9 +292,10 @@ def _draw_figures(groups: dict, data: dict, records: Path, out: Path, bounds: di
 
     learners = [n for n, rows in groups.items() if rows[0].config]
     budget = [n for n in learners if n.endswith("-budget")]  # 1.1M-4.4M env steps: against episodes, in a figure of their own
+    by_steps = [n for n in learners if n not in budget]
     drawn = []
-    if [n for n in learners if n not in budget]:
-        fig, unlogged = fig5_training_curves(groups, [n for n in learners if n not in budget], records)
+    if by_steps:
+        fig, unlogged = fig5_training_curves(groups, by_steps, records)
         note = (f"No training log is recorded for {', '.join(unlogged)}: these trials ran before records were "
                 "committed and their run directories are gone; re-running them costs about 40 core-minutes each "
                 "and would retrain policies whose Table 5 rows are committed (docs/experiments-log.md).") if unlogged else None
