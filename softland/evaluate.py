@@ -216,23 +216,59 @@ def plan_cache():
 
 
 def bound_cache_dir() -> Path:
-    """Where :func:`fuel_bounds` keeps its solves (its ``cache_dir`` argument shadows :func:`cache_dir`)."""
+    """Where :func:`fuel_bounds` keeps its solves, besides a study's own ``bounds/``."""
     return cache_dir("bounds")
 
 
-def fuel_bounds(scenario: ScenarioConfig, episodes: int, seed: int, cache_dir: Path | None = None) -> np.ndarray:
-    """The convex fuel bound (kg) of each lander that :func:`run_episodes` flies
-    for (scenario, episodes, seed); NaN where no landing is feasible. Cached per scenario and
-    seed: only what fixes the initial states and the bound enters the key."""
-    from softland.optimal import fuel_bound_problem
+def _bound_records(kind: str, study_dir: Path | None) -> list[KeyedRecords]:
+    """The ``kind`` records of a study's own directory, where there is one, then of the user's cache:
+    read in that order, a solve kept in both (a second study of the same landers solves nothing)."""
+    dirs = dict.fromkeys([*([Path(study_dir)] if study_dir else []), bound_cache_dir()])
+    return [KeyedRecords(d, kind, BOUNDS_VERSION) for d in dirs]
 
+
+def _stored(records: list[KeyedRecords], inputs: dict, implausible):
+    """The first of ``records`` that answers ``inputs``, kept in those before it too; None if none does."""
+    for i, r in enumerate(records):
+        result = r.load(inputs, implausible)
+        if result is not None:
+            for earlier in records[:i]:
+                earlier.save(inputs, result)
+            return result
+    return None
+
+
+def _bound_inputs(scenario: ScenarioConfig, episodes: int, seed: int) -> dict:
+    """What fixes the landers' initial states and their bound (no kernel: the initial states come
+    from the NumPy reset whatever steps them)."""
     relevant = {k: to_dict(getattr(scenario, k)) for k in ("lander", "world", "initial", "reference", "limits")}
     relevant["t_final"] = scenario.sim.t_final
     for name in ("plan_thrust_margin", "plan_position_gain"):  # how landers track their plans: neither initial states nor the bound
         relevant["reference"].pop(name)
-    # no kernel among the inputs: the initial states come from the NumPy reset whatever steps them
-    inputs = {"scenario": relevant, "seed": seed, "episodes": episodes, "nodes": BOUND_NODES}
-    records = KeyedRecords(cache_dir or bound_cache_dir(), "fuel-bounds", BOUNDS_VERSION)
+    return {"scenario": relevant, "seed": seed, "episodes": episodes, "nodes": BOUND_NODES}
+
+
+def _bound_optima(scenario: ScenarioConfig, episodes: int, seed: int, first: int | None = None) -> list:
+    """The convex fuel optimum (:class:`~softland.optimal.Plan`, None where no landing is feasible)
+    of each lander, or of the ``first`` ones, of the ``episodes`` that ``seed`` draws."""
+    from softland.optimal import fuel_bound_problem
+
+    # the initial states, drawn about Eq. (31)'s field in every reference mode, without any plan solved
+    draw = ScenarioConfig(lander=scenario.lander, world=scenario.world, sim=scenario.sim, wind=scenario.wind,
+                          reference=dataclasses.replace(scenario.reference, mode="guidance", plan_position_gain=0.0), initial=scenario.initial)
+    env = VectorLanderEnv(episodes, draw)
+    env.reset(seed=seed)
+    problem = fuel_bound_problem(scenario, BOUND_NODES)
+    return [problem.solve_free_time(s[POS], s[VEL], s[MASS], (2.0, scenario.sim.t_final)) for s in env.state[:first]]
+
+
+def fuel_bounds(scenario: ScenarioConfig, episodes: int, seed: int, cache_dir: Path | None = None) -> np.ndarray:
+    """The convex fuel bound (kg) of each lander that :func:`run_episodes` flies
+    for (scenario, episodes, seed); NaN where no landing is feasible. Kept in ``cache_dir`` (a
+    study's ``bounds/``) and the user's cache: only what fixes the initial states and the bound
+    enters the key."""
+    inputs = _bound_inputs(scenario, episodes, seed)
+    records = _bound_records("fuel-bounds", cache_dir)
 
     def implausible(result) -> str | None:
         b = result.get("fuel_bound_kg") if isinstance(result, dict) else None
@@ -241,19 +277,34 @@ def fuel_bounds(scenario: ScenarioConfig, episodes: int, seed: int, cache_dir: P
         bad = [x for x in b if x is not None and not (isinstance(x, (int, float)) and 0.0 < x <= scenario.lander.fuel_mass)]
         return f"bounds outside (0, fuel mass {scenario.lander.fuel_mass} kg]: {bad[:3]}" if bad else None
 
-    stored = records.load(inputs, implausible)
-    if stored is not None:
-        return np.array([np.nan if b is None else b for b in stored["fuel_bound_kg"]], dtype=float)
-    # the initial states, drawn about Eq. (31)'s field in every reference mode, without any plan solved
-    draw = ScenarioConfig(lander=scenario.lander, world=scenario.world, sim=scenario.sim, wind=scenario.wind,
-                          reference=dataclasses.replace(scenario.reference, mode="guidance", plan_position_gain=0.0), initial=scenario.initial)
-    env = VectorLanderEnv(episodes, draw)
-    env.reset(seed=seed)
-    problem = fuel_bound_problem(scenario, BOUND_NODES)
-    plans = [problem.solve_free_time(s[POS], s[VEL], s[MASS], (2.0, scenario.sim.t_final)) for s in env.state]
-    bounds = np.array([p.fuel if p is not None else np.nan for p in plans])
-    records.save(inputs, {"fuel_bound_kg": [None if np.isnan(b) else float(b) for b in bounds]})
-    return bounds
+    stored = _stored(records, inputs, implausible)
+    if stored is None:
+        plans = _bound_optima(scenario, episodes, seed)
+        stored = {"fuel_bound_kg": [None if p is None else float(p.fuel) for p in plans]}
+        for r in records:
+            r.save(inputs, stored)
+    return np.array([np.nan if b is None else b for b in stored["fuel_bound_kg"]], dtype=float)
+
+
+def optimum_tracks(scenario: ScenarioConfig, episodes: int, seed: int, landers: int, cache_dir: Path | None = None) -> list:
+    """The positions (nodes x 3, m) of the first ``landers`` landers' fuel optima of :func:`fuel_bounds`
+    (None where no landing is feasible), for drawing them; kept as the bounds are."""
+    inputs = {**_bound_inputs(scenario, episodes, seed), "landers": landers}
+    records = _bound_records("optimum-tracks", cache_dir)
+
+    def implausible(result) -> str | None:
+        tracks = result["position_m"]
+        if len(tracks) != landers or not all(t is None or (np.shape(t)[1:] == (3,) and np.isfinite(t).all()) for t in tracks):
+            return f"expected {landers} tracks of finite positions"
+        return None
+
+    stored = _stored(records, inputs, implausible)
+    if stored is None:
+        plans = _bound_optima(scenario, episodes, seed, landers)
+        stored = {"position_m": [None if p is None else p.position.tolist() for p in plans]}
+        for r in records:
+            r.save(inputs, stored)
+    return [None if t is None else np.asarray(t, dtype=float) for t in stored["position_m"]]
 
 
 def _require_optimal(needed: bool) -> None:

@@ -249,12 +249,13 @@ def _figures(groups: dict, data: dict, records: Path, out: Path, bounds: dict, s
     """Draw and save Figs. 5-8 and the fuel figures; (title, file, note) of each for the report.
 
     The figures are a function of the records they draw, the bounds, the landers, the code that
-    draws them (this module, the colours, the outcome names, the optimum's solver), the paper's
+    draws them (this module, the colours, the outcome names, the optimum's solver and its cache), the paper's
     scenario and matplotlib's version; ``figures.json`` keeps all of those (files as SHA-256)
     beside the PNGs' own, and a report rebuilt from the same, with its PNGs untouched, reuses
     them instead of drawing them again."""
     import matplotlib
 
+    from softland import evaluate
     from softland.checkpoint import KeyedRecords, sha256_of
 
     kept = KeyedRecords(out, "report-figures", FIGURES_VERSION)
@@ -266,7 +267,7 @@ def _figures(groups: dict, data: dict, records: Path, out: Path, bounds: dict, s
                                                                   for k, v in bounds.items()}).encode()).hexdigest(),
         "landers": [study.eval_episodes, study.eval_seed], "matplotlib": matplotlib.__version__,
         # the code that draws them, and what the optimum figure solves from (the paper's landers)
-        "code": {m.__name__: sha256_of(m.__file__) for m in (sys.modules[__name__], plotting, optimal, vector)},
+        "code": {m.__name__: sha256_of(m.__file__) for m in (sys.modules[__name__], plotting, optimal, vector, evaluate)},
         "paper_scenario": to_dict(load_scenario()),
     }
 
@@ -318,8 +319,10 @@ def _draw_figures(groups: dict, data: dict, records: Path, out: Path, bounds: di
     if bounds:
         drawn.append((fuel_against_bound(data, bounds), "Fuel used against each lander's convex optimum (soft landings, all seeds)",
                       "fuel_vs_bound.png", None))
-        drawn.append((trajectories_against_optimum(data, study), "Trajectories beside the fuel-optimal ones (first seed, three landers)",
-                      "trajectories_vs_optimal.png", "Dashed: the convex optimum from the same initial state (`softland.optimal`)."))
+        drawn.append((trajectories_against_optimum(data, study, out / "bounds"),
+                      "Trajectories beside the fuel-optimal ones (first seed, three landers)", "trajectories_vs_optimal.png",
+                      "Dashed: the convex optimum from the same initial state, whose propellant is the lander's fuel bound "
+                      "(`softland.optimal`)."))
     for fig, _, fname, _ in drawn:
         if fig.get_layout_engine() is None:  # a figure that lays itself out keeps its own
             fig.tight_layout()
@@ -497,28 +500,23 @@ def fuel_against_bound(data: dict, bounds: dict):
     return fig
 
 
-def trajectories_against_optimum(data: dict, study, landers: int = 3):
-    """Ground track (x) and altitude of a few landers of each row beside the convex optimum."""
+def trajectories_against_optimum(data: dict, study, bounds_dir: Path, landers: int = 3):
+    """Ground track (x) and altitude of a few landers of each row beside their convex fuel optimum
+    (the paper's landers: the optimum that their fuel bound is)."""
 
-    from softland.env.vector import VectorLanderEnv
-    from softland.optimal import fuel_bound_problem
+    from softland.evaluate import optimum_tracks
     from softland.scenario import load_scenario
 
-    scenario = load_scenario()
-    env = VectorLanderEnv(study.eval_episodes, scenario)
-    env.reset(seed=study.eval_seed)
-    problem = fuel_bound_problem(scenario)
     landers = min(landers, study.eval_episodes)  # a study may fly fewer
+    optima = optimum_tracks(load_scenario(), study.eval_episodes, study.eval_seed, landers, bounds_dir)
     fig, axes = _grid(landers, panel=(4.2, 3.6), sharey=True, layout="constrained")
     colours = row_colours(data)
-    for j, ax in enumerate(axes):
-        s = env.state[j]
-        plan = problem.solve_free_time(s[0:3], s[3:6], s[13])
+    for j, (ax, optimum) in enumerate(zip(axes, optima)):
         for name, arrays in data.items():
             pos = arrays[0]["position"][j]
             ax.plot(np.hypot(pos[:, 0], pos[:, 1]), pos[:, 2], lw=1, color=colours[name], label=name)
-        if plan is not None:
-            ax.plot(np.hypot(plan.position[:, 0], plan.position[:, 1]), plan.position[:, 2], "k--", lw=1.5, label="optimum")
+        if optimum is not None:
+            ax.plot(np.hypot(optimum[:, 0], optimum[:, 1]), optimum[:, 2], "k--", lw=1.5, label="optimum")
         ax.set(title=f"lander {j}", xlabel="distance from the target (m)", ylabel="h (m)")
     handles, labels = axes[0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="outside lower center", ncol=5, fontsize=7, frameon=False)

@@ -265,7 +265,10 @@ def test_each_algorithm_learns_the_double_integrator(algo, tmp_path):
     zero = mean_return(lambda o: np.zeros((len(o), 1), dtype=np.float32))
     learned = []
     steps = {"sac": 3000, "td3": 4000, "ddpg": 5000}[algo]  # where all of seeds 0-4 had learned (below)
-    for seed, num_envs in ((0, 1), (1, 8)):  # one lander at a time, and eight collected together (one update per env step)
+    # eight landers collected together (one update per env step) for each algorithm, and SAC, the
+    # cheapest to learn, one at a time too: the update is the same code whatever the lander count
+    runs = ((0, 1), (1, 8)) if algo == "sac" else ((1, 8),)
+    for seed, num_envs in runs:
         cfg = from_mapping(
             {
                 "algo": algo,
@@ -281,7 +284,7 @@ def test_each_algorithm_learns_the_double_integrator(algo, tmp_path):
     # (a wrong sign, a detached loss) scores -14 or far worse. Seeds 0-4 on the 2-core machine
     # (2026-12-16): SAC at 3000 steps -3.3 to -4.0, TD3 at 4000 -3.0 to -4.0, DDPG at 5000 -3.1
     # to -5.4; with eight envs (2026-12-18, seeds 0-4) SAC -3.2 to -3.5, TD3 -3.1 to -4.5, DDPG -3.1
-    # to -4.3; so each of the two runs must beat -6, well clear of both noise and failure.
+    # to -4.3; so each run must beat -6, well clear of both noise and failure.
     assert zero < -12.0
     assert min(learned) > -6.0, (algo, zero, learned)
 

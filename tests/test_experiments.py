@@ -137,6 +137,20 @@ def test_a_rerun_skips_recorded_trials_and_the_records_alone_rebuild_the_report(
     assert (results / "fig8_landing_points.png").read_bytes()[:8] == drawn[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+# before the other seeds join: its reports reuse the figures the rerun above drew
+def test_the_report_links_the_robustness_table_where_there_is_one(quick):
+    _, _, study_path, results = quick
+    assert "robustness.md" not in (results / "report.md").read_text()
+    (results / "robustness.md").write_text("# Robustness\n")
+    try:
+        assert experiments.main([str(study_path), "--quick", "--report-only", "--no-progress"]) == 0
+        assert "[robustness.md](robustness.md)" in (results / "report.md").read_text()
+    finally:
+        (results / "robustness.md").unlink()
+    assert experiments.main([str(study_path), "--quick", "--report-only", "--no-progress"]) == 0
+    assert "robustness.md" not in (results / "report.md").read_text()
+
+
 def test_other_seeds_join_and_a_stale_record_is_refused(quick, capsys):
     _, study, study_path, results = quick
     records = results / "trials"
@@ -256,16 +270,3 @@ def test_a_training_log_without_a_finished_episode_draws_no_curve_and_no_crash(t
     groups = {"short": [SimpleNamespace(seed=0, scenario=to_dict(ScenarioConfig()))]}
     fig, unlogged = fig5_training_curves(groups, ["short"], tmp_path)
     assert unlogged == [] and not any(ax.lines for ax in fig.axes)
-
-
-def test_the_report_links_the_robustness_table_where_there_is_one(quick):
-    _, _, study_path, results = quick
-    assert "robustness.md" not in (results / "report.md").read_text()
-    (results / "robustness.md").write_text("# Robustness\n")
-    try:
-        assert experiments.main([str(study_path), "--quick", "--report-only", "--no-progress"]) == 0
-        assert "[robustness.md](robustness.md)" in (results / "report.md").read_text()
-    finally:
-        (results / "robustness.md").unlink()
-    assert experiments.main([str(study_path), "--quick", "--report-only", "--no-progress"]) == 0
-    assert "robustness.md" not in (results / "report.md").read_text()

@@ -136,6 +136,28 @@ def test_evaluate_fuel_bound_writes_every_lander_and_reuses_the_cache(tmp_path, 
     assert json.loads(out.read_text())["per_episode"] == rep["per_episode"]
 
 
+def test_a_second_study_of_the_same_landers_takes_its_bounds_and_optima_from_the_users_cache(tmp_path, monkeypatch):
+    """A study keeps its bounds in its own ``bounds/`` and in the user's cache; another study of the
+    same landers solves nothing and keeps them in its own directory too. The optimum tracks that the
+    report draws are the bound's optima: they start where the landers start, and their propellant is the bound."""
+    monkeypatch.setenv("SOFTLAND_CACHE", str(tmp_path / "cache"))
+    scenario = load_scenario()
+    bounds = fuel_bounds(scenario, 3, 5, tmp_path / "one")
+    tracks = evaluate.optimum_tracks(scenario, 3, 5, 2, tmp_path / "one")
+    env = VectorLanderEnv(3, scenario)
+    env.reset(seed=5)
+    problem = fuel_bound_problem(scenario, evaluate.BOUND_NODES)
+    for j, track in enumerate(tracks):
+        np.testing.assert_allclose(track[0], env.state[j, 0:3])
+        np.testing.assert_allclose(track[-1], 0.0, atol=1e-6)
+        assert problem.solve_free_time(env.state[j, 0:3], env.state[j, 3:6], env.state[j, 13], (2.0, scenario.sim.t_final)).fuel \
+            == pytest.approx(bounds[j], rel=1e-6)
+    monkeypatch.setattr(FuelOptimalDescent, "solve", lambda *a, **k: pytest.fail("solved twice"))
+    np.testing.assert_array_equal(fuel_bounds(scenario, 3, 5, tmp_path / "two"), bounds)
+    assert all(np.array_equal(a, b) for a, b in zip(evaluate.optimum_tracks(scenario, 3, 5, 2, tmp_path / "two"), tracks))
+    assert len(list((tmp_path / "two").glob("*.json"))) == 2  # kept beside the second study's results as well
+
+
 def test_a_glide_slope_keeps_the_plan_in_its_cone_and_costs_fuel():
     lander = PointMassLander.from_scenario(load_scenario())
     start = ((90.0, -40.0, 280.0), (-3.0, 1.0, -20.0), 1700.0)
