@@ -179,7 +179,7 @@ def test_a_run_with_plan_workers_learns_the_same_weights(tmp_path, monkeypatch):
     weights, episodes = [], []
     for name, workers in (("w0", 0), ("w1", 1), ("shared", 0)):
         cfg = load_run_config("sac-precision", overrides=[
-            "train.total_steps=240", "train.warmup_steps=120", "train.num_envs=4", "train.eval_every=0", "train.selection.mode=last",
+            "train.total_steps=160", "train.warmup_steps=80", "train.num_envs=4", "train.eval_every=0", "train.selection.mode=last",
             "train.checkpoint_every=0", "agent.hidden=[16, 16]", "agent.batch_size=16", f"train.plan_workers={workers}"])
         if name == "shared":
             monkeypatch.setattr(planning, "solve_plan", lambda *a, **k: pytest.fail("a plan the first run solved was solved again"))

@@ -25,7 +25,7 @@ from softland.policy import POLICY_FORMAT, load_policy, save_policy
 from softland.runconfig import from_mapping
 from softland.rundir import DirectoryBusy, DirectoryLock
 from softland.study.config import load_study, plan_trials
-from softland.study.executors import run_study
+from softland.study.trial import run_trial
 from softland.trainer import Trainer
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -180,7 +180,8 @@ def _records(results):
 def test_two_study_processes_on_one_study_write_the_records_one_process_writes(tmp_path):
     alone = _tiny_study(tmp_path, "alone")
     study, base = load_study(alone)
-    run_study(study, plan_trials(study, base), workers=1, progress=False)  # its records (no report)
+    for spec in plan_trials(study, base):  # its records (no report): what each of the local executor's workers runs, here
+        run_trial(spec)
     shared = _tiny_study(tmp_path, "shared")
     cmd = [sys.executable, "-m", "softland.experiments", str(shared), "--no-progress"]
     procs = [subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for _ in range(2)]

@@ -14,7 +14,8 @@ import pytest
 import yaml
 
 from softland.study.config import load_study, plan_trials
-from softland.study.executors import run_study, run_study_ray
+from softland.study.executors import run_study_ray
+from softland.study.trial import run_trial
 
 ROOT = Path(__file__).resolve().parent.parent
 # found, not imported: Ray takes seconds to import, and the worker that collects these tests may not run them
@@ -47,7 +48,8 @@ def test_the_quick_study_on_ray_writes_the_local_executors_records(tmp_path):
     trials = ["sac", "baseline"]  # a learning trial and a controller: what an executor can change (more rows only cost time)
     study_local, base = load_study(paths["local"], quick=True)
     local = [s for s in plan_trials(study_local, base) if s.name in trials]
-    run_study(study_local, local, workers=1, progress=False)  # the local executor's records (its report is not under test)
+    for spec in local:  # the local executor's records (its report is not under test): what each of its workers runs, here
+        run_trial(spec)
     study_ray, base = load_study(paths["ray"], quick=True)
     remote = [s for s in plan_trials(study_ray, base) if s.name in trials]
     try:  # the executor alone: the CLI's --executor ray is the killed-worker test's (below), and the report is the local one's
@@ -73,7 +75,8 @@ def _kill_study(tmp_path, name, steps=1600):
 
 def test_a_worker_killed_mid_trial_is_retried_and_resumes_exactly(tmp_path):
     study_local, base = load_study(_kill_study(tmp_path, "local"))
-    run_study(study_local, plan_trials(study_local, base), workers=1, progress=False)  # its records (no report)
+    for spec in plan_trials(study_local, base):  # the local executor's records (no report): what each of its workers runs, here
+        run_trial(spec)
     study, storage = _kill_study(tmp_path, "ray"), tmp_path / "storage"
     driver = subprocess.Popen([sys.executable, "-m", "softland.experiments", str(study), "--executor", "ray", "--no-progress",
                                "--storage", str(storage)], cwd=tmp_path, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
