@@ -248,18 +248,22 @@ def _bound_inputs(scenario: ScenarioConfig, episodes: int, seed: int) -> dict:
     return {"scenario": relevant, "seed": seed, "episodes": episodes, "nodes": BOUND_NODES}
 
 
-def _bound_optima(scenario: ScenarioConfig, episodes: int, seed: int, first: int | None = None) -> list:
-    """The convex fuel optimum (:class:`~softland.optimal.Plan`, None where no landing is feasible)
-    of each lander, or of the ``first`` ones, of the ``episodes`` that ``seed`` draws."""
-    from softland.optimal import fuel_bound_problem
-
-    # the initial states, drawn about Eq. (31)'s field in every reference mode, without any plan solved
+def _bound_starts(scenario: ScenarioConfig, episodes: int, seed: int) -> np.ndarray:
+    """The initial states of the landers that :func:`run_episodes` flies for (scenario, episodes,
+    seed), drawn about Eq. (31)'s field in every reference mode, without any plan solved."""
     draw = ScenarioConfig(lander=scenario.lander, world=scenario.world, sim=scenario.sim, wind=scenario.wind,
                           reference=dataclasses.replace(scenario.reference, mode="guidance", plan_position_gain=0.0), initial=scenario.initial)
     env = VectorLanderEnv(episodes, draw)
     env.reset(seed=seed)
+    return env.state
+
+
+def _bound_optima(scenario: ScenarioConfig, starts: np.ndarray) -> list:
+    """The convex fuel optimum (:class:`~softland.optimal.Plan`, None where no landing is feasible) from each start."""
+    from softland.optimal import fuel_bound_problem
+
     problem = fuel_bound_problem(scenario, BOUND_NODES)
-    return [problem.solve_free_time(s[POS], s[VEL], s[MASS], (2.0, scenario.sim.t_final)) for s in env.state[:first]]
+    return [problem.solve_free_time(s[POS], s[VEL], s[MASS], (2.0, scenario.sim.t_final)) for s in starts]
 
 
 def fuel_bounds(scenario: ScenarioConfig, episodes: int, seed: int, cache_dir: Path | None = None) -> np.ndarray:
@@ -279,7 +283,7 @@ def fuel_bounds(scenario: ScenarioConfig, episodes: int, seed: int, cache_dir: P
 
     stored = _stored(records, inputs, implausible)
     if stored is None:
-        plans = _bound_optima(scenario, episodes, seed)
+        plans = _bound_optima(scenario, _bound_starts(scenario, episodes, seed))
         stored = {"fuel_bound_kg": [None if p is None else float(p.fuel) for p in plans]}
         for r in records:
             r.save(inputs, stored)
@@ -291,17 +295,21 @@ def optimum_tracks(scenario: ScenarioConfig, episodes: int, seed: int, landers: 
     (None where no landing is feasible), for drawing them; kept as the bounds are."""
     inputs = {**_bound_inputs(scenario, episodes, seed), "landers": landers}
     records = _bound_records("optimum-tracks", cache_dir)
+    starts = _bound_starts(scenario, episodes, seed)[:landers]
 
     def implausible(result) -> str | None:
         tracks = result["position_m"]
-        if len(tracks) != landers or not all(t is None or (np.shape(t)[1:] == (3,) and np.isfinite(t).all()) for t in tracks):
-            return f"expected {landers} tracks of finite positions"
+        if len(tracks) != landers:
+            return f"expected {landers} tracks, got {len(tracks)}"
+        for j, track in enumerate(tracks):
+            if track is not None and not (np.shape(track)[1:] == (3,) and np.isfinite(track).all()
+                                          and np.allclose(track[0], starts[j, POS], rtol=0, atol=1e-3)):
+                return f"lander {j}'s track is not finite positions from its initial position"
         return None
 
     stored = _stored(records, inputs, implausible)
     if stored is None:
-        plans = _bound_optima(scenario, episodes, seed, landers)
-        stored = {"position_m": [None if p is None else p.position.tolist() for p in plans]}
+        stored = {"position_m": [None if p is None else p.position.tolist() for p in _bound_optima(scenario, starts)]}
         for r in records:
             r.save(inputs, stored)
     return [None if t is None else np.asarray(t, dtype=float) for t in stored["position_m"]]

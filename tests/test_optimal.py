@@ -156,6 +156,14 @@ def test_a_second_study_of_the_same_landers_takes_its_bounds_and_optima_from_the
     np.testing.assert_array_equal(fuel_bounds(scenario, 3, 5, tmp_path / "two"), bounds)
     assert all(np.array_equal(a, b) for a, b in zip(evaluate.optimum_tracks(scenario, 3, 5, 2, tmp_path / "two"), tracks))
     assert len(list((tmp_path / "two").glob("*.json"))) == 2  # kept beside the second study's results as well
+    for path in (tmp_path / "two").glob("*.json"):  # a track moved 30 m is not the optimum of its lander: never drawn
+        stored = json.loads(path.read_text())
+        if stored["kind"] == "optimum-tracks":
+            stored["result"]["position_m"][1] = (np.asarray(stored["result"]["position_m"][1]) + 30.0).tolist()
+            path.write_text(json.dumps(stored))
+    with pytest.warns(UserWarning, match="lander 1's track is not"):
+        again = evaluate.optimum_tracks(scenario, 3, 5, 2, tmp_path / "two")
+    assert all(np.array_equal(a, b) for a, b in zip(again, tracks))  # the user's cache still holds the right ones
 
 
 def test_a_glide_slope_keeps_the_plan_in_its_cone_and_costs_fuel():
