@@ -38,8 +38,8 @@ def test_a_plan_does_not_depend_on_what_its_planner_solved_before():
         np.testing.assert_array_equal(x, y)
 
 
-def _fly(planner, steps: int, scenario=PRECISION):
-    env = VectorLanderEnv(4, scenario, planner=planner)
+def _fly(planner, steps: int, scenario=PRECISION, memo=None):
+    env = VectorLanderEnv(4, scenario, planner=planner, plan_memo=memo)
     env.reset(seed=3)
     actions = np.random.default_rng(0).uniform(-1.0, 1.0, (steps, 4, 6))
     plans, episodes = [], 0
@@ -63,10 +63,33 @@ def test_a_pool_hands_over_the_plans_a_reset_solves_and_expects_every_next_episo
     finally:
         pool.close()
     assert episodes == again and episodes >= 8
-    for step_here, step_there in zip(here, there):
+    _assert_same_flights(here, there)
+    assert pool.unexpected == 4  # the first reset's landers
+
+
+def _assert_same_flights(here, there):
+    for step_here, step_there in zip(here, there, strict=True):
         for a, b in zip(step_here, step_there):
             np.testing.assert_array_equal(a, b)
-    assert pool.unexpected == 4  # the first reset's landers
+
+
+def test_a_pool_solves_ahead_only_the_plans_its_memo_lacks():
+    """Landers whose next plans a memo (a study's plan cache) already holds are not solved ahead again."""
+    memo: dict = {}
+    here, episodes = _fly(None, 30, memo=memo)
+    held = set(memo)
+    pool = PlanPool(PRECISION, workers=1)
+    submitted = []
+    submit = pool._executor.submit
+    pool._executor.submit = lambda fn, start: submitted.append(start) or submit(fn, start)
+    try:
+        there, again = _fly(pool, 30, memo=memo)
+    finally:
+        pool.close()
+    assert episodes == again and episodes >= 8
+    _assert_same_flights(here, there)
+    assert pool.unexpected == 0  # every plan the flight asked for was in the memo
+    assert submitted and {s.key for s in submitted}.isdisjoint(k[1:] for k in held)  # only starts past the first flight's last resets
 
 
 def _plans_here(starts):

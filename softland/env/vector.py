@@ -389,9 +389,10 @@ class VectorLanderEnv:
         if self.planner.solves_ahead:
             # what these landers were expected to start from and did not (retired, or rounded otherwise)
             self.planner.forget([self._announced.pop(i) for i in everyone if i in self._announced])
-            starts = self._next_starts(idx)
-            self.planner.expect(starts)
-            self._announced.update((i, start.key) for i, start in zip(idx, starts))
+            ahead = [(i, start) for i, start in zip(idx, self._next_starts(idx))  # not those whose plans the memo holds
+                     if self.plan_memo is None or self.plan_memo.get((self._plan_key, *start.key)) is None]
+            self.planner.expect([start for _, start in ahead])
+            self._announced.update((i, start.key) for i, start in ahead)
 
     def reference(self, idx=slice(None)):
         """(r_ref, v_plan, u_ref) of an optimal reference for landers ``idx`` now; None for the other modes.
