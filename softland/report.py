@@ -111,6 +111,39 @@ def _fuel_and_precision(groups: dict, data: dict, study, out: Path) -> tuple[lis
     return lines, bounds
 
 
+STALL_EPISODES = 500  # the training episodes that show where a budget row's training stands at its end
+
+
+def _budget_stall(groups: dict, records: Path) -> list[str]:
+    """Where the budget rows' training stands at the paper's budget: how each seed's last training
+    episodes ended and what each ending paid on the paper's reward, beside the paper's Fig. 5 level."""
+    rows = []
+    for name in (n for n, g in groups.items() if g[0].config and n.endswith("-budget")):
+        for r in groups[name]:
+            log = records / f"{name}-seed{r.seed}" / "episodes.csv"
+            if not log.exists():
+                continue
+            with open(log, newline="") as f:
+                episodes = list(csv.DictReader(f))
+            last = episodes[-STALL_EPISODES:]
+            outcome, paid = np.array([int(e["outcome"]) for e in last]), np.array([float(e["return"]) for e in last])
+            counts = "/".join(str(int((outcome == code).sum())) for code in OUTCOME_NAMES)
+            means = [_fmt(float(paid[outcome == code].mean())) if (outcome == code).any() else "–"
+                     for code in (Outcome.LANDED, Outcome.HARD_LANDING, Outcome.TIMEOUT)]
+            rows.append(f"| {name} | {r.seed} | {len(episodes)} | {len(last)} | {counts} | {_fmt(float(paid.mean()))} | "
+                        f"{' | '.join(means)} | {PAPER_FIG5[r.algo][1]:g} |")
+    if not rows:
+        return []
+    return ["## The budget rows: where training stands at the paper's budget", "",
+            f"How each seed's last {STALL_EPISODES} training episodes ended (land/hard/attitude/fuel/timeout), their mean "
+            "reward, and the mean reward of those that landed, landed hard and ran to T_f (timeout: the lander hovers), "
+            "beside the level the paper's Fig. 5 text gives. Hovering to T_f pays a large part of what a landing pays: "
+            "the constant κ of Eq. (35) is paid for every step flown (the reward's weights are softland's where the paper "
+            "prints none, docs/paper-notes.md).", "",
+            "| trial | seed | episodes | last | outcomes (land/hard/attitude/fuel/timeout) | mean reward | landed | hard | timeout "
+            "| paper's Fig. 5 |", "|---|---|---|---|---|---|---|---|---|---|", *rows, ""]
+
+
 def pooled_landings(arrays: list[dict]) -> dict:
     """The landings of several records as one :func:`~softland.evaluate.run_episodes` result."""
     keys = ("outcome", "landing_error", "touchdown_speed", "fuel_used", "flight_time", "episode_return")
@@ -145,6 +178,7 @@ def write_report(study, base: Path, results: list, missing: list = ()) -> Path:
     lines += ["", "Landing error and touchdown speed are over touchdowns (landed or hard); fuel and flight time over all episodes.", ""]
     fuel_lines, bounds = _fuel_and_precision(groups, data, study, out)
     lines += fuel_lines
+    lines += _budget_stall(groups, records)
     lines += ["## Trials", "", "| trial | config | overrides (deviations from it) |", "|---|---|---|"]
     for t in study.trials:
         what = f"controller `{t.controller}`" if t.controller else f"`{t.config}`"

@@ -42,6 +42,17 @@ def test_quick_study_writes_every_table_figure_and_record(quick):
     for algo in ("ddpg", "td3", "sac"):
         assert (results / "policies" / f"{algo}_seed0.pt").exists()
     assert "| baseline |" in report
+    # where the budget rows' training stands: each seed's last episodes' endings, from its log
+    stall = [line for line in report.split("## The budget rows: where training stands")[1].split("\n## ")[0].splitlines()
+             if line.startswith("| ") and "-budget |" in line]
+    assert [line.split(" | ")[0] for line in stall] == ["| sac-budget", "| td3-budget", "| ddpg-budget"]
+    for line in stall:
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        log = np.loadtxt(results / "trials" / f"{cells[0]}-seed0" / "episodes.csv", delimiter=",", skiprows=1, usecols=(2, 4), ndmin=2)
+        last = log[-500:]
+        assert int(cells[2]) == len(log) and int(cells[3]) == len(last)
+        assert [int(c) for c in cells[4].split("/")] == [int((last[:, 1] == code).sum()) for code in OUTCOME_NAMES]
+        assert float(cells[5]) == pytest.approx(last[:, 0].mean(), rel=5e-3, abs=0.05)  # as printed, three figures
     records = sorted((results / "trials").glob("*/result.json"))
     assert len(records) == len(study["trials"]) == 18  # 16 learning trials and the two controllers, one seed each
     for p in records:
