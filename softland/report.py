@@ -111,6 +111,11 @@ def _fuel_and_precision(groups: dict, data: dict, study, out: Path) -> tuple[lis
     return lines, bounds
 
 
+def budget_rows(groups: dict) -> list[str]:
+    """The learning rows trained at the paper's own budget (``experiments/{algo}-budget.yaml``: named so)."""
+    return [n for n, rows in groups.items() if rows[0].config and n.endswith("-budget")]
+
+
 STALL_EPISODES = 500  # the training episodes that show where a budget row's training stands at its end
 
 
@@ -118,7 +123,7 @@ def _budget_stall(groups: dict, records: Path) -> list[str]:
     """Where the budget rows' training stands at the paper's budget: how each seed's last training
     episodes ended and what each ending paid on the paper's reward, beside the paper's Fig. 5 level."""
     rows = []
-    for name in (n for n, g in groups.items() if g[0].config and n.endswith("-budget")):
+    for name in budget_rows(groups):
         for r in groups[name]:
             log = records / f"{name}-seed{r.seed}" / "episodes.csv"
             if not log.exists():
@@ -326,7 +331,7 @@ def _draw_figures(groups: dict, data: dict, records: Path, out: Path, bounds: di
     import matplotlib.pyplot as plt
 
     learners = [n for n, rows in groups.items() if rows[0].config]
-    budget = [n for n in learners if n.endswith("-budget")]  # 1.1M-4.4M env steps: against episodes, in a figure of their own
+    budget = budget_rows(groups)  # 1.1M-4.4M env steps: against episodes, in a figure of their own
     by_steps = [n for n in learners if n not in budget]
     drawn = []
     if by_steps:
