@@ -25,14 +25,10 @@ def _register_gymnasium() -> None:
     except ImportError:
         return
     if "softland/Lander6DOF-v0" not in gymnasium.registry:
-        from softland.env.vector import episode_steps
-
-        _paper = load_scenario()
-        gymnasium.register(
+        gymnasium.register(  # no max_episode_steps here: the entry point's TimeLimit is each scenario's T_f / dt
             id="softland/Lander6DOF-v0",
-            entry_point="softland.env.gym:LanderEnv",
+            entry_point="softland.env.gym:make_lander_env",
             vector_entry_point="softland.env.gym:LanderVectorEnv",
-            max_episode_steps=episode_steps(_paper),  # the env itself ends every episode at T_f
         )
 
 

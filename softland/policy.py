@@ -91,10 +91,7 @@ class LoadedPolicy:
 
         if self.gym_env is not None:
             return gym.make(self.gym_env, render_mode=render_mode)
-        from softland.env.vector import episode_steps
-
-        scenario = self.scenario
-        return gym.make("softland/Lander6DOF-v0", scenario=scenario, render_mode=render_mode, max_episode_steps=episode_steps(scenario))
+        return gym.make("softland/Lander6DOF-v0", scenario=self.scenario, render_mode=render_mode)
 
     def _wrong_size(self, shape) -> str:
         trained = (f"the Gymnasium env {self.gym_env}" if self.gym_env else

@@ -88,24 +88,29 @@ def test_both_envs_report_one_outcome_code_and_is_success_at_every_episode_end()
     assert ends and all(o != Outcome.RUNNING for o in ends)
 
 
-def test_the_spec_has_the_scenarios_horizon_and_a_longer_scenario_says_so():
+def test_the_time_limit_is_each_scenarios_horizon_and_the_vector_env_refuses_another():
     import dataclasses
 
     from softland.scenario import load_scenario
 
-    assert gym.spec("softland/Lander6DOF-v0").max_episode_steps == 250  # T_f / dt of Table 1
+    assert gym.make("softland/Lander6DOF-v0").spec.max_episode_steps == 250  # T_f / dt of Table 1
     paper = load_scenario()
     longer = dataclasses.replace(paper, sim=dataclasses.replace(paper.sim, t_final=100.0))
     with pytest.raises(ValueError, match="max_episode_steps=500"):
-        gym.make_vec("softland/Lander6DOF-v0", num_envs=2, scenario=longer)
-    assert gym.make_vec("softland/Lander6DOF-v0", num_envs=2, scenario=longer, max_episode_steps=500).num_envs == 2
-    env = gym.make("softland/Lander6DOF-v0", scenario=longer, max_episode_steps=500)
+        gym.make_vec("softland/Lander6DOF-v0", num_envs=2, scenario=longer, max_episode_steps=250)
+    assert gym.make_vec("softland/Lander6DOF-v0", num_envs=2, scenario=longer).num_envs == 2
+    env = gym.make("softland/Lander6DOF-v0", scenario=longer)  # no max_episode_steps: the scenario's own
+    assert env.spec.max_episode_steps == 500
     env.reset(seed=0)
     steps, terminated, truncated = 0, False, False
     while not (terminated or truncated):
         *_, terminated, truncated, info = env.step(np.full(6, 0.2, dtype=np.float32))  # above hover: climbs for a while
         steps += 1
     assert steps > 250 and info["outcome"] != softland.Outcome.TIMEOUT  # no TimeLimit cut it at the paper's 250
+    frames = gym.make("softland/Lander6DOF-v0", render_mode="rgb_array_list")  # the entry point keeps the render modes
+    frames.reset(seed=0)
+    frames.step(np.zeros(6, dtype=np.float32))
+    assert len(frames.render()) == 2 and frames.render_mode == "rgb_array_list"
 
 
 def test_stable_baselines3_sac_logs_a_success_rate_through_eval_callback(tmp_path):

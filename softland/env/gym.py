@@ -1,6 +1,7 @@
 """Gymnasium 1.x adapters over :class:`VectorLanderEnv` (needs the ``gym`` extra).
 
-``gymnasium.make("softland/Lander6DOF-v0")`` gives :class:`LanderEnv` (one lander);
+``gymnasium.make("softland/Lander6DOF-v0")`` gives :class:`LanderEnv` (one lander) in a
+``TimeLimit`` of its scenario's T_f / dt steps;
 ``gymnasium.make_vec("softland/Lander6DOF-v0", num_envs=N)`` gives
 :class:`LanderVectorEnv`, which steps all N landers in one batched call with
 same-step autoreset. Both accept ``scenario=`` (a ScenarioConfig or a YAML path).
@@ -40,9 +41,8 @@ class LanderEnv(gym.Env):
     without a seed after an episode's end flies the lander the core's autoreset has drawn, so
     the landers come in the order of ``VectorLanderEnv(1)`` for the same seed.
 
-    The registered spec's ``max_episode_steps`` is the paper's T_f / dt = 250; ``gymnasium.make``
-    wraps the env in a ``TimeLimit`` of that many steps, which the env cannot see: for a scenario
-    with a longer T_f pass ``max_episode_steps=episode_steps(scenario)`` as well."""
+    ``gymnasium.make`` builds it through :func:`make_lander_env`, whose ``TimeLimit`` follows the
+    scenario's T_f."""
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 5}  # one frame per control period of 0.2 s
 
@@ -137,6 +137,19 @@ class LanderEnv(gym.Env):
 
             plt.close(self._window.figure)
             self._window = None
+
+
+def make_lander_env(scenario: ScenarioConfig | str | Path | None = None, render_mode: str | None = None) -> gym.Env:
+    """The registered entry point: one lander in a ``TimeLimit`` of its own scenario's T_f / dt steps.
+    A limit fixed in the registry would cut every scenario with a longer T_f short, out of the env's sight
+    (``gymnasium.make`` keeps its limit outside the env); this one makes ``env.spec.max_episode_steps``
+    the scenario's. An explicit ``gymnasium.make(..., max_episode_steps=K)`` adds a ``TimeLimit`` of K
+    steps outside it, as for any Gymnasium env."""
+    env = LanderEnv(scenario, render_mode)
+    return gym.wrappers.TimeLimit(env, episode_steps(env.core.scenario))
+
+
+make_lander_env.metadata = LanderEnv.metadata  # gymnasium.make reads the creator's render modes (rgb_array_list, human)
 
 
 class LanderVectorEnv(gym.vector.VectorEnv):
