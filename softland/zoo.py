@@ -23,6 +23,7 @@ from pathlib import Path
 
 from softland.checkpoint import sha256_of, write_bytes_atomic, write_json
 from softland.config import EXPERIMENTS_DIR
+from softland.stats import wilson_interval
 from softland.version import __version__
 
 CARDS = EXPERIMENTS_DIR / "zoo.json"
@@ -45,7 +46,8 @@ def card(name: str) -> dict:
 def describe(name: str, c: dict) -> str:
     """One card as text."""
     t5 = c["table5"]
-    return (f"{name}: {c['algo']} on {c['task']}, trained {c['env_steps']} env steps with `{c['config']}`"
+    tuned = f" (fine-tuned from {c['init_from']})" if c.get("init_from") else ""
+    return (f"{name}: {c['algo']} on {c['task']}, trained {c['env_steps']} env steps{tuned} with `{c['config']}`"
             f"{(' ' + ' '.join(c['overrides'])) if c['overrides'] else ''}; Table 5: {t5['landed']}/{t5['episodes']} landed "
             f"(95% Wilson [{t5['ci95'][0]:.1%}, {t5['ci95'][1]:.1%}]), landing error median "
             f"{'–' if t5['landing_error_median_m'] is None else t5['landing_error_median_m']} m; "
@@ -81,11 +83,26 @@ def load(name: str, url: str | None = None):
     return load_policy(cached)
 
 
-def write_cards(study: Path = EXPERIMENTS_DIR / "paper.yaml", out: Path = CARDS) -> dict:
-    """Write to ``out`` the cards of every policy the study's records hold, from those records (in a clone)."""
+def _table5_card(t5: dict) -> dict:
+    return {"episodes": t5["episodes"], "landed": t5["outcomes"]["landed"],
+            "ci95": [round(x, 4) for x in wilson_interval(t5["outcomes"]["landed"], t5["episodes"])],
+            "landing_error_median_m": t5["landing_error_m"]["median"] and round(t5["landing_error_m"]["median"], 3)}
+
+
+def _task(scenario: dict) -> str:
     from softland.config import from_dict
     from softland.scenario import DispersionConfig
-    from softland.stats import wilson_interval
+
+    task = "the precision task" if scenario["reference"]["mode"] == "optimal" else "the paper's task"
+    if from_dict(DispersionConfig, scenario["dispersions"]).active:
+        task += " under a dispersion campaign"
+    return task
+
+
+def write_cards(study: Path = EXPERIMENTS_DIR / "paper.yaml", out: Path = CARDS) -> dict:
+    """Write to ``out`` the cards of every policy the study's records hold, from those records (in a clone),
+    and of every other policy in the study's ``policies/`` that a shipped run config of its row's name made
+    (:func:`_off_study_card`)."""
     from softland.study.config import load_study, plan_trials
     from softland.study.records import finished_results
 
@@ -99,21 +116,48 @@ def write_cards(study: Path = EXPERIMENTS_DIR / "paper.yaml", out: Path = CARDS)
         result = by_key.get((spec.name, spec.seed))
         if result is None:
             continue
-        t5, scenario = result.table5, spec.scenario
-        task = "the precision task" if scenario["reference"]["mode"] == "optimal" else "the paper's task"
-        if from_dict(DispersionConfig, scenario["dispersions"]).active:
-            task += " under a dispersion campaign"
         name = Path(spec.policy_path).stem
         written[name] = {
-            "algo": spec.config["algo"], "task": task, "config": entries[spec.name].config, "overrides": list(entries[spec.name].overrides),
-            "seed": spec.seed, "env_steps": result.train.env_steps if result.train else None,
-            "table5": {"episodes": t5["episodes"], "landed": t5["outcomes"]["landed"],
-                       "ci95": [round(x, 4) for x in wilson_interval(t5["outcomes"]["landed"], t5["episodes"])],
-                       "landing_error_median_m": t5["landing_error_m"]["median"] and round(t5["landing_error_m"]["median"], 3)},
+            "algo": spec.config["algo"], "task": _task(spec.scenario), "config": entries[spec.name].config,
+            "overrides": list(entries[spec.name].overrides), "seed": spec.seed,
+            "env_steps": result.train.env_steps if result.train else None, "table5": _table5_card(result.table5),
             "sha256": sha256_of(spec.policy_path),
         }
+    results_dir = (base / loaded.results_dir).resolve()
+    for path in sorted((results_dir / "policies").glob("*_seed*.pt")):
+        row, _, seed = path.stem.rpartition("_seed")
+        if path.stem not in written and seed.isdigit() and (EXPERIMENTS_DIR / f"{row}.yaml").is_file():
+            written[path.stem] = _off_study_card(path, row, int(seed), loaded, results_dir / "zoo")
     write_json(out, {"policies": written})
     return written
+
+
+def _off_study_card(path: Path, row: str, seed: int, study, records_dir: Path) -> dict:
+    """The card of a committed policy that no study row trained (a fine-tuned one, say): its Table 5
+    is its flight on the study's Table 5 landers under its own scenario, dispersions included (as a
+    study row flies it), kept in ``records_dir`` with what it was made from and flown again only when
+    the policy, its scenario, the landers or the kernel change."""
+    from softland.checkpoint import KeyedRecords
+    from softland.config import to_dict
+    from softland.evaluate import plan_cache, run_episodes, summarize_landings
+    from softland.policy import load_policy
+    from softland.runconfig import load_run_config
+
+    cfg = load_run_config(EXPERIMENTS_DIR / f"{row}.yaml")
+    policy = load_policy(path)
+    scenario = to_dict(policy.scenario)
+    inputs = {"policy_sha256": sha256_of(path), "scenario": scenario, "episodes": study.eval_episodes, "seed": study.eval_seed,
+              "kernel": "numpy"}  # the reference step, as the robustness cells fly: a record reads the same on any machine
+    records = KeyedRecords(records_dir, "zoo-table5", 1)
+    t5 = records.load(inputs, check=lambda r: None if r["episodes"] == study.eval_episodes else "another number of landers", name=path.stem)
+    if t5 is None:
+        plans = plan_cache() if policy.scenario.reference.mode == "optimal" else None
+        res = run_episodes(policy.scenario, lambda env: policy, study.eval_episodes, study.eval_seed, plan_memo=plans, kernel="numpy")
+        t5 = summarize_landings(res)
+        records.write(inputs, t5, name=path.stem)
+    return {"algo": policy.algo, "task": _task(scenario), "config": f"{row}.yaml", "overrides": [], "seed": seed,
+            "env_steps": cfg.train.total_steps, "init_from": cfg.train.init_from and cfg.train.init_from.format(seed=seed),
+            "table5": _table5_card(t5), "sha256": inputs["policy_sha256"]}
 
 
 def main(argv: list[str] | None = None) -> int:

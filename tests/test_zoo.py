@@ -12,7 +12,13 @@ from softland import zoo
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def test_the_shipped_cards_are_the_study_records_cards(tmp_path):
+def test_the_shipped_cards_are_the_study_records_cards(tmp_path, monkeypatch):
+    import softland.evaluate
+
+    def no_flight(*args, **kwargs):
+        raise AssertionError("flew a policy whose Table 5 flight is committed")
+
+    monkeypatch.setattr(softland.evaluate, "run_episodes", no_flight)
     written = zoo.write_cards(out=tmp_path / "zoo.json")
     assert json.loads((tmp_path / "zoo.json").read_text()) == json.loads(zoo.CARDS.read_text())
     c = written["sac-tuned_seed0"]
@@ -20,6 +26,13 @@ def test_the_shipped_cards_are_the_study_records_cards(tmp_path):
     assert (c["algo"], c["config"], c["table5"]["landed"]) == ("sac", "sac-tuned.yaml", record["result"]["table5"]["outcomes"]["landed"])
     assert c["sha256"] == record["result"]["policy_sha256"]
     assert written["sac-precision_seed0"]["task"] == "the precision task"
+    # a policy no study row trained (fine-tuned under a campaign): its card comes from its committed flight
+    robust = written["sac-precision-robust_seed1"]
+    flight = json.loads((ROOT / "results" / "zoo" / "sac-precision-robust_seed1.json").read_text())
+    assert flight["inputs"]["policy_sha256"] == robust["sha256"] and flight["inputs"]["scenario"]["dispersions"]["wet_mass_pct"] > 0
+    assert (robust["config"], robust["init_from"], robust["table5"]["landed"]) == (
+        "sac-precision-robust.yaml", "sac-precision-seed1", flight["result"]["outcomes"]["landed"])
+    assert robust["task"] == "the precision task under a dispersion campaign"
 
 
 def test_a_policy_loads_by_name_from_the_clone_or_a_download_whose_sha256_is_the_cards(tmp_path, monkeypatch, capsys):
