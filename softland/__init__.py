@@ -4,7 +4,8 @@
 gymnasium is installed (the ``gym`` extra).
 """
 
-from softland.env import Outcome, VectorLanderEnv
+from softland.env import VectorLanderEnv
+from softland.env.outcome import Outcome
 from softland.scenario import ScenarioConfig, load_scenario
 from softland.version import __version__
 

@@ -21,7 +21,8 @@ import numpy as np
 from softland.checkpoint import KeyedRecords, check_output_path, write_json
 from softland.config import shipped_names, to_dict
 from softland.env.dispersions import thruster_out
-from softland.env.vector import OUTCOME_NAMES, Outcome, VectorLanderEnv
+from softland.env.outcome import OUTCOME_NAMES, Outcome
+from softland.env.vector import VectorLanderEnv
 from softland.env.wrappers import EpisodeStatistics, GymnasiumVectorEnv
 from softland.runconfig import MAX_SEED
 from softland.scenario import ScenarioConfig, load_dispersions, load_scenario

@@ -15,7 +15,7 @@ from softland import optimal, plotting
 from softland.checkpoint import write_bytes_atomic, write_json
 from softland.config import from_dict, to_dict
 from softland.env import vector
-from softland.env.vector import OUTCOME_NAMES, Outcome
+from softland.env.outcome import OUTCOME_NAMES, Outcome
 from softland.plotting import row_colours
 from softland.scenario import DispersionConfig, load_scenario
 

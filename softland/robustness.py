@@ -29,7 +29,7 @@ from softland.analysis.engine_out import balanced_thrust_range, vertical_landing
 from softland.checkpoint import KeyedRecords, sha256_of
 from softland.config import EXPERIMENTS_DIR, to_dict
 from softland.control.recovery import RecoveryGains, recovering
-from softland.env.vector import OUTCOME_NAMES, Outcome
+from softland.env.outcome import OUTCOME_NAMES, Outcome
 from softland.evaluate import baseline_policy, plan_cache, run_episodes
 from softland.plotting import row_colours
 from softland.scenario import DispersionConfig, EngineOutConfig, ScenarioConfig, load_dispersions

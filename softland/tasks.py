@@ -14,8 +14,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from softland.env.outcome import Outcome
 from softland.env.reward import REWARD_TERMS
-from softland.env.vector import Outcome, VectorLanderEnv, with_kernel
+from softland.env.vector import VectorLanderEnv, with_kernel
 from softland.env.wrappers import EpisodeStatistics, GymnasiumVectorEnv
 from softland.evaluate import gym_episodes, rollout_episodes
 from softland.scenario import ScenarioConfig

@@ -20,7 +20,8 @@ from pathlib import Path
 import numpy as np
 
 from softland.checkpoint import CheckpointError, WriteError, check_output_path, write_bytes_atomic
-from softland.env.vector import OUTCOME_NAMES, VectorLanderEnv
+from softland.env.outcome import OUTCOME_NAMES
+from softland.env.vector import VectorLanderEnv
 from softland.scenario import ScenarioConfig
 from softland.sim.dynamics import QUAT, VEL
 from softland.sim.rotation import dcm_earth_to_body, euler_from_quat

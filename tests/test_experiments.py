@@ -10,7 +10,7 @@ import pytest
 import yaml
 
 from softland import experiments
-from softland.env.vector import OUTCOME_NAMES, Outcome
+from softland.env.outcome import OUTCOME_NAMES, Outcome
 from softland.evaluate import main as evaluate_main
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -65,7 +65,7 @@ def test_observation_extras_widen_the_space_and_pass_check_env():
 
 
 def test_both_envs_report_one_outcome_code_and_is_success_at_every_episode_end():
-    from softland.env.vector import Outcome
+    from softland.env.outcome import Outcome
 
     single = gym.make("softland/Lander6DOF-v0")
     venv = gym.make_vec("softland/Lander6DOF-v0", num_envs=3)

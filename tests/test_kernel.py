@@ -7,17 +7,16 @@ import numpy as np
 import pytest
 
 from softland.env import kernel as compiled
+from softland.env.outcome import Outcome
 from softland.env.reference import PlanReference
-from softland.env.vector import Outcome, VectorLanderEnv
+from softland.env.vector import VectorLanderEnv
 from softland.scenario import EngineOutConfig, LimitsConfig, ObservationConfig, ReferenceConfig, load_dispersions, load_scenario
 from softland.sim.rotation import quat_from_euler
 
 pytestmark = pytest.mark.skipif(not compiled.AVAILABLE, reason="needs the fast extra (numba)")
 
 
-def test_outcome_codes_are_the_envs():
-    assert (compiled._LANDED, compiled._HARD_LANDING, compiled._ATTITUDE_CRASH, compiled._OUT_OF_FUEL, compiled._TIMEOUT) == (
-        Outcome.LANDED, Outcome.HARD_LANDING, Outcome.ATTITUDE_CRASH, Outcome.OUT_OF_FUEL, Outcome.TIMEOUT)
+def test_the_reference_modes_are_the_configs():
     assert compiled.REFERENCE_MODES.keys() == set(typing.get_args(typing.get_type_hints(ReferenceConfig)["mode"]))
 
 

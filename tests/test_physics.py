@@ -5,7 +5,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from softland.env.vector import Outcome, VectorLanderEnv
+from softland.env.outcome import Outcome
+from softland.env.vector import VectorLanderEnv
 from softland.sim.dynamics import STATE_DIM, body_force, fuel_limited_thrust, inertia, make_params, rk4_step, state_derivative
 from softland.sim.rotation import (
     dcm_earth_to_body,

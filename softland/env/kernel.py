@@ -18,8 +18,10 @@ import math
 
 import numpy as np
 
+from softland.env.outcome import Outcome
 from softland.env.reward import REWARD_TERMS
 from softland.scenario import ScenarioConfig
+from softland.sim.rotation import GIMBAL_LOCK_COS, TRIG_SWITCH_COS
 
 try:
     import numba
@@ -28,12 +30,10 @@ except ImportError:  # the fast extra is optional
 
 AVAILABLE = numba is not None
 
-# outcome codes, as softland.env.vector.Outcome (a test checks they agree)
-_RUNNING, _LANDED, _HARD_LANDING, _ATTITUDE_CRASH, _OUT_OF_FUEL, _TIMEOUT = 0, 1, 2, 3, 4, 5
+# the outcome codes as plain ints, which the compiled loop takes as constants
+_RUNNING, _LANDED, _HARD_LANDING, _ATTITUDE_CRASH, _OUT_OF_FUEL, _TIMEOUT = (int(o) for o in Outcome)
 # the reference's modes, as ReferenceConfig.mode
 REFERENCE_MODES = {"guidance": 0, "constant": 1, "optimal": 2}
-# _TRIG_SWITCH_COS and _GIMBAL_LOCK_COS of softland.sim.rotation.euler_trig_from_dcm
-_TRIG_SWITCH_COS, _GIMBAL_LOCK_COS = 0.1, 1e-8
 
 # the constants vector: slot names and widths, in order (see kernel_constants)
 _SLOTS = (("DT", 1), ("SUBSTEPS", 1), ("GRAVITY", 1), ("FUEL", 1), ("TMIN", 1), ("TMAX", 1), ("WIND", 1), ("REF_MODE", 1),
@@ -121,7 +121,7 @@ def _euler_trig(cm, sin, cos):
     """softland.sim.rotation.euler_trig_from_dcm for one C_e^b (3, 3)."""
     sin_t = min(max(-cm[0, 2], -1.0), 1.0)
     cos_t = math.sqrt(1.0 - sin_t * sin_t)
-    if cos_t >= _TRIG_SWITCH_COS:
+    if cos_t >= TRIG_SWITCH_COS:
         inv = 1.0 / cos_t
         sin[0], sin[1], sin[2] = cm[1, 2] * inv, sin_t, cm[0, 1] * inv
         cos[0], cos[1], cos[2] = cm[2, 2] * inv, cos_t, cm[0, 0] * inv
@@ -132,7 +132,7 @@ def _euler_trig(cm, sin, cos):
     s_phi, c_phi = _unit(cm[1, 2], cm[2, 2])
     s_psi, c_psi = _unit(cm[0, 1], cm[0, 0])
     s_t, c_t = _unit(-cm[0, 2], math.hypot(cm[1, 2], cm[2, 2]))
-    if math.hypot(cm[1, 2], cm[2, 2]) < _GIMBAL_LOCK_COS or math.hypot(cm[0, 1], cm[0, 0]) < _GIMBAL_LOCK_COS:
+    if math.hypot(cm[1, 2], cm[2, 2]) < GIMBAL_LOCK_COS or math.hypot(cm[0, 1], cm[0, 0]) < GIMBAL_LOCK_COS:
         s_phi, c_phi = _unit(-cm[2, 1], cm[1, 1])
         s_psi, c_psi = 0.0, 1.0
     sin[0], sin[1], sin[2] = s_phi, s_t, s_psi
@@ -236,6 +236,134 @@ def _navigation(x, e, c, out):
     out[6], out[7], out[8], out[9] = q0 / norm, q1 / norm, q2 / norm, q3 / norm
 
 
+def _thrust(action, i, p, t, c, gain, failed_thruster, fail_time, stuck, thrust_noise, noisy, thrust):
+    """Lander i's thrusts into thrust[i]: Eq. (39), as given (softland.env.dispersions.actual_thrust)."""
+    for j in range(6):
+        a = min(max(action[i, j], -1.0), 1.0)
+        thrust[i, j] = (0.5 * (c[C_TMAX] - c[C_TMIN]) * a + 0.5 * (c[C_TMAX] + c[C_TMIN])) * gain[p, j]
+    if noisy:
+        k = min(int(round(t / c[C_DT])), thrust_noise.shape[1] - 1)
+        for j in range(6):
+            thrust[i, j] = thrust[i, j] * (1.0 + c[C_NOISE_PCT] / 100.0 * np.float64(thrust_noise[i, k, j]))
+    for j in range(6):
+        thrust[i, j] = max(thrust[i, j], 0.0)
+    jf = failed_thruster[p]
+    if jf >= 0 and t >= fail_time[p]:
+        if c[C_STUCK] != 0.0:
+            if math.isnan(stuck[p]):
+                stuck[p] = thrust[i, jf]
+            thrust[i, jf] = stuck[p]
+        else:
+            thrust[i, jf] = 0.0
+
+
+def _fuel_limit(x, i, dt, exhaust, dry, thrust):
+    """softland.sim.dynamics.fuel_limited_thrust on thrust[i]: (exhausted, the mass flow)."""
+    burn = 0.0
+    for j in range(6):
+        burn += thrust[i, j] * (dt / exhaust)
+    fuel_left = max(x[13] - dry, 0.0)
+    exhausted = burn > fuel_left
+    if exhausted:
+        scale = fuel_left / max(burn, 1e-300)
+        for j in range(6):
+            thrust[i, j] *= scale
+    mdot = 0.0
+    for j in range(6):
+        mdot += thrust[i, j] * (1.0 / exhaust)
+    return exhausted, mdot
+
+
+def _loads(i, p, t, c, force_m, torque_m, thrust, steady, amplitude, omega, phase, fb, mb, ext):
+    """The body force and torque of thrust[i], and the wind of softland.env.wind.wind_force at the
+    period's start (float32 sine, as there)."""
+    for d in range(3):
+        fb[d] = 0.0
+        mb[d] = 0.0
+        for j in range(6):
+            fb[d] += force_m[p, d, j] * thrust[i, j]
+            mb[d] += torque_m[p, d, j] * thrust[i, j]
+    ext[0], ext[1], ext[2] = 0.0, 0.0, 0.0
+    if c[C_WIND] != 0.0:
+        for d in range(2):
+            g = 0.0
+            for k in range(omega.shape[1]):
+                g += amplitude[i, k, d] * np.sin(np.float32(omega[i, k] * t + phase[i, k, d]))
+            ext[d] = steady[i, d] + g
+
+
+def _rk4(x, fb, mb, mdot, ext, grav, kx, ky, kz, h, substeps, k1, k2, k3, k4, y):
+    """softland.sim.dynamics.rk4_step over one control period, the quaternion renormalised after each substep."""
+    for _ in range(substeps):
+        _derivative(x, fb, mb, mdot, ext, grav, kx, ky, kz, k1)
+        for j in range(14):
+            y[j] = x[j] + (0.5 * h) * k1[j]
+        _derivative(y, fb, mb, mdot, ext, grav, kx, ky, kz, k2)
+        for j in range(14):
+            y[j] = x[j] + (0.5 * h) * k2[j]
+        _derivative(y, fb, mb, mdot, ext, grav, kx, ky, kz, k3)
+        for j in range(14):
+            y[j] = x[j] + h * k3[j]
+        _derivative(y, fb, mb, mdot, ext, grav, kx, ky, kz, k4)
+        for j in range(14):
+            x[j] = x[j] + (h / 6.0) * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j])
+        norm = math.sqrt(x[6] * x[6] + x[7] * x[7] + x[8] * x[8] + x[9] * x[9])
+        for j in range(6, 10):
+            x[j] /= norm
+
+
+def _ending(x, t, cos, exhausted, c):
+    """Eqs. (30) and (33) (softland.env.vector.classify): (outcome code, soft, failed, terminated,
+    truncated, touched down, speed)."""
+    touchdown = x[2] < 0.0
+    sp = math.sqrt(x[3] * x[3] + x[4] * x[4] + x[5] * x[5])
+    cos_tilt = min(cos[0], cos[1])
+    rate = math.sqrt(x[10] * x[10] + x[11] * x[11] + x[12] * x[12])
+    soft = touchdown and x[5] < 0.0 and sp < c[C_TD_SPEED] and cos_tilt > c[C_COS_TD_ATT] and rate < c[C_TD_RATE] and cos[2] > c[C_COS_TD_YAW]
+    crash = (not touchdown) and cos_tilt < c[C_COS_CRASH]
+    no_fuel = (not touchdown) and (not crash) and exhausted
+    terminated = touchdown or crash or no_fuel
+    timed_out = (not terminated) and t >= c[C_T_FINAL] - 1e-9
+    truncated = False
+    if timed_out:
+        if c[C_TIMEOUT_FAIL] != 0.0:
+            terminated = True
+        else:
+            truncated = True
+    code = _RUNNING
+    if soft:
+        code = _LANDED
+    elif touchdown:
+        code = _HARD_LANDING
+    elif crash:
+        code = _ATTITUDE_CRASH
+    elif no_fuel:
+        code = _OUT_OF_FUEL
+    elif timed_out:
+        code = _TIMEOUT
+    return code, soft, terminated and not soft, terminated, truncated, touchdown, sp
+
+
+def _reward(x, i, c, soft, failed, touchdown, mdot, v_err, r_ref, terms):
+    """Eqs. (30)-(36), the terms in REWARD_TERMS' order, into terms[i]; returns their sum."""
+    r_err = 0.0
+    if c[C_REF_MODE] == 2.0:
+        e0, e1, e2 = x[0] - r_ref[0], x[1] - r_ref[1], x[2] - r_ref[2]
+        r_err = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+    w = math.sqrt(v_err[0] * v_err[0] + v_err[1] * v_err[1] + v_err[2] * v_err[2])
+    terms[i, 0] = c[C_REWARD] * soft
+    terms[i, 1] = c[C_REWARD + 1] * w
+    terms[i, 2] = c[C_REWARD + 2] * failed
+    terms[i, 3] = c[C_REWARD + 3] * mdot
+    terms[i, 4] = c[C_REWARD + 4]
+    terms[i, 5] = c[C_REWARD + 5] * r_err
+    terms[i, 6] = c[C_REWARD + 6] * (math.hypot(x[0], x[1]) if touchdown else 0.0)
+    total = 0.0
+    for j in range(7):
+        total += terms[i, j]
+    return total
+
+
 def _step(state, time, action, steady, amplitude, omega, phase, c, plan_time, plan_r, plan_v, plan_u,
           force_m, torque_m, lander, gain, failed_thruster, fail_time, stuck, thrust_noise, nav_noise,
           new_state, new_time, obs, thrust, terms, reward, outcome, flags, speed, mass_rate):
@@ -254,7 +382,6 @@ def _step(state, time, action, steady, amplitude, omega, phase, c, plan_time, pl
             if not math.isfinite(action[i, j]):
                 return i * 6 + j
     dt, substeps = c[C_DT], int(c[C_SUBSTEPS])
-    h = dt / substeps
     noisy_thrust = c[C_NOISE_PCT] != 0.0
     noisy_nav = c[C_NAV] != 0.0 or c[C_NAV + 1] != 0.0 or c[C_NAV + 2] != 0.0 or c[C_NAV + 3] != 0.0
     x, k1, k2, k3, k4, y = np.empty(14), np.empty(14), np.empty(14), np.empty(14), np.empty(14), np.empty(14)
@@ -269,68 +396,10 @@ def _step(state, time, action, steady, amplitude, omega, phase, c, plan_time, pl
         for j in range(14):
             x[j] = state[i, j]
         t = time[i]
-        # Eq. (39); as given (softland.env.dispersions.actual_thrust); the fuel limit (sim.dynamics.fuel_limited_thrust)
-        for j in range(6):
-            a = min(max(action[i, j], -1.0), 1.0)
-            thrust[i, j] = (0.5 * (c[C_TMAX] - c[C_TMIN]) * a + 0.5 * (c[C_TMAX] + c[C_TMIN])) * gain[p, j]
-        if noisy_thrust:
-            k = min(int(round(t / dt)), thrust_noise.shape[1] - 1)
-            for j in range(6):
-                thrust[i, j] = thrust[i, j] * (1.0 + c[C_NOISE_PCT] / 100.0 * np.float64(thrust_noise[i, k, j]))
-        for j in range(6):
-            thrust[i, j] = max(thrust[i, j], 0.0)
-        jf = failed_thruster[p]
-        if jf >= 0 and t >= fail_time[p]:
-            if c[C_STUCK] != 0.0:
-                if math.isnan(stuck[p]):
-                    stuck[p] = thrust[i, jf]
-                thrust[i, jf] = stuck[p]
-            else:
-                thrust[i, jf] = 0.0
-        burn = 0.0
-        for j in range(6):
-            burn += thrust[i, j] * (dt / exhaust)
-        fuel_left = max(x[13] - dry, 0.0)
-        exhausted = burn > fuel_left
-        if exhausted:
-            scale = fuel_left / max(burn, 1e-300)
-            for j in range(6):
-                thrust[i, j] *= scale
-        mdot = 0.0
-        for j in range(6):
-            mdot += thrust[i, j] * (1.0 / exhaust)
-        for d in range(3):
-            fb[d] = 0.0
-            mb[d] = 0.0
-            for j in range(6):
-                fb[d] += force_m[p, d, j] * thrust[i, j]
-                mb[d] += torque_m[p, d, j] * thrust[i, j]
-        # the wind of softland.env.wind.wind_force at the period's start, float32 sine as there
-        ext[0], ext[1], ext[2] = 0.0, 0.0, 0.0
-        if c[C_WIND] != 0.0:
-            for d in range(2):
-                g = 0.0
-                for k in range(omega.shape[1]):
-                    g += amplitude[i, k, d] * np.sin(np.float32(omega[i, k] * t + phase[i, k, d]))
-                ext[d] = steady[i, d] + g
-        # RK4 (softland.sim.dynamics.rk4_step), the quaternion renormalised after each substep
-        grav = c[C_GRAVITY]
-        for _ in range(substeps):
-            _derivative(x, fb, mb, mdot, ext, grav, kx, ky, kz, k1)
-            for j in range(14):
-                y[j] = x[j] + (0.5 * h) * k1[j]
-            _derivative(y, fb, mb, mdot, ext, grav, kx, ky, kz, k2)
-            for j in range(14):
-                y[j] = x[j] + (0.5 * h) * k2[j]
-            _derivative(y, fb, mb, mdot, ext, grav, kx, ky, kz, k3)
-            for j in range(14):
-                y[j] = x[j] + h * k3[j]
-            _derivative(y, fb, mb, mdot, ext, grav, kx, ky, kz, k4)
-            for j in range(14):
-                x[j] = x[j] + (h / 6.0) * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j])
-            norm = math.sqrt(x[6] * x[6] + x[7] * x[7] + x[8] * x[8] + x[9] * x[9])
-            for j in range(6, 10):
-                x[j] /= norm
+        _thrust(action, i, p, t, c, gain, failed_thruster, fail_time, stuck, thrust_noise, noisy_thrust, thrust)
+        exhausted, mdot = _fuel_limit(x, i, dt, exhaust, dry, thrust)
+        _loads(i, p, t, c, force_m, torque_m, thrust, steady, amplitude, omega, phase, fb, mb, ext)
+        _rk4(x, fb, mb, mdot, ext, c[C_GRAVITY], kx, ky, kz, dt / substeps, substeps, k1, k2, k3, k4, y)
         t = t + dt
         for j in range(14):
             new_state[i, j] = x[j]
@@ -342,62 +411,20 @@ def _step(state, time, action, steady, amplitude, omega, phase, c, plan_time, pl
             k = min(int(round(t / dt)), nav_noise.shape[1] - 1)
             _navigation(x, nav_noise[i, k], c, xo)
             _observation(xo, t, i, c, plan_time, plan_r, plan_v, plan_u, dry, obs, r_o, v_o, u_o, e_o, cm_o, sin_o, cos_o)
-        r_err = 0.0
-        if c[C_REF_MODE] == 2.0:
-            e0, e1, e2 = x[0] - r_ref[0], x[1] - r_ref[1], x[2] - r_ref[2]
-            r_err = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
-        # Eqs. (30) and (33) (softland.env.vector.classify)
-        touchdown = x[2] < 0.0
-        sp = math.sqrt(x[3] * x[3] + x[4] * x[4] + x[5] * x[5])
-        cos_tilt = min(cos[0], cos[1])
-        rate = math.sqrt(x[10] * x[10] + x[11] * x[11] + x[12] * x[12])
-        soft = touchdown and x[5] < 0.0 and sp < c[C_TD_SPEED] and cos_tilt > c[C_COS_TD_ATT] and rate < c[C_TD_RATE] and cos[2] > c[C_COS_TD_YAW]
-        crash = (not touchdown) and cos_tilt < c[C_COS_CRASH]
-        no_fuel = (not touchdown) and (not crash) and exhausted
-        terminated = touchdown or crash or no_fuel
-        timed_out = (not terminated) and t >= c[C_T_FINAL] - 1e-9
-        truncated = False
-        if timed_out:
-            if c[C_TIMEOUT_FAIL] != 0.0:
-                terminated = True
-            else:
-                truncated = True
-        code = _RUNNING
-        if soft:
-            code = _LANDED
-        elif touchdown:
-            code = _HARD_LANDING
-        elif crash:
-            code = _ATTITUDE_CRASH
-        elif no_fuel:
-            code = _OUT_OF_FUEL
-        elif timed_out:
-            code = _TIMEOUT
+        code, soft, failed, terminated, truncated, touchdown, sp = _ending(x, t, cos, exhausted, c)
         outcome[i] = code
-        failed = terminated and not soft
         flags[i, 0], flags[i, 1], flags[i, 2], flags[i, 3] = soft, failed, terminated, truncated
         speed[i] = sp
         mass_rate[i] = mdot
-        # Eqs. (30)-(36), the terms in REWARD_TERMS' order
-        w = math.sqrt(v_err[0] * v_err[0] + v_err[1] * v_err[1] + v_err[2] * v_err[2])
-        terms[i, 0] = c[C_REWARD] * soft
-        terms[i, 1] = c[C_REWARD + 1] * w
-        terms[i, 2] = c[C_REWARD + 2] * failed
-        terms[i, 3] = c[C_REWARD + 3] * mdot
-        terms[i, 4] = c[C_REWARD + 4]
-        terms[i, 5] = c[C_REWARD + 5] * r_err
-        terms[i, 6] = c[C_REWARD + 6] * (math.hypot(x[0], x[1]) if touchdown else 0.0)
-        total = 0.0
-        for j in range(7):
-            total += terms[i, j]
-        reward[i] = total
+        reward[i] = _reward(x, i, c, soft, failed, touchdown, mdot, v_err, r_ref, terms)
     return -1
 
 
 if AVAILABLE:
     # error_model numpy: a division by zero gives inf/nan as in the NumPy step, with no check per division
     _inline = {"inline": "always", "error_model": "numpy"}
-    for _name in ("_derivative", "_unit", "_euler_trig", "_dcm", "_reference", "_observation", "_navigation"):
+    for _name in ("_derivative", "_unit", "_euler_trig", "_dcm", "_reference", "_observation", "_navigation", "_thrust", "_fuel_limit",
+                  "_loads", "_rk4", "_ending", "_reward"):
         globals()[_name] = numba.njit(cache=True, **_inline)(globals()[_name])
     step_kernel = numba.njit(cache=True, error_model="numpy")(_step)
 else:

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import copy
 import dataclasses
-import enum
 import math
 from typing import NamedTuple
 
@@ -19,6 +18,7 @@ import numpy as np
 from softland.config import ConfigError
 from softland.env import dispersions as disp
 from softland.env import kernel as compiled
+from softland.env.outcome import Outcome
 from softland.env.planning import Planner, PlanStart
 from softland.env.reference import PlanReference, plan_reference, reference_velocity
 from softland.env.reward import REWARD_TERMS, reward_terms
@@ -65,20 +65,6 @@ def observation_bound(scenario: ScenarioConfig) -> np.ndarray:
         bound[OBS_DIM + 3 * o.position] = 1.0
     bound[_memory_start(scenario):] = 1.0
     return bound
-
-
-class Outcome(enum.IntEnum):
-    """How an episode ended (``info["outcome"]``; RUNNING while it goes on)."""
-
-    RUNNING = 0
-    LANDED = 1
-    HARD_LANDING = 2
-    ATTITUDE_CRASH = 3
-    OUT_OF_FUEL = 4
-    TIMEOUT = 5
-
-
-OUTCOME_NAMES = {o: o.name.lower() for o in Outcome if o is not Outcome.RUNNING}
 
 
 def episode_steps(scenario: ScenarioConfig) -> int:

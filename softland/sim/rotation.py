@@ -88,8 +88,8 @@ def euler_from_dcm(c: np.ndarray) -> np.ndarray:
 
 # Below this cos(theta) (|theta| > 84.3 deg) 1 - C13^2 cancels and dividing by cos(theta)
 # blows up, so euler_trig_from_dcm normalises each pair of entries by its hypot instead.
-_TRIG_SWITCH_COS = 0.1
-_GIMBAL_LOCK_COS = 1e-8  # below this cos(theta), phi and psi are not separable in float64
+TRIG_SWITCH_COS = 0.1
+GIMBAL_LOCK_COS = 1e-8  # below this cos(theta), phi and psi are not separable in float64
 
 
 def _unit(y: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -114,18 +114,18 @@ def euler_trig_from_dcm(c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """
     sin_t = np.clip(-c[:, 0, 2], -1.0, 1.0)
     cos_t = np.sqrt(1.0 - sin_t * sin_t)
-    inv = 1.0 / np.maximum(cos_t, _TRIG_SWITCH_COS)
+    inv = 1.0 / np.maximum(cos_t, TRIG_SWITCH_COS)
     sin = np.stack([c[:, 1, 2] * inv, sin_t, c[:, 0, 1] * inv], axis=-1)
     cos = np.stack([c[:, 2, 2] * inv, cos_t, c[:, 0, 0] * inv], axis=-1)
     np.clip(sin, -1.0, 1.0, out=sin)  # rounding can put C23 / cos(theta) and the like an ulp past 1
     np.clip(cos, -1.0, 1.0, out=cos)
-    near = cos_t < _TRIG_SWITCH_COS
+    near = cos_t < TRIG_SWITCH_COS
     if near.any():
         cn = c[near]
         s_phi, c_phi = _unit(cn[:, 1, 2], cn[:, 2, 2])
         s_psi, c_psi = _unit(cn[:, 0, 1], cn[:, 0, 0])
         s_t, c_t = _unit(-cn[:, 0, 2], np.hypot(cn[:, 1, 2], cn[:, 2, 2]))
-        lock = (np.hypot(cn[:, 1, 2], cn[:, 2, 2]) < _GIMBAL_LOCK_COS) | (np.hypot(cn[:, 0, 1], cn[:, 0, 0]) < _GIMBAL_LOCK_COS)
+        lock = (np.hypot(cn[:, 1, 2], cn[:, 2, 2]) < GIMBAL_LOCK_COS) | (np.hypot(cn[:, 0, 1], cn[:, 0, 0]) < GIMBAL_LOCK_COS)
         if lock.any():
             s_lock, c_lock = _unit(-cn[:, 2, 1], cn[:, 1, 1])
             s_phi, c_phi = np.where(lock, s_lock, s_phi), np.where(lock, c_lock, c_phi)
