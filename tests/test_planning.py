@@ -21,8 +21,8 @@ PRECISION = load_scenario(SCENARIO_DIR / "precision.yaml")
 def _starts(n: int, seed: int) -> list[PlanStart]:
     """The starts of n landers' first episodes, unsolved."""
     env = VectorLanderEnv(n, PRECISION)
-    env._rngs = [np.random.default_rng(c) for c in np.random.SeedSequence(seed).spawn(n)]
-    return env._next_starts(np.arange(n))
+    env.draws.seed(seed)
+    return env.draws.next_starts(np.arange(n))
 
 
 def test_a_plan_does_not_depend_on_what_its_planner_solved_before():

@@ -76,6 +76,26 @@ def dispersed(u: np.ndarray, cfg: DispersionConfig, scenario: ScenarioConfig, no
     return Dispersed(wet, params, gain, failed, fail_time, np.full(n, np.nan), None, None)
 
 
+def refresh(batch: Dispersed | None, idx: np.ndarray, draws: list[tuple], cfg: DispersionConfig, scenario: ScenarioConfig,
+            nominal: LanderParams, num_envs: int) -> Dispersed:
+    """``batch`` (made on first use, for ``num_envs`` landers) with landers ``idx`` drawn anew from
+    ``draws`` (theirs, of :func:`draw`)."""
+    new = dispersed(np.stack([d[0] for d in draws]), cfg, scenario, nominal)
+    if batch is None:
+        whole = dispersed(np.full((num_envs, UNIFORMS), 0.5), cfg, scenario, nominal)
+        noise = [np.zeros((num_envs, *a.shape), dtype=np.float32) if a is not None else None for a in draws[0][1:]]
+        batch = whole._replace(thrust_noise=noise[0], nav_noise=noise[1])
+    for full, part in zip((batch.wet_mass, *batch.params[:3], batch.params.exhaust_velocity, batch.params.dry_mass, batch.gain, batch.failed,
+                           batch.fail_time, batch.stuck),
+                          (new.wet_mass, *new.params[:3], new.params.exhaust_velocity, new.params.dry_mass, new.gain, new.failed,
+                           new.fail_time, new.stuck)):
+        full[idx] = part
+    for k, full in ((1, batch.thrust_noise), (2, batch.nav_noise)):
+        if full is not None:
+            full[idx] = np.stack([dr[k] for dr in draws])
+    return batch
+
+
 def thruster_out(d: Dispersed, time: np.ndarray) -> np.ndarray:
     """(N,) bool: the lander's failed thruster is out in the control period starting at ``time`` (N,)."""
     return (d.failed >= 0) & (time >= d.fail_time)

@@ -8,7 +8,6 @@ new episode's first, and ``info["final_obs"]`` holds the one the episode ended o
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 import math
 from typing import NamedTuple
@@ -18,15 +17,15 @@ import numpy as np
 from softland.config import ConfigError
 from softland.env import dispersions as disp
 from softland.env import kernel as compiled
+from softland.env.draws import LanderDraws
 from softland.env.outcome import Outcome
-from softland.env.planning import Planner, PlanStart
-from softland.env.reference import PlanReference, plan_reference, reference_velocity
+from softland.env.planning import Planner, PlanStart, PlanTrack
+from softland.env.reference import PlanReference, reference_velocity
 from softland.env.reward import REWARD_TERMS, reward_terms
-from softland.env.wind import WindParams, wind_force, wind_from_uniforms, wind_uniforms
-from softland.optimal import plan_inputs
+from softland.env.wind import WindParams, wind_force
 from softland.scenario import ScenarioConfig, load_scenario
 from softland.sim.dynamics import MASS, POS, QUAT, RATE, STATE_DIM, VEL, LanderParams, flow, fuel_limited_thrust, make_params, rk4_step
-from softland.sim.rotation import dcm_earth_to_body, euler_trig_from_dcm, quat_from_euler
+from softland.sim.rotation import dcm_earth_to_body, euler_trig_from_dcm
 from softland.sim.thrusters import thrust_from_action
 
 OBS_DIM = 16  # Eq. (38); scenario.observation can append position, fuel, the plan and the memory (observation_dim)
@@ -173,10 +172,6 @@ def _unflatten(x: list | None) -> disp.Dispersed | None:
     return disp.Dispersed(x[0], LanderParams(*x[1]), *x[2:])
 
 
-def _base_uniforms() -> int:
-    return 3 + 3 + 3 + 2  # position, dv_body, euler, (p, q)
-
-
 def resolve_kernel(kernel: str) -> str:
     """The step kernel that ``sim.kernel`` names: "auto" is numba where installed, else NumPy."""
     if kernel not in ("auto", "numpy", "numba"):
@@ -223,27 +218,31 @@ class VectorLanderEnv:
         self.state = np.zeros((self.num_envs, STATE_DIM), order="F")  # columns contiguous, see sim.dynamics
         self.time = np.zeros(self.num_envs)
         self.wind: WindParams | None = None
-        self._rngs: list[np.random.Generator] | None = None
-        self._dispersion_rngs: list[np.random.Generator] | None = None  # each lander's own stream for its dispersions
+        self.draws = LanderDraws(self.scenario, self.params, self.num_envs, episode_steps(self.scenario))
         self.dispersed: disp.Dispersed | None = None  # dispersions: each lander of the current episodes
         self._commands = None  # dispersions.delay_steps: the commands still on their way (N, delay, 6)
         self.last_action = np.zeros((self.num_envs, ACT_DIM))  # observation.previous_action: the policy's last action, clipped; else zeros
-        self.plan: PlanReference | None = None  # reference.mode optimal: each lander's plan
-        ref = self.scenario.reference
-        self._plan_key = plan_inputs(self.scenario)  # with the initial state: what a plan depends on
-        self.planner = None  # reference.mode optimal: what solves the plans (a PlanPool solves the next ones ahead)
-        self._announced: dict[int, tuple] = {}  # lander -> the start of its next episode, as told to the planner
-        if ref.mode == "optimal":
-            if planner is not None and planner.inputs != self._plan_key:
-                raise ValueError("the planner given solves the plans of another lander, gravity, thrust margin or t_final than this env's scenario")
-            self.planner = planner if planner is not None else Planner(self.scenario)
+        # reference.mode optimal: each lander's plan; plan_memo: plans by their inputs and start, for envs that fly the same landers
+        self.plans = PlanTrack(self.scenario, self.num_envs, planner, plan_memo) if self.scenario.reference.mode == "optimal" else None
         self.retired = np.zeros(self.num_envs, dtype=bool)  # landers whose next episodes no longer matter
-        self.plan_memo = plan_memo  # optional: plans by plan_inputs and initial state, for envs that fly the same landers
         if self.kernel == "numba":
-            descent = -self.planner.problem.v_target[2] if self.planner is not None else 0.0
-            self._constants = compiled.kernel_constants(self.scenario, self.params, descent)
+            self._constants = compiled.kernel_constants(self.scenario, self.params, self.plans.descent if self.plans is not None else 0.0)
             self._shared_lander = compiled.lander_arrays(self.params)
             self._no_plan = PlanReference(np.zeros(1), *(np.zeros((1, 2, 3)) for _ in range(3)))
+
+    @property
+    def planner(self) -> Planner | None:
+        """reference.mode optimal: what solves the plans (a PlanPool solves the next ones ahead)."""
+        return None if self.plans is None else self.plans.planner
+
+    @property
+    def plan(self) -> PlanReference | None:
+        """reference.mode optimal: each lander's plan."""
+        return None if self.plans is None else self.plans.plan
+
+    @plan.setter
+    def plan(self, plan: PlanReference) -> None:
+        self.plans.plan = plan
 
     def retire(self, mask: np.ndarray) -> None:
         """Landers whose later episodes nobody records (an evaluation's, from its reset on): their resets
@@ -254,11 +253,8 @@ class VectorLanderEnv:
     # ------------------------------------------------------------------ resets
     def reset(self, seed: int | None = None) -> tuple[np.ndarray, dict]:
         """Reset every lander. ``seed`` gives lander i the generator SeedSequence(seed).spawn(N)[i]."""
-        if seed is not None or self._rngs is None:
-            children = np.random.SeedSequence(seed).spawn(self.num_envs)
-            self._rngs = [np.random.default_rng(c) for c in children]
-            # a grandchild per lander: its dispersions leave the nominal draws (initial state, wind) as they are
-            self._dispersion_rngs = [np.random.default_rng(np.random.SeedSequence(c.entropy, spawn_key=(*c.spawn_key, 1))) for c in children]
+        if seed is not None or self.draws.rngs is None:
+            self.draws.seed(seed)
         self._reset_where(np.ones(self.num_envs, dtype=bool))
         return self.observe(), {}
 
@@ -266,15 +262,14 @@ class VectorLanderEnv:
         idx = np.flatnonzero(mask)
         if idx.size == 0:
             return
-        cfg = self.scenario
-        r0, v0, q, rates, wind = self._initial_draws([self._rngs[i] for i in idx])
-        s = self.state
-        s[idx, POS] = r0
-        s[idx, VEL] = v0
-        s[idx, QUAT] = q
-        s[idx, 10:12] = rates  # p, q; r = 0
+        start, s = self.draws.starts(idx), self.state
+        s[idx, POS] = start.position
+        s[idx, VEL] = start.velocity
+        s[idx, QUAT] = start.quaternion
+        s[idx, 10:12] = start.rates  # p, q; r = 0
         s[idx, 12] = 0.0
-        s[idx, MASS] = cfg.lander.wet_mass
+        s[idx, MASS] = self.scenario.lander.wet_mass
+        wind = start.wind
         self.last_action[idx] = 0.0
         if self.dispersions is not None:
             self._disperse_where(idx)
@@ -285,108 +280,32 @@ class VectorLanderEnv:
         for full, part in zip(self.wind, wind):
             full[idx] = part
         self.time[idx] = 0.0
-        if self.planner is not None:
-            self._plan_where(idx)
-
-    def _initial_draws(self, rngs: list[np.random.Generator]):
-        """Initial position, velocity, attitude, rates and wind of a new episode for each generator."""
-        cfg = self.scenario
-        n_base, n_wind = _base_uniforms(), wind_uniforms(cfg.wind)
-        u = np.stack([g.random(n_base + n_wind) for g in rngs])
-        init = cfg.initial
-        lo, hi = np.asarray(init.position_low), np.asarray(init.position_high)
-        r0 = lo + (hi - lo) * u[:, 0:3]
-        lo, hi = np.asarray(init.dv_body_low), np.asarray(init.dv_body_high)
-        dv_b = lo + (hi - lo) * u[:, 3:6]
-        tilt = np.deg2rad(init.roll_pitch_deg) * (2.0 * u[:, 6:8] - 1.0)
-        yaw = np.deg2rad(init.yaw_deg) * (2.0 * u[:, 8] - 1.0)
-        q = quat_from_euler(tilt[:, 0], tilt[:, 1], yaw)
-        c_eb = dcm_earth_to_body(q)
-        v0 = reference_velocity(r0, cfg.reference) + np.einsum("nji,nj->ni", c_eb, dv_b)
-        rates = init.rate * (2.0 * u[:, 9:11] - 1.0)
-        return r0, v0, q, rates, wind_from_uniforms(u[:, n_base:], cfg.wind)
-
-    def _next_starts(self, idx: np.ndarray) -> list[PlanStart]:
-        """Where the next episodes of landers ``idx`` will start, drawn from copies of their generators
-        (theirs are left as they are)."""
-        if idx.size == 0:
-            return []
-        r0, v0, *_ = self._initial_draws([copy.deepcopy(self._rngs[i]) for i in idx])
-        mass = np.full(idx.size, self.scenario.lander.wet_mass)
-        if self.dispersions is not None:
-            steps = episode_steps(self.scenario)
-            u = np.stack([disp.draw(copy.deepcopy(self._dispersion_rngs[i]), self.dispersions, steps)[0] for i in idx])
-            mass = disp.dispersed(u, self.dispersions, self.scenario, self.params).wet_mass
-        return [PlanStart(r0[j], v0[j], float(mass[j])) for j in range(idx.size)]
+        if self.plans is not None:
+            self.plans.start(idx, [PlanStart(row[POS], row[VEL], float(row[MASS])) for row in s[idx]], self.retired, self.draws.next_starts)
 
     def _disperse_where(self, idx: np.ndarray) -> None:
         """Draw the landers of ``idx`` for their new episodes (softland.env.dispersions); retired
         landers keep their last draws."""
-        cfg, steps = self.dispersions, episode_steps(self.scenario)
         if self.dispersed is not None:
             idx = idx[~self.retired[idx]]
             if idx.size == 0:
                 return
-        draws = [disp.draw(self._dispersion_rngs[i], cfg, steps) for i in idx]
-        new = disp.dispersed(np.stack([d[0] for d in draws]), cfg, self.scenario, self.params)
-        if self.dispersed is None:
-            n = self.num_envs
-            whole = disp.dispersed(np.full((n, disp.UNIFORMS), 0.5), cfg, self.scenario, self.params)
-            noise = [np.zeros((n, *a.shape), dtype=np.float32) if a is not None else None for a in draws[0][1:]]
-            self.dispersed = whole._replace(thrust_noise=noise[0], nav_noise=noise[1])
-            self._commands = np.zeros((n, cfg.delay_steps, ACT_DIM))
-        d = self.dispersed
-        for full, part in zip((d.wet_mass, *d.params[:3], d.params.exhaust_velocity, d.params.dry_mass, d.gain, d.failed, d.fail_time, d.stuck),
-                              (new.wet_mass, *new.params[:3], new.params.exhaust_velocity, new.params.dry_mass, new.gain, new.failed,
-                               new.fail_time, new.stuck)):
-            full[idx] = part
-        for k, full in ((1, d.thrust_noise), (2, d.nav_noise)):
-            if full is not None:
-                full[idx] = np.stack([dr[k] for dr in draws])
+        else:
+            self._commands = np.zeros((self.num_envs, self.dispersions.delay_steps, ACT_DIM))
+        self.dispersed = disp.refresh(self.dispersed, idx, self.draws.dispersions(idx), self.dispersions, self.scenario, self.params,
+                                      self.num_envs)
         self._commands[idx] = 0.0
 
     def _episode_step(self) -> np.ndarray:
         """Each lander's control periods flown in its episode so far (N,)."""
         return np.rint(self.time / self.scenario.sim.dt).astype(np.int64)
 
-    def _plan_where(self, idx: np.ndarray) -> None:
-        """Solve the fuel-optimal plan of each lander in ``idx`` from its initial state, and tell the
-        planner where each lander's next episode will start."""
-        k = self.planner.problem.nodes + 1
-        if self.plan is None:
-            self.plan = PlanReference(np.zeros(self.num_envs), *(np.zeros((self.num_envs, k, 3)) for _ in range(3)))
-        self.plan.final_time[idx[self.retired[idx]]] = 0.0  # retired landers fly the straight descent past a plan's end
-        everyone, idx = idx, idx[~self.retired[idx]]
-        starts = [PlanStart(row[POS], row[VEL], float(row[MASS])) for row in self.state[idx]]
-        keys = [(self._plan_key, *start.key) for start in starts]  # the memo's key: the plan's inputs and its start
-        plans = [self.plan_memo.get(key) if self.plan_memo is not None else None for key in keys]
-        unsolved = [j for j, p in enumerate(plans) if p is None]
-        solved = self.planner.solve([starts[j] for j in unsolved]) if unsolved else []
-        for j, p in zip(unsolved, solved):
-            plans[j] = p
-            if self.plan_memo is not None and p is not None:
-                self.plan_memo[keys[j]] = p
-        for i, p in zip(idx, plans):
-            if p is None:  # no feasible plan: the same
-                self.plan.final_time[i] = 0.0
-                continue
-            self.plan.final_time[i] = p.final_time
-            self.plan.position[i], self.plan.velocity[i], self.plan.acceleration[i] = p.position, p.velocity, p.acceleration
-        if self.planner.solves_ahead:
-            # what these landers were expected to start from and did not (retired, or rounded otherwise)
-            self.planner.forget([self._announced.pop(i) for i in everyone if i in self._announced])
-            ahead = [(i, start) for i, start in zip(idx, self._next_starts(idx))  # not those whose plans the memo holds
-                     if self.plan_memo is None or self.plan_memo.get((self._plan_key, *start.key)) is None]
-            self.planner.expect([start for _, start in ahead])
-            self._announced.update((i, start.key) for i, start in ahead)
-
     def reference(self, idx=slice(None)):
         """(r_ref, v_plan, u_ref) of an optimal reference for landers ``idx`` now; None for the other modes.
         :func:`observe` turns v_plan into v_ref (``reference.plan_position_gain``)."""
         if self.plan is None:
             return None
-        plan = PlanReference(*(a[idx] for a in self.plan))
-        return plan_reference(plan, self.time[idx], -self.planner.problem.v_target[2], self.params.gravity)
+        return self.plans.reference(self.time, idx, self.params.gravity)
 
     def state_dict(self) -> dict:
         """Everything needed to continue bit for bit: states, clocks, wind, generators."""
@@ -394,8 +313,7 @@ class VectorLanderEnv:
             "state": self.state.copy(),
             "time": self.time.copy(),
             "wind": [a.copy() for a in self.wind] if self.wind is not None else None,
-            "rngs": [g.bit_generator.state for g in self._rngs] if self._rngs is not None else None,
-            "dispersion_rngs": [g.bit_generator.state for g in self._dispersion_rngs] if self._dispersion_rngs is not None else None,
+            **self.draws.state_dict(),  # rngs, dispersion_rngs
             "dispersed": _flatten(_copy_tree(self.dispersed)),
             "commands": None if self._commands is None else self._commands.copy(),
             "last_action": self.last_action.copy(),
@@ -408,18 +326,10 @@ class VectorLanderEnv:
         self.state = np.asfortranarray(d["state"])
         self.time = d["time"].copy()
         self.wind = WindParams(*(a.copy() for a in d["wind"])) if d["wind"] is not None else None
-        if d["rngs"] is not None:
-            self._rngs = [np.random.default_rng() for _ in d["rngs"]]
-            for g, st in zip(self._rngs, d["rngs"]):
-                g.bit_generator.state = st
-        self.plan = PlanReference(*(a.copy() for a in d["plan"])) if d.get("plan") is not None else None
-        if self._announced:  # the next starts told before this state was loaded are not this state's
-            self.planner.forget(self._announced.values())
-            self._announced = {}
-        if d.get("dispersion_rngs") is not None:
-            self._dispersion_rngs = [np.random.default_rng() for _ in d["dispersion_rngs"]]
-            for g, st in zip(self._dispersion_rngs, d["dispersion_rngs"]):
-                g.bit_generator.state = st
+        self.draws.load_state_dict(d)
+        if self.plans is not None:
+            self.plans.plan = PlanReference(*(a.copy() for a in d["plan"])) if d.get("plan") is not None else None
+            self.plans.forget_announced()  # the next starts told before this state was loaded are not this state's
         self.dispersed = _unflatten(d.get("dispersed"))
         self._commands = None if d.get("commands") is None else d["commands"].copy()
         self.last_action = d["last_action"].copy() if d.get("last_action") is not None else np.zeros_like(self.last_action)
@@ -468,7 +378,7 @@ class VectorLanderEnv:
     def step(self, action):
         """Thrust (Eq. 39, fuel-limited), dynamics, observation (Eq. 38), ending (Eqs. 30, 33),
         reward (Eqs. 30-36), then same-step autoreset of the landers whose episode ended."""
-        if self._rngs is None:
+        if self.draws.rngs is None:
             raise RuntimeError("call reset() before step()")
         if self.kernel == "numba":
             return self._finish(*self._step_compiled(action), action)
