@@ -1,4 +1,4 @@
-# DDPG on the precision task from 16 landers at once (issue 31): experiments/sac-precision-fast.yaml's
+# DDPG on the precision task from 16 landers at once: experiments/sac-precision-fast.yaml's
 # collection (16 landers, batch 512, 2,000 warm-up steps, plans solved ahead by two workers) with
 # experiments/ddpg-precision.yaml's networks, learning rates, noise, rho and 3-step returns, and one
 # update per 4 env steps, as the TD3 fast row.

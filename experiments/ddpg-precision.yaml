@@ -1,4 +1,4 @@
-# DDPG on the precision task (issue 18): the ddpg-tuned recipe on experiments/scenarios/precision.yaml,
+# DDPG on the precision task: the ddpg-tuned recipe on experiments/scenarios/precision.yaml,
 # choosing the best of its in-training evaluations. One configuration tried (docs/experiments-log.md).
 algo: ddpg
 agent:

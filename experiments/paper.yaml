@@ -23,17 +23,17 @@ trials:                         # longest first, so parallel workers finish toge
   - {name: sac-tuned, config: sac-tuned.yaml}
   - {name: td3-tuned, config: td3-tuned.yaml}
   - {name: ddpg-tuned, config: ddpg-tuned.yaml}
-  # Precision rows (issue 18): each lander tracks its own fuel-optimal plan and is paid for landing
+  # Precision rows: each lander tracks its own fuel-optimal plan and is paid for landing
   # on the target (experiments/scenarios/precision.yaml, docs/paper-notes.md).
   - {name: sac-precision, config: sac-precision.yaml}
   - {name: td3-precision, config: td3-precision.yaml}
   - {name: ddpg-precision, config: ddpg-precision.yaml}
   - {name: lcvx, controller: lcvx}   # the convex fuel-optimal controller, re-planned every second
-  # Fast precision rows (issue 31): 16 landers at once, batch 512, plans solved ahead on the other core
+  # Fast precision rows: 16 landers at once, batch 512, plans solved ahead on the other core
   - {name: sac-precision-fast, config: sac-precision-fast.yaml}
   - {name: td3-precision-fast, config: td3-precision-fast.yaml}
   - {name: ddpg-precision-fast, config: ddpg-precision-fast.yaml}
-  # Robust rows (issue 20): trained under experiments/dispersions/nominal.yaml; their Table 5 row is
+  # Robust rows: trained under experiments/dispersions/nominal.yaml; their Table 5 row is
   # flown under that campaign too (results/robustness.md has them nominal and per dispersion)
   - {name: sac-robust, config: sac-robust.yaml}
 overrides: []                   # key=value applied to every trial, after its own

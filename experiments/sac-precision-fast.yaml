@@ -1,9 +1,8 @@
-# SAC on the precision task from 16 landers at once (issue 31): experiments/sac-precision.yaml's
+# SAC on the precision task from 16 landers at once: experiments/sac-precision.yaml's
 # networks, learning rates, alpha and 3-step returns, collected from 16 landers, one update of
 # batch 512 per 8 env steps after a 2,000-step warm-up, each lander's next plan solved ahead by
 # two worker processes. Chosen on validation landers among four configurations
-# (experiments/trials/sac-precision-many-{a,b,c,d}.yaml; docs/experiments-log.md, sixteenth and
-# seventeenth sessions): it is many-c.
+# (experiments/trials/sac-precision-many-{a,b,c,d}.yaml; docs/experiments-log.md, "Many landers at once"): it is many-c.
 algo: sac
 agent:
   hidden: [200, 200, 200]

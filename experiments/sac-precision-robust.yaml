@@ -1,9 +1,9 @@
-# SAC on the precision task, robust (issue 20): each seed's sac-precision agent (its run's last
+# SAC on the precision task, robust: each seed's sac-precision agent (its run's last
 # checkpoint, beside this run's directory) trained on for 60,000 steps at a tenth of its learning
 # rates, every training and evaluation lander drawn from experiments/dispersions/aligned.yaml (the
 # nominal campaign without the misalignment, whose yaw torque a policy's thrust patterns mostly
 # cannot cancel; docs/controllability.md). Chosen on validation landers among the configurations of
-# docs/experiments-log.md (twelfth and thirteenth sessions; experiments/trials/).
+# docs/experiments-log.md (experiments/trials/).
 #   python -m softland.train --config experiments/sac-precision-robust.yaml --seed 1 --run-dir runs/paper/sac-precision-robust-seed1
 # (needs runs/paper/sac-precision-seed1 from the study).
 algo: sac

@@ -1,4 +1,4 @@
-# SAC on the precision task (issue 18): the sac-tuned recipe (3-step returns, 3e-4, batch 128) on
+# SAC on the precision task: the sac-tuned recipe (3-step returns, 3e-4, batch 128) on
 # experiments/scenarios/precision.yaml, choosing the best of its in-training evaluations.
 algo: sac
 agent:

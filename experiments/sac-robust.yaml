@@ -1,4 +1,4 @@
-# SAC under the nominal dispersion campaign (issue 20: domain randomisation), the sac-robust row: the
+# SAC under the nominal dispersion campaign (domain randomisation), the sac-robust row: the
 # sac-tuned recipe unchanged, every training and evaluation lander drawn from
 # experiments/dispersions/nominal.yaml (engine-out off), observing what sac-tuned observes.
 algo: sac

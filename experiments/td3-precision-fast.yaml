@@ -1,10 +1,9 @@
-# TD3 on the precision task from 16 landers at once (issue 31): experiments/sac-precision-fast.yaml's
+# TD3 on the precision task from 16 landers at once: experiments/sac-precision-fast.yaml's
 # collection (16 landers, batch 512, 2,000 warm-up steps, plans solved ahead by two workers) with
 # TD3's networks and noise of experiments/td3-precision.yaml, at SAC's learning rates and 3-step
 # returns (3e-4 had lifted TD3 out of its short-crash phase on the paper task; docs/experiments-log.md,
 # configuration Y), and one update per 4 env steps.
-# Two configurations tried, chosen on validation landers only (docs/experiments-log.md, seventeenth
-# session): one update per 8 env steps peaked at 8% of validation landers (seed 0); one per 4
+# Two configurations tried, chosen on validation landers only (docs/experiments-log.md): one update per 8 env steps peaked at 8% of validation landers (seed 0); one per 4
 # (experiments/trials/td3-precision-fast-b.yaml) reached 95% after 610 s.
 algo: td3
 agent:

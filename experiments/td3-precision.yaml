@@ -1,4 +1,4 @@
-# TD3 on the precision task (issue 18): the td3-tuned recipe on experiments/scenarios/precision.yaml,
+# TD3 on the precision task: the td3-tuned recipe on experiments/scenarios/precision.yaml,
 # choosing the best of its in-training evaluations. One configuration tried (docs/experiments-log.md).
 algo: td3
 agent:

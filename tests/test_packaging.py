@@ -66,15 +66,20 @@ def test_every_command_describes_itself_in_whole_sentences_and_speaks_of_the_sof
     import importlib
     import re
 
+    planning = re.compile(r"\bissues?\b|\bsessions?\b", re.IGNORECASE)  # how it was planned, not what it does
     for name in ("bench", "evaluate", "experiments", "export", "robustness", "sweep", "train", "visualize", "zoo"):
         with pytest.raises(SystemExit):
             importlib.import_module(f"softland.{name}").main(["--help"])
         out = capsys.readouterr().out
         description = " ".join(out.split("\n\n")[1].split())
         assert description.endswith("."), (name, description)  # not cut mid-sentence
-        assert not re.search(r"\bissues? \d", out), name
-    for report in ("report.md", "robustness.md"):
-        assert not re.search(r"\bissues? \d", (ROOT / "results" / report).read_text()), report
+        assert not planning.search(out), name
+    shipped = [*(ROOT / "experiments").glob("*.yaml"), *(ROOT / "experiments").glob("*/*.yaml")]
+    user_docs = [ROOT / "README.md", ROOT / "docs" / "scale-out.md", ROOT / "docs" / "export.md"]
+    for text in [ROOT / "results" / "report.md", ROOT / "results" / "robustness.md", *user_docs,
+                 *(f for f in shipped if f.parent.name != "trials")]:  # experiments/trials/ records what was tried, and when
+        found = planning.search(text.read_text())
+        assert not found, f"{text.relative_to(ROOT)}: {found.group()!r}"
 
 
 def test_every_relative_link_of_the_docs_points_at_a_file_that_exists():

@@ -1,4 +1,4 @@
-# The nominal dispersion campaign (issue 20): each key at the level of the issue's interface example,
+# The nominal dispersion campaign: every key of a dispersion campaign at a moderate level,
 # engine-out off (its own column switches it on). Every key is optional; a missing one is no dispersion.
 # docs/paper-notes.md, "Dispersions", says how each enters the dynamics.
 wet_mass_pct: 5.0            # m0 uniform within +-5% (the fuel load stays as configured)

@@ -1,4 +1,4 @@
-# The precision task (issue 18): the paper's lander and initial box, but each lander tracks its own
+# The precision task: the paper's lander and initial box, but each lander tracks its own
 # fuel-optimal plan (softland.optimal, solved at reset from its initial state) instead of Eq. (31)'s
 # slow field, and is paid for landing on the target. Needs the optimal extra. docs/paper-notes.md,
 # "The precision task", says why this design and what else was considered.

@@ -1,4 +1,4 @@
-# A sweep over the sac-precision recipe (issue 21): python -m softland.sweep experiments/sweeps/sac-precision.yaml
+# A sweep over the sac-precision recipe: python -m softland.sweep experiments/sweeps/sac-precision.yaml
 # 100 trials x 1 seed x up to 100k env steps, ASHA stopping the poor ones after 20k: see docs/scale-out.md for its cost.
 name: sac-precision
 base: ../sac-precision.yaml
