@@ -33,13 +33,14 @@ def _experiments_dir() -> Path:
 EXPERIMENTS_DIR = _experiments_dir()
 
 
-SHIPPED = {"run config": "", "scenario": "scenarios", "campaign": "dispersions", "sweep": "sweeps"}  # kind -> folder of EXPERIMENTS_DIR
+SHIPPED = {"run config": "", "study": "", "scenario": "scenarios", "campaign": "dispersions", "sweep": "sweeps"}  # kind -> folder of EXPERIMENTS_DIR
+_MARK = {"run config": "algo:", "study": "trials:"}  # what a file of the kinds that share a folder holds
 
 
 def shipped_names(kind: str) -> list[str]:
     """The names of the configs of ``kind`` that ship with softland (``sac-precision``, ``nominal``, ...)."""
     folder = EXPERIMENTS_DIR / SHIPPED[kind]
-    return sorted(p.stem for p in folder.glob("*.yaml") if kind != "run config" or "algo:" in p.read_text(encoding="utf-8"))
+    return sorted(p.stem for p in folder.glob("*.yaml") if kind not in _MARK or _MARK[kind] in p.read_text(encoding="utf-8"))
 
 
 def find_config(name: str | Path, kind: str, base_dir: Path | None = None) -> Path:
@@ -58,6 +59,17 @@ def find_config(name: str | Path, kind: str, base_dir: Path | None = None) -> Pa
         if p.is_file():
             return p
     raise ConfigError("", f"no {kind} {str(name)!r}: not a file, nor one that ships with softland ({', '.join(shipped_names(kind))})")
+
+
+def outputs_base(name: str | Path, found: Path) -> Path:
+    """What the relative output paths (``runs_dir``, ``results_dir``, ``storage``) of the study or sweep
+    ``found`` for the argument ``name`` are relative to: the file's folder; for a shipped file given by
+    name, the folder it would have in a clone whose root is the working directory, so that it writes
+    ``./runs`` and ``./results`` as a clone does, never into the installed package."""
+    given = Path(name).expanduser()
+    if given.is_file() or given.with_name(given.name + ".yaml").is_file():
+        return found.resolve().parent
+    return Path.cwd() / "experiments" / found.resolve().parent.relative_to(EXPERIMENTS_DIR.resolve())
 
 
 class ConfigError(ValueError):

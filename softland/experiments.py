@@ -23,7 +23,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from softland.checkpoint import CheckpointError, check_output_path
-from softland.config import ConfigError
+from softland.config import ConfigError, shipped_names
 from softland.runconfig import MAX_SEED
 from softland.study.config import StudyConfig, TrialSpec, load_study, plan_trials
 from softland.study.executors import run_study, run_study_ray
@@ -63,7 +63,8 @@ def main(argv: list[str] | None = None) -> int:
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m softland.experiments", description=" ".join(__doc__.split("\n\n")[0].split()))
     ap.add_argument("--version", action="version", version=f"%(prog)s (softland) {__version__}")
-    ap.add_argument("study", type=Path, help="study YAML, e.g. experiments/paper.yaml")
+    ap.add_argument("study", help=f"a study YAML, or a shipped one by name ({', '.join(shipped_names('study'))}); a shipped one by "
+                    "name writes its runs and results under the working directory, as a clone does")
     ap.add_argument("--quick", action="store_true", help="the same pipeline on the study's tiny budgets")
     ap.add_argument("--workers", type=int, help="parallel trials (default: the study's)")
     ap.add_argument("--seeds", type=int, nargs="+", help="run only these seeds; the report still shows every finished one")

@@ -101,8 +101,14 @@ class LoadedPolicy:
 
 
 def load_policy(path: str | Path) -> LoadedPolicy:
-    """Load a policy file, or ``policy.pt`` inside a run directory."""
+    """Load a policy file, ``policy.pt`` inside a run directory, or a committed policy by its name
+    in :mod:`softland.zoo` (``sac-precision_seed0``) where no file of that name exists."""
     path = Path(path)
+    if not path.exists() and len(path.parts) == 1 and path.suffix == "":
+        from softland import zoo
+
+        if path.name in zoo.cards():
+            return zoo.load(path.name)
     if path.is_dir():
         path = path / "policy.pt"
     data = load_file(path, POLICY_FORMAT)

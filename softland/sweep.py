@@ -40,7 +40,18 @@ from typing import Any
 import yaml
 
 from softland.checkpoint import write_json
-from softland.config import ConfigError, apply_overrides, check, check_plain_name, from_dict, read_yaml, to_dict
+from softland.config import (
+    ConfigError,
+    apply_overrides,
+    check,
+    check_plain_name,
+    find_config,
+    from_dict,
+    outputs_base,
+    read_yaml,
+    shipped_names,
+    to_dict,
+)
 from softland.hooks import Hook
 from softland.runconfig import MAX_SEED
 from softland.version import __version__
@@ -96,10 +107,12 @@ class SweepConfig:
         check(0 <= self.max_failures <= 100, "max_failures", f"must be in [0, 100], got {self.max_failures}")
 
 
-def load_sweep(path: Path) -> tuple[SweepConfig, dict]:
-    """The sweep and its base run config, resolved, every sampled key checked against it now."""
+def load_sweep(path: str | Path) -> tuple[SweepConfig, dict]:
+    """The sweep (a file, or a shipped one by name) and its base run config, resolved, every sampled
+    key checked against it now."""
     from softland.runconfig import from_mapping, resolve
 
+    path = find_config(str(path), "sweep")
     sweep = from_dict(SweepConfig, read_yaml(path))
     base_path = path.parent / sweep.base
     try:
@@ -233,7 +246,7 @@ def train_trial(params: dict, sweep: dict, base: dict, runs: str) -> None:
                         checkpoint=tune.Checkpoint.from_directory(d))
 
 
-def run_sweep(path: Path, resume: bool = False, address: str | None = None) -> Path:
+def run_sweep(path: str | Path, resume: bool = False, address: str | None = None) -> Path:
     """Run (or with ``resume`` continue) the sweep of ``path``; return its markdown table."""
     import ray
     from ray import tune
@@ -241,7 +254,7 @@ def run_sweep(path: Path, resume: bool = False, address: str | None = None) -> P
     from ray.tune.search.optuna import OptunaSearch
 
     sweep, base = load_sweep(path)
-    storage = (path.parent / sweep.storage).resolve()
+    storage = (outputs_base(path, find_config(str(path), "sweep")) / sweep.storage).resolve()  # never inside the installed package
     exp_dir = storage / sweep.name
     trainable = tune.with_resources(tune.with_parameters(train_trial, sweep=to_dict(sweep), base=base, runs=str(exp_dir / "runs")), {"cpu": 1})
     if not ray.is_initialized():
@@ -308,7 +321,8 @@ def write_outputs(sweep: SweepConfig, base: dict, grid, exp_dir: Path) -> Path:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m softland.sweep", description=" ".join(__doc__.split("\n\n")[0].split()))
     ap.add_argument("--version", action="version", version=f"%(prog)s (softland) {__version__}")
-    ap.add_argument("sweep", type=Path, help="sweep YAML")
+    ap.add_argument("sweep", help=f"a sweep YAML, or a shipped one by name ({', '.join(shipped_names('sweep'))}); a shipped one by name "
+                    "keeps its trials under the working directory, as a clone does")
     ap.add_argument("--resume", action="store_true", help="continue an interrupted sweep")
     ap.add_argument("--address", help="a Ray cluster to join (default: a local Ray)")
     args = ap.parse_args(argv)

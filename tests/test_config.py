@@ -115,3 +115,27 @@ def test_shipped_configs_are_found_by_name_from_any_directory_and_a_mistyped_pat
     assert "no run config './sac-precision'" in capsys.readouterr().err and not (tmp_path / "runs").exists()
     monkeypatch.setenv("HOME", str(tmp_path))
     assert find_config("~/mine.yaml", "run config") == tmp_path / "mine.yaml"  # ~ is the user's home, not a folder named ~
+
+
+def test_a_shipped_study_and_sweep_by_name_write_under_the_working_directory_never_the_package(tmp_path, monkeypatch, capsys):
+    from softland.config import EXPERIMENTS_DIR
+    from softland.study.config import load_study, plan_trials
+    from softland.sweep import load_sweep
+
+    in_clone, base = load_study(EXPERIMENTS_DIR / "paper.yaml")  # a path: beside the file, as before
+    assert Path(in_clone.runs_dir) == (EXPERIMENTS_DIR.parent / "runs" / "paper").resolve()
+    monkeypatch.chdir(tmp_path)  # outside the clone
+    study, named_base = load_study("paper")
+    assert (Path(study.runs_dir), Path(study.results_dir)) == (tmp_path / "runs" / "paper", tmp_path / "results")
+    assert named_base == base and study.trials == in_clone.trials  # its trial configs are the shipped ones
+    spec = next(s for s in plan_trials(study, named_base) if s.name == "sac-precision")
+    assert spec.run_dir == str(tmp_path / "runs" / "paper" / "sac-precision-seed0") and spec.config["env"]["reference"]["mode"] == "optimal"
+    quick, _ = load_study("paper.yaml", quick=True)
+    assert Path(quick.results_dir) == tmp_path / "runs" / "paper-quick" / "results"
+    sweep, run_config = load_sweep("sac-precision")
+    assert sweep.name == "sac-precision" and run_config["algo"] == "sac"
+    from softland import experiments
+
+    assert experiments.main(["no-such-study", "--report-only"]) == 2
+    assert "no study 'no-such-study'" in capsys.readouterr().err and "paper" in experiments._parser().format_help()
+    assert not any(tmp_path.iterdir())  # nothing written by loading

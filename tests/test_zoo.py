@@ -57,3 +57,12 @@ def test_a_policy_loads_by_name_from_the_clone_or_a_download_whose_sha256_is_the
     np.testing.assert_array_equal(zoo.load("sac-tuned_seed0")(obs), here(obs))  # from the cache now
     assert zoo.main(["sac-tuned_seed0"]) == 0 and "97/100 landed" in capsys.readouterr().out
     assert zoo.main(["no-such-policy"]) == 2 and "the zoo has: sac_seed0" in capsys.readouterr().err
+    # a committed policy's name wherever a policy file is taken (load_policy, and so every --policy)
+    from softland.policy import load_policy
+
+    monkeypatch.chdir(tmp_path)
+    np.testing.assert_array_equal(load_policy("sac-tuned_seed0")(obs), here(obs))
+    from softland.checkpoint import CheckpointError
+
+    with pytest.raises((CheckpointError, OSError), match="no-such-policy"):
+        load_policy("no-such-policy")

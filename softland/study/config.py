@@ -10,7 +10,18 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from softland.config import EXPERIMENTS_DIR, apply_overrides, check, check_bounds, check_plain_name, from_dict, read_yaml, to_dict
+from softland.config import (
+    EXPERIMENTS_DIR,
+    apply_overrides,
+    check,
+    check_bounds,
+    check_plain_name,
+    find_config,
+    from_dict,
+    outputs_base,
+    read_yaml,
+    to_dict,
+)
 from softland.runconfig import MAX_SEED
 
 
@@ -62,13 +73,18 @@ class StudyConfig:
         check(len(set(names)) == len(names), "trials", f"trial names must be unique, got {names}")
 
 
-def load_study(path: Path, quick: bool = False) -> tuple[StudyConfig, Path]:
-    study = from_dict(StudyConfig, read_yaml(path))
+def load_study(path: str | Path, quick: bool = False) -> tuple[StudyConfig, Path]:
+    """(the study, the folder its trial configs are relative to); a file, or a shipped study by name
+    (``paper``), whose runs and results then go under the working directory (:func:`outputs_base`)."""
+    found = find_config(str(path), "study")
+    study = from_dict(StudyConfig, read_yaml(found))
     if quick:
         q = study.quick
         study = replace(study, seeds=q.seeds, eval_episodes=q.eval_episodes, runs_dir=q.runs_dir,
                         results_dir=q.results_dir, overrides=study.overrides + q.overrides)
-    return study, path.resolve().parent
+    out = outputs_base(path, found)
+    study = replace(study, runs_dir=str((out / study.runs_dir).resolve()), results_dir=str((out / study.results_dir).resolve()))
+    return study, found.resolve().parent
 
 
 @dataclass(frozen=True)
