@@ -87,7 +87,10 @@ class LoadedPolicy:
     def make_env(self, render_mode: str | None = None):
         """The Gymnasium env this policy was trained on: ``softland/Lander6DOF-v0`` with its scenario and
         that scenario's time limit (T_f / dt steps), or its own Gymnasium id."""
-        import gymnasium as gym  # softland's import registered the lander's id
+        try:
+            import gymnasium as gym  # softland's import registered the lander's id
+        except ImportError:
+            raise ImportError("policy.make_env() needs Gymnasium: pip install 'softland-rl[gym]'") from None
 
         if self.gym_env is not None:
             return gym.make(self.gym_env, render_mode=render_mode)

@@ -113,6 +113,18 @@ def init_agent_from(agent, cfg: RunConfig, run_dir: Path) -> None:
     write_json(run_dir / "init_from.json", {"checkpoint": str(path.resolve()), "source_step": int(ck["trainer"]["step"])})
 
 
+def holds_another_run(run_dir: Path, cfg: RunConfig) -> bool:
+    """Whether ``run_dir``'s ``config.yaml`` is of another algorithm, agent, scenario or Gymnasium env
+    than ``cfg`` (or unreadable): a run that ``--resume`` could not continue with this config."""
+    from softland.config import read_yaml
+
+    try:
+        saved = from_mapping(read_yaml(run_dir / "config.yaml"))
+    except (ConfigError, OSError, ValueError):
+        return True
+    return (saved.algo, saved.agent, saved.env, saved.gym_env) != (cfg.algo, cfg.agent, cfg.env, cfg.gym_env)
+
+
 def resume_changes(saved: RunConfig, wanted: RunConfig, run_dir: Path) -> dict[str, tuple]:
     """``{key: (saved, wanted)}`` of the train.* values a resume of ``run_dir`` changes; raises
     for a change a resume cannot make (anything but :data:`RESUMABLE_KEYS`)."""

@@ -40,3 +40,12 @@ def test_an_observation_of_the_wrong_size_is_refused_in_one_line_that_names_the_
         policy.predict(paper_obs)
     env = policy.make_env()
     assert env.observation_space.shape == (policy.obs_dim,)
+
+
+def test_make_env_without_gymnasium_says_what_to_install(monkeypatch):
+    import sys
+
+    policy = softland.load_policy(POLICIES / "sac-tuned_seed0.pt")
+    monkeypatch.setitem(sys.modules, "gymnasium", None)  # as where the gym extra is not installed
+    with pytest.raises(ImportError, match=r"needs Gymnasium: pip install 'softland-rl\[gym\]'"):
+        policy.make_env()

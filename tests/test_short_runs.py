@@ -52,3 +52,17 @@ def test_a_finished_run_of_many_landers_past_its_total_has_nothing_to_do_on_resu
     assert "finished at step 416: nothing to do (pass --steps above 416" in capsys.readouterr().out
     assert train.main(["--resume", str(run), "--steps", "400", "--no-progress"]) == 2
     assert "400 is below the run's step 416" in capsys.readouterr().err
+
+
+def test_a_default_run_directory_holding_another_scenarios_run_is_not_offered_for_resume(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    for folder, t_final in (("a", 50.0), ("b", 60.0)):  # two users' configs of one file name, other landers
+        (tmp_path / folder).mkdir()
+        (tmp_path / folder / "mine.yaml").write_text(f"algo: sac\nenv: {{sim: {{t_final: {t_final}}}}}\n")
+    assert train.main(["--config", "a/mine.yaml", "--steps", "60", *TINY]) == 0
+    capsys.readouterr()
+    assert train.main(["--config", "b/mine.yaml", "--steps", "60", *TINY]) == 2
+    err = capsys.readouterr().err
+    assert "runs/mine-seed0 already holds" in err and "another algorithm, agent or scenario" in err and "--resume" not in err
+    assert train.main(["--config", "a/mine.yaml", "--steps", "60", *TINY]) == 2  # the same config's run: resume is the way
+    assert "continue it with python -m softland.train --resume" in capsys.readouterr().err
