@@ -130,8 +130,9 @@ class CsvLog(Hook):
 class RecentEpisodes(Hook):
     """The mean return, length and success of the latest 100 episodes, the warm-up's random ones
     included (as Stable-Baselines3 counts them), logged under SB3's names ``rollout/ep_rew_mean``,
-    ``ep_len_mean`` and ``success_rate``; and the logging clock: ``due`` after a step that crosses a multiple of ``train.log_every``, with
-    ``fps``, the env steps per second since the last such step."""
+    ``ep_len_mean`` and ``success_rate``; and the logging clock: ``due`` after a step that crosses a
+    multiple of ``train.log_every``, and after the run's last, with ``fps``, the env steps per second
+    since the last such step."""
 
     name = "recent"
 
@@ -143,8 +144,9 @@ class RecentEpisodes(Hook):
         self.clock = (time.perf_counter(), trainer.step)
 
     def on_step(self, trainer) -> None:
-        every = trainer.cfg.train.log_every
-        self.due = trainer.step // every > (trainer.step - trainer.num_envs) // every
+        every, total = trainer.cfg.train.log_every, trainer.cfg.train.total_steps
+        # and at the run's last step, so that a run shorter than log_every logs too
+        self.due = trainer.step // every > (trainer.step - trainer.num_envs) // every or trainer.step >= total > trainer.step - trainer.num_envs
         if self.due:
             now = time.perf_counter()
             self.fps = (trainer.step - self.clock[1]) / max(now - self.clock[0], 1e-9)

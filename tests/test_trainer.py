@@ -370,3 +370,7 @@ def test_tensorboard_has_stable_baselines3_tags_the_lander_extras_and_the_config
     text = events.Tensors("config/text_summary")[0].tensor_proto.string_val[0].decode()
     assert "algo: sac" in text and "total_steps: 800" in text
     assert [e.step for e in events.Scalars("eval/success_rate")] == [400, 800]
+    short = from_mapping({**to_dict(cfg), "train": {**to_dict(cfg)["train"], "total_steps": 350, "log_every": 1000, "eval_every": 0}})
+    Trainer(short, tmp_path / "short", progress=False).run()  # shorter than log_every: logged once, at its end
+    events = EventAccumulator(str(tmp_path / "short" / "tb")).Reload()
+    assert [e.step for e in events.Scalars("time/fps")] == [350] and [e.step for e in events.Scalars("train/actor_loss")] == [350]
