@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from softland.checkpoint import check_output_path, write_json
+from softland.config import shipped_names
 from softland.version import __version__
 
 
@@ -136,7 +137,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--version", action="version", version=f"%(prog)s (softland) {__version__}")
     sub = ap.add_subparsers(dest="what", required=True)
     p = sub.add_parser("sim", help="simulator env-steps/s")
-    p.add_argument("--dispersions", type=str, help="also measure both steps under this campaign (experiments/dispersions/*.yaml)")
+    p.add_argument("--dispersions", type=str, help="also measure both steps under this campaign: a file or a shipped name ("
+                   + ", ".join(shipped_names("campaign")) + ")")
     p.add_argument("--json", type=Path)
     p = sub.add_parser("update", help="gradient updates/s of each algorithm")
     p.add_argument("--algo", nargs="+", default=["ddpg", "td3", "sac"], choices=["ddpg", "td3", "sac"])

@@ -27,7 +27,7 @@ import numpy as np
 
 from softland.analysis.engine_out import balanced_thrust_range, vertical_landing_possible
 from softland.checkpoint import KeyedRecords, sha256_of
-from softland.config import EXPERIMENTS_DIR, to_dict
+from softland.config import EXPERIMENTS_DIR, shipped_names, to_dict
 from softland.control.recovery import RecoveryGains, recovering
 from softland.env.outcome import OUTCOME_NAMES, Outcome
 from softland.evaluate import baseline_policy, plan_cache, run_episodes
@@ -265,7 +265,7 @@ def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m softland.robustness", description=" ".join(__doc__.split("\n\n")[0].split()).replace(":mod:", ""))
     ap.add_argument("--version", action="version", version=f"%(prog)s (softland) {__version__}")
     ap.add_argument("--campaign", type=str, default=EXPERIMENTS_DIR / "dispersions" / "nominal.yaml",
-                    help="the dispersion campaign: a file or a shipped name (default nominal)")
+                    help="the dispersion campaign: a file or a shipped name (" + ", ".join(shipped_names("campaign")) + "; default nominal)")
     ap.add_argument("--rows", nargs="+", default=list(DEFAULT_ROWS))
     ap.add_argument("--landers", type=int, default=1000, help="landers per cell and flier (default 1000)")
     ap.add_argument("--together", type=int, default=10000, help="landers for 'everything together' (default 10000)")

@@ -30,7 +30,8 @@ def parse_args(argv):
     ap.add_argument("--algo", choices=sorted(ALGORITHMS))
     ap.add_argument("--config", type=str, help="run config: a YAML file or a shipped name (default {algo}-tuned): "
                     + ", ".join(shipped_names("run config")))
-    ap.add_argument("--paper", action="store_true", help="the paper's agent and scenario as printed: experiments/{algo}.yaml")
+    ap.add_argument("--paper", action="store_true", help="the paper's agent and scenario as printed: the shipped config named after "
+                    "the algorithm (sac, td3, ddpg)")
     ap.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help="override a config key (repeatable)")
     ap.add_argument("--steps", type=int, help="total env steps (train.total_steps)")
     ap.add_argument("--seed", type=int, help="train.seed")

@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from softland.checkpoint import CheckpointError, WriteError, check_output_path, write_bytes_atomic
+from softland.config import shipped_names
 from softland.env.outcome import OUTCOME_NAMES
 from softland.env.vector import VectorLanderEnv
 from softland.scenario import ScenarioConfig
@@ -167,7 +168,8 @@ def main(argv: list[str] | None = None) -> int:
     src = ap.add_mutually_exclusive_group(required=True)
     src.add_argument("--policy", type=Path, help="a policy file or a run directory")
     src.add_argument("--controller", choices=sorted(CONTROLLERS))
-    ap.add_argument("--scenario", type=str, help="scenario YAML (default: the policy's own, or the paper's)")
+    ap.add_argument("--scenario", type=str, help="scenario: a YAML file or a shipped name ("
+                    + ", ".join(shipped_names("scenario")) + "; default: the policy's own, or the paper's)")
     ap.add_argument("--seed", type=int, default=0, help="which lander: lander 0 of evaluate's --seed")
     ap.add_argument("--out", type=Path, required=True, help="landing.gif, landing.mp4 or landing.png")
     args = ap.parse_args(argv)
