@@ -39,7 +39,7 @@ def save_policy(actor: torch.nn.Module, algo: str, agent_cfg, obs_dim: int, act_
 
 def _layout(scenario: ScenarioConfig) -> str:
     """The optional blocks of a scenario's observation, in their order (``observation.*``)."""
-    from softland.env.vector import observation_blocks
+    from softland.env.observation import observation_blocks
 
     return ", ".join(observation_blocks(scenario))
 
@@ -54,7 +54,8 @@ class LoadedPolicy:
 
     def check_scenario(self, scenario: ScenarioConfig) -> None:
         """Refuse to fly this policy on ``scenario`` unless its observations and actions fit."""
-        from softland.env.vector import ACT_DIM, observation_dim
+        from softland.env.observation import observation_dim
+        from softland.env.vector import ACT_DIM
 
         what = f"the Gymnasium env {self.gym_env}" if self.gym_env else "the lander"
         obs = observation_dim(scenario)
@@ -108,10 +109,10 @@ def load_policy(path: str | Path) -> LoadedPolicy:
     in :mod:`softland.zoo` (``sac-precision_seed0``) where no file of that name exists."""
     path = Path(path)
     if not path.exists() and len(path.parts) == 1 and path.suffix == "":
-        from softland import zoo
+        from softland.zoo import cards, load
 
-        if path.name in zoo.cards():
-            return zoo.load(path.name)
+        if path.name in cards():
+            return load(path.name)
     if path.is_dir():
         path = path / "policy.pt"
     data = load_file(path, POLICY_FORMAT)

@@ -48,3 +48,14 @@ def test_the_training_loop_knows_no_lander():
     for module in ("softland.trainer", "softland.trainer_state"):
         assert not {d for d in imports[module] if d.startswith(("softland.env", "softland.sim", "softland.scenario"))}, module
     assert "softland.trainer" not in imports["softland.trainer_state"]
+
+
+def test_the_house_limits_hold():
+    """No function over 60 lines, no class over 200 (docs/architecture.md)."""
+    over = []
+    for path in sorted((ROOT / "softland").rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            limit = 200 if isinstance(node, ast.ClassDef) else 60 if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)) else None
+            if limit is not None and node.end_lineno - node.lineno + 1 > limit:
+                over.append(f"{path.relative_to(ROOT)}: {node.name}, {node.end_lineno - node.lineno + 1} lines")
+    assert not over, over

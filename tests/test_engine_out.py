@@ -12,7 +12,8 @@ pytest.importorskip("cvxpy")
 
 from softland.analysis.engine_out import balanced_thrust_range, vertical_landing_possible  # noqa: E402
 from softland.control.allocation import FailedThrusterAllocation  # noqa: E402
-from softland.env.vector import Outcome, VectorLanderEnv  # noqa: E402
+from softland.env.outcome import Outcome  # noqa: E402
+from softland.env.vector import VectorLanderEnv  # noqa: E402
 from softland.scenario import DispersionConfig, EngineOutConfig  # noqa: E402
 from softland.sim.thrusters import force_matrix, torque_matrix  # noqa: E402
 

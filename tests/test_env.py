@@ -5,10 +5,11 @@ import dataclasses
 import numpy as np
 import pytest
 
+from softland.env.observation import OBS_DIM, observation_bound
 from softland.env.outcome import Outcome
 from softland.env.reference import reference_velocity
 from softland.env.reward import REWARD_TERMS
-from softland.env.vector import OBS_DIM, VectorLanderEnv, observation_bound
+from softland.env.vector import VectorLanderEnv
 from softland.scenario import ObservationConfig, ReferenceConfig
 from softland.sim.rotation import dcm_earth_to_body, quat_from_euler
 from softland.sim.thrusters import action_from_thrust, thrust_from_action

@@ -129,7 +129,8 @@ def test_stable_baselines3_sac_logs_a_success_rate_through_eval_callback(tmp_pat
 def test_the_horizon_is_the_steps_an_episode_really_lasts():
     import dataclasses
 
-    from softland.env.vector import VectorLanderEnv, episode_steps
+    from softland.env.outcome import episode_steps
+    from softland.env.vector import VectorLanderEnv
     from softland.scenario import load_scenario
 
     paper = load_scenario()

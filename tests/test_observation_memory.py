@@ -9,7 +9,8 @@ import pytest
 from softland.checkpoint import decode, encode
 from softland.config import ConfigError, from_dict
 from softland.env import kernel as compiled
-from softland.env.vector import OBS_DIM, VectorLanderEnv, observation_bound, observation_dim
+from softland.env.observation import OBS_DIM, observation_bound, observation_dim
+from softland.env.vector import VectorLanderEnv
 from softland.scenario import DispersionConfig, EngineOutConfig, ObservationConfig
 
 KERNELS = ["numpy", "numba"] if compiled.AVAILABLE else ["numpy"]

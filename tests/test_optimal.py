@@ -321,7 +321,7 @@ def test_the_plan_position_gain_turns_v_ref_back_towards_the_plan_horizontally()
     import dataclasses
 
     from softland.config import ConfigError, from_dict
-    from softland.env.vector import observe
+    from softland.env.observation import observe
     from softland.scenario import SCENARIO_DIR, ReferenceConfig, ScenarioConfig
     from softland.sim.rotation import dcm_earth_to_body
 

@@ -54,7 +54,7 @@ def test_every_command_says_its_version_and_install_hints_name_our_distribution(
     assert softland.__version__ == __version__
     for name in ("bench", "evaluate", "experiments", "export", "robustness", "sweep", "train", "visualize", "zoo"):
         with pytest.raises(SystemExit) as stop:
-            importlib.import_module(f"softland.{name}").main(["--version"])
+            importlib.import_module(f"softland.{name}" + (".cli" if name == "zoo" else "")).main(["--version"])
         assert stop.value.code == 0 and capsys.readouterr().out.strip() == f"python -m softland.{name} (softland) {__version__}"
     assert re.search(r'^name = "softland-rl"$', (ROOT / "pyproject.toml").read_text(), re.M)  # "softland" on the index is another project
     texts = [p.read_text() for p in [*(ROOT / "softland").rglob("*.py"), *(ROOT / "docs").glob("*.md"), ROOT / "README.md"]]
@@ -69,7 +69,7 @@ def test_every_command_describes_itself_in_whole_sentences_and_speaks_of_the_sof
     planning = re.compile(r"\bissues?\b|\bsessions?\b", re.IGNORECASE)  # how it was planned, not what it does
     for name in ("bench", "evaluate", "experiments", "export", "robustness", "sweep", "train", "visualize", "zoo"):
         with pytest.raises(SystemExit):
-            importlib.import_module(f"softland.{name}").main(["--help"])
+            importlib.import_module(f"softland.{name}" + (".cli" if name == "zoo" else "")).main(["--help"])
         out = capsys.readouterr().out
         description = " ".join(out.split("\n\n")[1].split())
         assert description.endswith("."), (name, description)  # not cut mid-sentence

@@ -14,7 +14,8 @@ from softland.control.attitude import ThrustVectorControl  # noqa: E402
 from softland.control.baseline import BaselineController  # noqa: E402
 from softland.control.recovery import EngineOutRecovery, WithRecovery  # noqa: E402
 from softland.env.dispersions import thruster_out  # noqa: E402
-from softland.env.vector import Outcome, VectorLanderEnv  # noqa: E402
+from softland.env.outcome import Outcome  # noqa: E402
+from softland.env.vector import VectorLanderEnv  # noqa: E402
 from softland.evaluate import run_episodes  # noqa: E402
 from softland.scenario import DispersionConfig, EngineOutConfig  # noqa: E402
 

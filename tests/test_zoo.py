@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from softland import zoo
+from softland.zoo import cli as zoo_cli
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -19,7 +20,7 @@ def test_the_shipped_cards_are_the_study_records_cards(tmp_path, monkeypatch):
         raise AssertionError("flew a policy whose Table 5 flight is committed")
 
     monkeypatch.setattr(softland.evaluate, "run_episodes", no_flight)
-    written = zoo.write_cards(out=tmp_path / "zoo.json")
+    written = zoo_cli.write_cards(out=tmp_path / "zoo.json")
     assert json.loads((tmp_path / "zoo.json").read_text()) == json.loads(zoo.CARDS.read_text())
     c = written["sac-tuned_seed0"]
     record = json.loads((ROOT / "results" / "trials" / "sac-tuned-seed0" / "result.json").read_text())
@@ -55,8 +56,8 @@ def test_a_policy_loads_by_name_from_the_clone_or_a_download_whose_sha256_is_the
     np.testing.assert_array_equal(fetched(obs), here(obs))
     monkeypatch.setenv("SOFTLAND_ZOO_URL", (tmp_path / "gone").as_uri())
     np.testing.assert_array_equal(zoo.load("sac-tuned_seed0")(obs), here(obs))  # from the cache now
-    assert zoo.main(["sac-tuned_seed0"]) == 0 and "97/100 landed" in capsys.readouterr().out
-    assert zoo.main(["no-such-policy"]) == 2 and "the zoo has: sac_seed0" in capsys.readouterr().err
+    assert zoo_cli.main(["sac-tuned_seed0"]) == 0 and "97/100 landed" in capsys.readouterr().out
+    assert zoo_cli.main(["no-such-policy"]) == 2 and "the zoo has: sac_seed0" in capsys.readouterr().err
     # a committed policy's name wherever a policy file is taken (load_policy, and so every --policy)
     from softland.policy import load_policy
 

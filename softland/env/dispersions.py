@@ -96,6 +96,12 @@ def refresh(batch: Dispersed | None, idx: np.ndarray, draws: list[tuple], cfg: D
     return batch
 
 
+def delayed(commands: np.ndarray, action: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``delay_steps``: (the command given that many control periods ago, which takes effect now; the
+    queue ``commands`` (N, delay, 6) with ``action`` joined)."""
+    return commands[:, 0].copy(), np.concatenate([commands[:, 1:], action[:, None]], axis=1)
+
+
 def thruster_out(d: Dispersed, time: np.ndarray) -> np.ndarray:
     """(N,) bool: the lander's failed thruster is out in the control period starting at ``time`` (N,)."""
     return (d.failed >= 0) & (time >= d.fail_time)

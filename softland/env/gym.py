@@ -16,8 +16,9 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
-from softland.env.outcome import Outcome
-from softland.env.vector import ACT_DIM, VectorLanderEnv, episode_steps, observation_bound
+from softland.env.observation import observation_bound
+from softland.env.outcome import Outcome, episode_steps
+from softland.env.vector import ACT_DIM, VectorLanderEnv
 from softland.env.wrappers import EpisodeStatistics
 from softland.scenario import ScenarioConfig, load_scenario
 

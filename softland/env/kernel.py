@@ -3,7 +3,7 @@
 Eq. (38), Eqs. (30) and (33) and the reward terms.
 
 The NumPy functions of :mod:`softland.sim.dynamics`, :mod:`softland.env.reference`,
-:mod:`softland.env.reward` and :func:`softland.env.vector.observe`/``classify`` are the
+:mod:`softland.env.reward` and :func:`softland.env.observation.observe`, :func:`softland.env.outcome.classify` are the
 reference: ``tests/test_kernel.py`` steps both from the same states, over every scenario
 option, and requires them to agree to rounding. This loop does per lander what they do per
 column; it exists because one lander through the NumPy path is ~350 small array calls
@@ -18,7 +18,8 @@ import math
 
 import numpy as np
 
-from softland.env.outcome import Outcome
+from softland.env.outcome import Ending, Outcome
+from softland.env.reference import PlanReference
 from softland.env.reward import REWARD_TERMS
 from softland.scenario import ScenarioConfig
 from softland.sim.rotation import GIMBAL_LOCK_COS, TRIG_SWITCH_COS
@@ -184,7 +185,7 @@ def _reference(x, t, i, c, plan_time, plan_r, plan_v, plan_u, r_ref, v_ref, u_re
 
 
 def _observation(x, t, i, c, plan_time, plan_r, plan_v, plan_u, dry, obs, r_ref, v_ref, u_ref, v_err, cm, sin, cos):
-    """Eq. (38) of state x into obs[i] (softland.env.vector.observe); leaves the reference, C_e^b,
+    """Eq. (38) of state x into obs[i] (softland.env.observation.observe); leaves the reference, C_e^b,
     the Euler sines and cosines and v - v_ref of x in the work arrays."""
     _reference(x, t, i, c, plan_time, plan_r, plan_v, plan_u, r_ref, v_ref, u_ref)
     if c[C_REF_MODE] == 2.0 and c[C_PLAN_GAIN] != 0.0:  # reference.plan_position_gain: the field about the plan
@@ -313,7 +314,7 @@ def _rk4(x, fb, mb, mdot, ext, grav, kx, ky, kz, h, substeps, k1, k2, k3, k4, y)
 
 
 def _ending(x, t, cos, exhausted, c):
-    """Eqs. (30) and (33) (softland.env.vector.classify): (outcome code, soft, failed, terminated,
+    """Eqs. (30) and (33) (softland.env.outcome.classify): (outcome code, soft, failed, terminated,
     truncated, touched down, speed)."""
     touchdown = x[2] < 0.0
     sp = math.sqrt(x[3] * x[3] + x[4] * x[4] + x[5] * x[5])
@@ -418,6 +419,33 @@ def _step(state, time, action, steady, amplitude, omega, phase, c, plan_time, pl
         mass_rate[i] = mdot
         reward[i] = _reward(x, i, c, soft, failed, touchdown, mdot, v_err, r_ref, terms)
     return -1
+
+
+class CompiledStep:
+    """:meth:`softland.env.vector.VectorLanderEnv.step`'s arithmetic for a scenario, in one call of
+    :data:`step_kernel` that also clips the action and finds NaN/inf in it."""
+
+    def __init__(self, scenario: ScenarioConfig, params, obs_dim: int, plan_descent: float = 0.0):
+        self.constants = kernel_constants(scenario, params, plan_descent)
+        self.params, self.shared_lander, self.obs_dim = params, lander_arrays(params), obs_dim
+        self.no_plan = PlanReference(np.zeros(1), *(np.zeros((1, 2, 3)) for _ in range(3)))
+
+    def __call__(self, state, time, action, wind, plans, dispersed):
+        """(state, time, obs, reward, Ending, reward terms by name, mass flow, thrust) after one control
+        period (:class:`softland.env.step.NumpyStep`'s arguments and results); None where ``action``
+        holds a NaN or inf (the outputs unfinished, nothing else changed)."""
+        plan = plans.plan if plans is not None and plans.plan is not None else self.no_plan
+        n = state.shape[0]
+        lander = self.shared_lander if dispersed is None else lander_arrays(self.params, dispersed)
+        new_state, new_time = np.empty((n, state.shape[1]), order="F"), np.empty(n)
+        obs, thrust, terms = np.empty((n, self.obs_dim), dtype=np.float32), np.empty((n, 6)), np.empty((n, len(REWARD_TERMS)))
+        reward, outcome, flags, speed, mass_rate = np.empty(n), np.empty(n, dtype=np.int8), np.empty((n, 4), dtype=bool), np.empty(n), np.empty(n)
+        bad = step_kernel(state, time, action, *wind, self.constants, *plan, *lander,
+                          new_state, new_time, obs, thrust, terms, reward, outcome, flags, speed, mass_rate)
+        if bad >= 0:
+            return None
+        end = Ending(outcome, flags[:, 0], flags[:, 1], flags[:, 2], flags[:, 3], speed)
+        return new_state, new_time, obs, reward, end, dict(zip(REWARD_TERMS, terms.T)), mass_rate, thrust
 
 
 if AVAILABLE:

@@ -1,0 +1,61 @@
+"""One control period of a batch of landers, in NumPy arrays: Eq. (39) and the fuel limit, the
+wind, RK4 on Eqs. (4)-(9), the reference, Eq. (38), Eqs. (30) and (33) and the reward terms.
+It is the reference that :class:`softland.env.kernel.CompiledStep` compiles, and
+``tests/test_kernel.py`` holds the two to each other.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from softland.env import dispersions as disp
+from softland.env.observation import observe
+from softland.env.outcome import Outcome, classify
+from softland.env.reward import REWARD_TERMS, reward_terms
+from softland.env.wind import wind_force
+from softland.scenario import ScenarioConfig
+from softland.sim.dynamics import MASS, POS, QUAT, flow, fuel_limited_thrust, rk4_step
+from softland.sim.rotation import dcm_earth_to_body
+from softland.sim.thrusters import thrust_from_action
+
+
+def control_periods(time: np.ndarray, dt: float) -> np.ndarray:
+    """Each lander's control periods flown in its episode so far, from its clock."""
+    return np.rint(time / dt).astype(np.int64)
+
+
+class NumpyStep:
+    """The step of ``scenario``'s landers of nominal parameters ``params``, called as
+    :class:`~softland.env.kernel.CompiledStep` is."""
+
+    def __init__(self, scenario: ScenarioConfig, params):
+        self.scenario, self.params = scenario, params
+
+    def __call__(self, state, time, action, wind, plans, dispersed):
+        """(state, time, obs, reward, Ending, reward terms by name, mass flow, thrust) after one control
+        period of the (valid, clipped) ``action``; ``plans``: the optimal reference's
+        :class:`~softland.env.planning.PlanTrack`, or None; ``dispersed``: each lander's dispersions, or None."""
+        cfg = self.scenario
+        dt = cfg.sim.dt
+        params, thrust = self.params, thrust_from_action(action, cfg.lander)
+        if dispersed is not None:
+            params = dispersed.params
+            thrust = disp.actual_thrust(thrust, dispersed, control_periods(time, dt), time, cfg.dispersions)
+        thrust, exhausted = fuel_limited_thrust(thrust, state[:, MASS], params, dt)
+        ext = wind_force(wind, time) if cfg.wind.enabled else np.zeros((state.shape[0], 3))
+        s = rk4_step(state, thrust, ext, params, dt, cfg.sim.substeps)
+        time = time + dt
+        ref = None if plans is None or plans.plan is None else plans.reference(time, slice(None), self.params.gravity)
+        dry = None if dispersed is None else params.dry_mass
+        obs, cos_euler, v_err = observe(s, dcm_earth_to_body(s[:, QUAT]), cfg, ref, dry)
+        if dispersed is not None and dispersed.nav_noise is not None:  # the policy sees the navigation's state;
+            seen = disp.observed_state(s, dispersed, control_periods(time, dt), cfg.dispersions)  # the ending and the reward the true one
+            obs = observe(seen, dcm_earth_to_body(seen[:, QUAT]), cfg, ref, dry)[0]
+        end = classify(s, cos_euler, exhausted, time, cfg)
+        mass_rate = flow(thrust, params.exhaust_velocity)
+        r_err = 0.0 if ref is None else np.linalg.norm(s[:, POS] - ref[0], axis=1)
+        touchdown = (end.outcome == Outcome.LANDED) | (end.outcome == Outcome.HARD_LANDING)
+        terms = reward_terms(np.sqrt(np.einsum("ni,ni->n", v_err, v_err)), mass_rate, end.landed, end.failed, cfg.reward,
+                             r_err, np.where(touchdown, np.hypot(s[:, 0], s[:, 1]), 0.0))
+        reward = sum(terms[k] for k in REWARD_TERMS)
+        return s, time, obs, reward, end, terms, mass_rate, thrust
