@@ -8,6 +8,7 @@ import io
 import json
 import sys
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -125,17 +126,14 @@ def _budget_stall(groups: dict, records: Path) -> list[str]:
     rows = []
     for name in budget_rows(groups):
         for r in groups[name]:
-            log = records / f"{name}-seed{r.seed}" / "episodes.csv"
-            if not log.exists():
+            log = _episode_log(records / f"{name}-seed{r.seed}")
+            if log is None:
                 continue
-            with open(log, newline="") as f:
-                episodes = list(csv.DictReader(f))
-            last = episodes[-STALL_EPISODES:]
-            outcome, paid = np.array([int(e["outcome"]) for e in last]), np.array([float(e["return"]) for e in last])
+            outcome, paid = log.outcome[-STALL_EPISODES:], log.ret[-STALL_EPISODES:]
             counts = "/".join(str(int((outcome == code).sum())) for code in OUTCOME_NAMES)
             means = [_fmt(float(paid[outcome == code].mean())) if (outcome == code).any() else "–"
                      for code in (Outcome.LANDED, Outcome.HARD_LANDING, Outcome.TIMEOUT)]
-            rows.append(f"| {name} | {r.seed} | {len(episodes)} | {len(last)} | {counts} | {_fmt(float(paid.mean()))} | "
+            rows.append(f"| {name} | {r.seed} | {log.step.size} | {outcome.size} | {counts} | {_fmt(float(paid.mean()))} | "
                         f"{' | '.join(means)} | {PAPER_FIG5[r.algo][1]:g} |")
     if not rows:
         return []
@@ -248,13 +246,22 @@ def _write_table5_json(study, results: list[dict], out: Path) -> None:
     write_json(out / "table5.json", rows)
 
 
-def _episode_curve(record: Path) -> tuple[np.ndarray, np.ndarray] | None:
-    """(env step at each episode's end, its return) in training order; None without a training log."""
+class EpisodeLog(NamedTuple):
+    """A training log's episodes in training order."""
+
+    step: np.ndarray  # the env step at each episode's end
+    ret: np.ndarray  # its return
+    outcome: np.ndarray  # its Outcome code
+
+
+def _episode_log(record: Path) -> EpisodeLog | None:
+    """The record's training log (``episodes.csv``); None without one."""
     if not (record / "episodes.csv").exists():
         return None
     with open(record / "episodes.csv", newline="") as f:
         rows = list(csv.DictReader(f))
-    return np.array([int(r["step"]) for r in rows]), np.array([float(r["return"]) for r in rows])
+    return EpisodeLog(np.array([int(r["step"]) for r in rows]), np.array([float(r["return"]) for r in rows]),
+                      np.array([int(r["outcome"]) for r in rows]))
 
 
 def _smooth(x: np.ndarray, window: int) -> np.ndarray:
@@ -341,7 +348,7 @@ def _draw_figures(groups: dict, data: dict, records: Path, out: Path, bounds: di
                 "and would retrain policies whose Table 5 rows are committed (docs/experiments-log.md).") if unlogged else None
         drawn.append((fig, "Fig. 5: episode reward during training (one panel per reward; mean and min–max over seeds)",
                       "fig5_rewards.png", note))
-    if budget and any(_episode_curve(records / f"{n}-seed{r.seed}") is not None for n in budget for r in groups[n]):
+    if budget and any(_episode_log(records / f"{n}-seed{r.seed}") is not None for n in budget for r in groups[n]):
         drawn.append((fig5_as_printed(groups, budget, records),
                       "Fig. 5 as the paper draws it: the budget rows' reward of each training episode (grey: seed by seed) "
                       "and its 50-episode mean (red: mean over seeds), against episodes", "fig5_budget_rewards.png",
@@ -381,7 +388,7 @@ def fig5_training_curves(groups: dict, learners: list[str], records: Path):
     panels: dict[str, list] = {}
     unlogged = []
     for name in learners:
-        logs = {r.seed: _episode_curve(records / f"{name}-seed{r.seed}") for r in groups[name]}
+        logs = {r.seed: _episode_log(records / f"{name}-seed{r.seed}") for r in groups[name]}
         unlogged += [f"{name} seed {seed}" for seed, c in logs.items() if c is None]
         curves = [c for c in logs.values() if c is not None and c[0].size]  # a log with no finished episode draws nothing
         if curves:
@@ -395,7 +402,7 @@ def fig5_training_curves(groups: dict, learners: list[str], records: Path):
         for name, curves in rows:
             end = min(int(c[0][-1]) for c in curves)
             grid = np.linspace(0, end, 200)
-            stack = np.stack([np.interp(grid, steps, _smooth(ret, 50)) for steps, ret in curves])
+            stack = np.stack([np.interp(grid, steps, _smooth(ret, 50)) for steps, ret, _ in curves])
             ax.plot(grid, stack.mean(0), color=colours[name], lw=1.3, label=f"{name} ({len(curves)} seed{'s' * (len(curves) > 1)})")
             if len(curves) > 1:
                 ax.fill_between(grid, stack.min(0), stack.max(0), color=colours[name], alpha=0.2, lw=0)
@@ -418,7 +425,7 @@ def fig5_as_printed(groups: dict, rows: list[str], records: Path):
     episode's number; dashed, the paper's reading of its own curves (``PAPER_FIG5``)."""
     fig, axes = _grid(len(rows), panel=(4.4, 3.2), cols=3, layout="constrained")
     for ax, name in zip(axes, rows):
-        curves = [c[1] for r in groups[name] if (c := _episode_curve(records / f"{name}-seed{r.seed}")) is not None and c[1].size]
+        curves = [c[1] for r in groups[name] if (c := _episode_log(records / f"{name}-seed{r.seed}")) is not None and c[1].size]
         for returns in curves:
             ax.plot(np.arange(1, returns.size + 1), returns, color="0.6", lw=0.3, alpha=0.5)
         if curves:
