@@ -32,7 +32,7 @@ from softland.hooks import BestEvaluation, CsvLog, Episode, FreshSelection, Hook
 from softland.runconfig import RunConfig, with_resolved_kernel
 from softland.rundir import DirectoryLock
 from softland.tasks import EnvTask, make_task
-from softland.trainer_state import holds_another_run, init_agent_from, resume, save_checkpoint, write_config
+from softland.trainer_state import another_run, init_agent_from, resume, save_checkpoint, write_config
 
 RUN_FILES = ("checkpoint.pt", "policy.pt", "episodes.csv")  # a fresh run refuses a directory holding any of them
 
@@ -67,9 +67,9 @@ class Trainer:
         cfg, tc = self.cfg, self.cfg.train
         held = [name for name in RUN_FILES if (self.run_dir / name).exists()]
         if held and not self.resumed:
-            other = holds_another_run(self.run_dir, cfg)
+            other = another_run(self.run_dir, cfg)
             raise CheckpointError(f"{self.run_dir} already holds {', '.join(held)}" + (
-                " of a run with another algorithm, agent or scenario: train into another directory (--run-dir)" if other else
+                f" {other}: train into another directory (--run-dir)" if other else
                 f": continue it with python -m softland.train --resume {self.run_dir}, or train into another directory"))
         torch.set_num_threads(tc.torch_threads)
         self.task = EnvTask(env) if env is not None else make_task(cfg, plan_memo)

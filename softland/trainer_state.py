@@ -113,16 +113,18 @@ def init_agent_from(agent, cfg: RunConfig, run_dir: Path) -> None:
     write_json(run_dir / "init_from.json", {"checkpoint": str(path.resolve()), "source_step": int(ck["trainer"]["step"])})
 
 
-def holds_another_run(run_dir: Path, cfg: RunConfig) -> bool:
-    """Whether ``run_dir``'s ``config.yaml`` is of another algorithm, agent, scenario or Gymnasium env
-    than ``cfg`` (or unreadable): a run that ``--resume`` could not continue with this config."""
+def another_run(run_dir: Path, cfg: RunConfig) -> str | None:
+    """Why ``--resume`` of ``run_dir`` could not continue with ``cfg`` (its ``config.yaml`` is of another
+    algorithm, agent, scenario or Gymnasium env, or unreadable); None where it could."""
     from softland.config import read_yaml
 
     try:
         saved = from_mapping(read_yaml(run_dir / "config.yaml"))
     except (ConfigError, OSError, ValueError):
-        return True
-    return (saved.algo, saved.agent, saved.env, saved.gym_env) != (cfg.algo, cfg.agent, cfg.env, cfg.gym_env)
+        return "whose config.yaml cannot be read"
+    if (saved.algo, saved.agent, saved.env, saved.gym_env) != (cfg.algo, cfg.agent, cfg.env, cfg.gym_env):
+        return "of a run with another algorithm, agent or scenario"
+    return None
 
 
 def resume_changes(saved: RunConfig, wanted: RunConfig, run_dir: Path) -> dict[str, tuple]:

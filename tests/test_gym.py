@@ -98,7 +98,8 @@ def test_the_time_limit_is_each_scenarios_horizon_and_the_vector_env_refuses_ano
     longer = dataclasses.replace(paper, sim=dataclasses.replace(paper.sim, t_final=100.0))
     with pytest.raises(ValueError, match="max_episode_steps=500"):
         gym.make_vec("softland/Lander6DOF-v0", num_envs=2, scenario=longer, max_episode_steps=250)
-    assert gym.make_vec("softland/Lander6DOF-v0", num_envs=2, scenario=longer).num_envs == 2
+    vec = gym.make_vec("softland/Lander6DOF-v0", num_envs=2, scenario=longer)
+    assert vec.num_envs == 2 and vec.spec.max_episode_steps == 500
     env = gym.make("softland/Lander6DOF-v0", scenario=longer)  # no max_episode_steps: the scenario's own
     assert env.spec.max_episode_steps == 500
     env.reset(seed=0)

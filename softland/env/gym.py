@@ -9,6 +9,7 @@ same-step autoreset. Both accept ``scenario=`` (a ScenarioConfig or a YAML path)
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import gymnasium as gym
@@ -168,10 +169,19 @@ class LanderVectorEnv(gym.vector.VectorEnv):
             raise ValueError(f"max_episode_steps={max_episode_steps}, but this scenario's episodes last T_f / dt = {episode_steps(scenario)} "
                              f"steps: pass max_episode_steps={episode_steps(scenario)} (the env ends every episode at T_f itself)")
         self.core = EpisodeStatistics(VectorLanderEnv(num_envs, scenario))
-        self.num_envs = num_envs
+        self.num_envs, self._spec = num_envs, None
         self.single_observation_space, self.single_action_space = _spaces(self.core.env)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)
+
+    @property
+    def spec(self):
+        """``gymnasium.make_vec``'s spec, with this scenario's T_f / dt as ``max_episode_steps`` (the registry fixes none)."""
+        return None if self._spec is None else dataclasses.replace(self._spec, max_episode_steps=episode_steps(self.core.env.scenario))
+
+    @spec.setter
+    def spec(self, spec) -> None:
+        self._spec = spec
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         obs, _ = self.core.reset(seed=seed)

@@ -31,8 +31,9 @@ except ImportError:  # the fast extra is optional
 
 AVAILABLE = numba is not None
 
-# the outcome codes as plain ints, which the compiled loop takes as constants
-_RUNNING, _LANDED, _HARD_LANDING, _ATTITUDE_CRASH, _OUT_OF_FUEL, _TIMEOUT = (int(o) for o in Outcome)
+# which way each episode ended, as _ending names it: the code of each in the constants' OUTCOME slots
+_RUNNING, _LANDED, _HARD_LANDING, _ATTITUDE_CRASH, _OUT_OF_FUEL, _TIMEOUT = range(6)
+_ENDINGS = (Outcome.RUNNING, Outcome.LANDED, Outcome.HARD_LANDING, Outcome.ATTITUDE_CRASH, Outcome.OUT_OF_FUEL, Outcome.TIMEOUT)
 # the reference's modes, as ReferenceConfig.mode
 REFERENCE_MODES = {"guidance": 0, "constant": 1, "optimal": 2}
 
@@ -41,11 +42,14 @@ _SLOTS = (("DT", 1), ("SUBSTEPS", 1), ("GRAVITY", 1), ("FUEL", 1), ("TMIN", 1), 
           ("KV1", 1), ("KV2", 1), ("H1", 1), ("R1", 3), ("R2", 3), ("VCONST", 3),
           ("PLAN_DESCENT", 1), ("PLAN_GAIN", 1), ("OBS_POS", 1), ("POS_SCALE", 1), ("OBS_MASS", 1), ("OBS_PLAN", 1), ("PLAN_SCALE", 1),
           ("TD_SPEED", 1), ("COS_TD_ATT", 1), ("TD_RATE", 1), ("COS_TD_YAW", 1), ("COS_CRASH", 1), ("T_FINAL", 1),
-          ("TIMEOUT_FAIL", 1), ("REWARD", len(REWARD_TERMS)), ("NOISE_PCT", 1), ("STUCK", 1), ("NAV", 4))
+          ("TIMEOUT_FAIL", 1), ("REWARD", len(REWARD_TERMS)), ("NOISE_PCT", 1), ("STUCK", 1), ("NAV", 4),
+          # values of other modules: the compiled loop reads them here, not as globals frozen into numba's cache
+          ("TRIG_SWITCH", 1), ("GIMBAL_LOCK", 1), ("OUTCOME", 6))
 _offsets = np.cumsum([0] + [w for _, w in _SLOTS])
 (C_DT, C_SUBSTEPS, C_GRAVITY, C_FUEL, C_TMIN, C_TMAX, C_WIND, C_REF_MODE, C_KV1, C_KV2, C_H1, C_R1, C_R2,
  C_VCONST, C_PLAN_DESCENT, C_PLAN_GAIN, C_OBS_POS, C_POS_SCALE, C_OBS_MASS, C_OBS_PLAN, C_PLAN_SCALE, C_TD_SPEED, C_COS_TD_ATT, C_TD_RATE,
- C_COS_TD_YAW, C_COS_CRASH, C_T_FINAL, C_TIMEOUT_FAIL, C_REWARD, C_NOISE_PCT, C_STUCK, C_NAV) = (int(o) for o in _offsets[:-1])
+ C_COS_TD_YAW, C_COS_CRASH, C_T_FINAL, C_TIMEOUT_FAIL, C_REWARD, C_NOISE_PCT, C_STUCK, C_NAV, C_TRIG_SWITCH, C_GIMBAL_LOCK,
+ C_OUTCOME) = (int(o) for o in _offsets[:-1])
 N_CONSTANTS = int(_offsets[-1])
 
 
@@ -71,6 +75,8 @@ def kernel_constants(scenario: ScenarioConfig, params, plan_descent: float = 0.0
     c[C_NOISE_PCT], c[C_STUCK] = d.thrust_noise_pct, d.engine_out.mode == "stuck"
     n = d.nav_noise
     c[C_NAV : C_NAV + 4] = n.position_m, n.velocity_mps, np.deg2rad(n.attitude_deg), np.deg2rad(n.rate_dps)
+    c[C_TRIG_SWITCH], c[C_GIMBAL_LOCK] = TRIG_SWITCH_COS, GIMBAL_LOCK_COS
+    c[C_OUTCOME : C_OUTCOME + 6] = [int(o) for o in _ENDINGS]
     return c
 
 
@@ -118,11 +124,11 @@ def _unit(y, x):
     return min(max(y / h, -1.0), 1.0), min(max(x / h, -1.0), 1.0)
 
 
-def _euler_trig(cm, sin, cos):
+def _euler_trig(cm, sin, cos, c):
     """softland.sim.rotation.euler_trig_from_dcm for one C_e^b (3, 3)."""
     sin_t = min(max(-cm[0, 2], -1.0), 1.0)
     cos_t = math.sqrt(1.0 - sin_t * sin_t)
-    if cos_t >= TRIG_SWITCH_COS:
+    if cos_t >= c[C_TRIG_SWITCH]:
         inv = 1.0 / cos_t
         sin[0], sin[1], sin[2] = cm[1, 2] * inv, sin_t, cm[0, 1] * inv
         cos[0], cos[1], cos[2] = cm[2, 2] * inv, cos_t, cm[0, 0] * inv
@@ -133,7 +139,7 @@ def _euler_trig(cm, sin, cos):
     s_phi, c_phi = _unit(cm[1, 2], cm[2, 2])
     s_psi, c_psi = _unit(cm[0, 1], cm[0, 0])
     s_t, c_t = _unit(-cm[0, 2], math.hypot(cm[1, 2], cm[2, 2]))
-    if math.hypot(cm[1, 2], cm[2, 2]) < GIMBAL_LOCK_COS or math.hypot(cm[0, 1], cm[0, 0]) < GIMBAL_LOCK_COS:
+    if math.hypot(cm[1, 2], cm[2, 2]) < c[C_GIMBAL_LOCK] or math.hypot(cm[0, 1], cm[0, 0]) < c[C_GIMBAL_LOCK]:
         s_phi, c_phi = _unit(-cm[2, 1], cm[1, 1])
         s_psi, c_psi = 0.0, 1.0
     sin[0], sin[1], sin[2] = s_phi, s_t, s_psi
@@ -192,7 +198,7 @@ def _observation(x, t, i, c, plan_time, plan_r, plan_v, plan_u, dry, obs, r_ref,
         v_ref[0] -= c[C_PLAN_GAIN] * (x[0] - r_ref[0])
         v_ref[1] -= c[C_PLAN_GAIN] * (x[1] - r_ref[1])
     _dcm(x, cm)
-    _euler_trig(cm, sin, cos)
+    _euler_trig(cm, sin, cos, c)
     for j in range(3):
         v_err[j] = x[3 + j] - v_ref[j]
     for j in range(3):
@@ -314,8 +320,8 @@ def _rk4(x, fb, mb, mdot, ext, grav, kx, ky, kz, h, substeps, k1, k2, k3, k4, y)
 
 
 def _ending(x, t, cos, exhausted, c):
-    """Eqs. (30) and (33) (softland.env.outcome.classify): (outcome code, soft, failed, terminated,
-    truncated, touched down, speed)."""
+    """Eqs. (30) and (33) (softland.env.outcome.classify): (which ending, as _RUNNING..., soft, failed,
+    terminated, truncated, touched down, speed)."""
     touchdown = x[2] < 0.0
     sp = math.sqrt(x[3] * x[3] + x[4] * x[4] + x[5] * x[5])
     cos_tilt = min(cos[0], cos[1])
@@ -413,7 +419,7 @@ def _step(state, time, action, steady, amplitude, omega, phase, c, plan_time, pl
             _navigation(x, nav_noise[i, k], c, xo)
             _observation(xo, t, i, c, plan_time, plan_r, plan_v, plan_u, dry, obs, r_o, v_o, u_o, e_o, cm_o, sin_o, cos_o)
         code, soft, failed, terminated, truncated, touchdown, sp = _ending(x, t, cos, exhausted, c)
-        outcome[i] = code
+        outcome[i] = int(c[C_OUTCOME + code])
         flags[i, 0], flags[i, 1], flags[i, 2], flags[i, 3] = soft, failed, terminated, truncated
         speed[i] = sp
         mass_rate[i] = mdot

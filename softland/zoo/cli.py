@@ -55,9 +55,9 @@ def write_cards(study: Path = EXPERIMENTS_DIR / "paper.yaml", out: Path = CARDS)
             "sha256": sha256_of(spec.policy_path),
         }
     results_dir = (base / loaded.results_dir).resolve()
-    for path in sorted((results_dir / "policies").glob("*_seed*.pt")):
+    for path in sorted((results_dir / "policies").glob("*_seed*.pt")):  # a study row's policy has its card from its record
         row, _, seed = path.stem.rpartition("_seed")
-        if path.stem not in written and seed.isdigit() and (EXPERIMENTS_DIR / f"{row}.yaml").is_file():
+        if path.stem not in written and row not in entries and seed.isdigit() and (EXPERIMENTS_DIR / f"{row}.yaml").is_file():
             written[path.stem] = _off_study_card(path, row, int(seed), loaded, results_dir / "zoo")
     write_json(out, {"policies": written})
     return written
