@@ -13,7 +13,8 @@ import softland
 
 
 def modules() -> list[str]:
-    return ["softland", *sorted(m.name for m in pkgutil.walk_packages(softland.__path__, "softland."))]
+    """Every module but a package's ``__main__`` (``python -m softland.zoo``), which runs its command when imported."""
+    return ["softland", *sorted(m.name for m in pkgutil.walk_packages(softland.__path__, "softland.") if not m.name.endswith(".__main__"))]
 
 
 if __name__ == "__main__":
