@@ -253,14 +253,15 @@ class VectorLanderEnv:
         reward (Eqs. 30-36), then same-step autoreset of the landers whose episode ended."""
         if self.draws.rngs is None:
             raise RuntimeError("call reset() before step()")
-        if self.kernel == "numba":  # the compiled step clips the action and finds a NaN or inf in it itself
+        delay = self.dispersed is not None and self._commands.shape[1]
+        if self.kernel == "numba" and not delay:  # the compiled step clips the action and finds a NaN or inf in it itself
             a = np.asarray(action, dtype=np.float64)
             if a.shape != (self.num_envs, ACT_DIM):
                 checked_action(a, self.num_envs)  # refused, naming the shape
         else:
-            a = checked_action(action, self.num_envs)
-        if self.dispersed is not None and self._commands.shape[1]:
-            a, self._commands = disp.delayed(self._commands, checked_action(a, self.num_envs))  # a NaN or inf is refused before it joins the queue
+            a = checked_action(action, self.num_envs)  # with a delay: a NaN or inf is refused before it joins the queue
+        if delay:
+            a, self._commands = disp.delayed(self._commands, a)
         out = self._step(self.state, self.time, a, self.wind, self.plans, self.dispersed)
         if out is None:
             checked_action(a, self.num_envs)  # a NaN or inf, named; nothing changed

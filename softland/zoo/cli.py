@@ -85,7 +85,7 @@ def _off_study_card(path: Path, row: str, seed: int, study, records_dir: Path) -
         plans = plan_cache() if policy.scenario.reference.mode == "optimal" else None
         res = run_episodes(policy.scenario, lambda env: policy, study.eval_episodes, study.eval_seed, plan_memo=plans, kernel="numpy")
         t5 = summarize_landings(res)
-        records.write(inputs, t5, name=path.stem)
+        records.save(inputs, t5, name=path.stem)  # a flight that cannot be kept still makes its card
     return {"algo": policy.algo, "task": _task(scenario), "config": f"{row}.yaml", "overrides": [], "seed": seed,
             "env_steps": cfg.train.total_steps, "init_from": cfg.train.init_from and cfg.train.init_from.format(seed=seed),
             "table5": _table5_card(t5), "sha256": inputs["policy_sha256"]}
