@@ -32,10 +32,9 @@ def pytest_configure(config):
 
         nominal = load_scenario()
         for scenario in (nominal, dataclasses.replace(nominal, dispersions=load_dispersions("nominal"))):
-            env = VectorLanderEnv(1, scenario, kernel="numba")
+            env = VectorLanderEnv(2, scenario, kernel="numba")
             env.reset(seed=0)
-            for _ in range(2):  # the first step's state is C-ordered, the next ones Fortran-ordered: two signatures
-                env.step(np.zeros((1, 6), dtype=np.float32))
+            env.step(np.zeros((2, 6), dtype=np.float32))  # one signature: kernel.CompiledStep passes C-ordered arrays
 
 
 @pytest.fixture

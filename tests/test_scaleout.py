@@ -3,7 +3,6 @@
 import importlib.util
 import json
 import os
-import shutil
 import signal
 import subprocess
 import sys
@@ -14,7 +13,6 @@ import pytest
 import yaml
 
 from softland.study.config import load_study, plan_trials
-from softland.study.executors import run_study_ray
 from softland.study.trial import run_trial
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -33,39 +31,12 @@ def _records(results: Path) -> dict:
     return out
 
 
-def test_the_quick_study_on_ray_writes_the_local_executors_records(tmp_path):
-    import ray
-
-    study = yaml.safe_load((ROOT / "experiments" / "paper.yaml").read_text())
-    exp = tmp_path / "experiments"
-    shutil.copytree(ROOT / "experiments", exp)
-    paths = {}
-    for executor in ("local", "ray"):
-        study["quick"]["runs_dir"] = str(tmp_path / executor / "runs")
-        study["quick"]["results_dir"] = str(tmp_path / executor / "results")
-        paths[executor] = exp / f"paper-{executor}.yaml"
-        paths[executor].write_text(yaml.safe_dump(study))
-    trials = ["sac", "baseline"]  # a learning trial and a controller: what an executor can change (more rows only cost time)
-    study_local, base = load_study(paths["local"], quick=True)
-    local = [s for s in plan_trials(study_local, base) if s.name in trials]
-    for spec in local:  # the local executor's records (its report is not under test): what each of its workers runs, here
-        run_trial(spec)
-    study_ray, base = load_study(paths["ray"], quick=True)
-    remote = [s for s in plan_trials(study_ray, base) if s.name in trials]
-    try:  # the executor alone: the CLI's --executor ray is the killed-worker test's (below), and the report is the local one's
-        run_study_ray(study_ray, remote, workers=2, progress=False)
-    finally:
-        ray.shutdown()
-    local, remote = _records(tmp_path / "local" / "results"), _records(tmp_path / "ray" / "results")
-    assert len(local) == len(trials) and local == remote  # the same outcome counts and the same training logs, trial by trial
-    assert not (tmp_path / "ray" / "runs").exists()  # without --storage the workers trained in their own scratch
-
-
 def _kill_study(tmp_path, name, steps=1600):
-    study = {"name": name, "seeds": [0], "workers": 1, "runs_dir": str(tmp_path / name / "runs"),
+    """A learning trial and a controller (what an executor can change; more rows only cost time), on two workers."""
+    study = {"name": name, "seeds": [0], "workers": 2, "runs_dir": str(tmp_path / name / "runs"),
              "results_dir": str(tmp_path / name / "results"), "eval_episodes": 4,
              "tracking_scenario": str(ROOT / "experiments" / "scenarios" / "velocity_tracking.yaml"),
-             "trials": [{"name": "sac", "config": str(ROOT / "experiments" / "sac.yaml")}],
+             "trials": [{"name": "sac", "config": str(ROOT / "experiments" / "sac.yaml")}, {"name": "baseline", "controller": "baseline"}],
              "overrides": [f"train.total_steps={steps}", "train.warmup_steps=200", "train.eval_every=0", "train.checkpoint_every=400",
                            "agent.hidden=[16]", "agent.batch_size=16"]}
     path = tmp_path / f"{name}.yaml"
@@ -102,7 +73,28 @@ def test_a_worker_killed_mid_trial_is_retried_and_resumes_exactly(tmp_path):
     episodes = (tmp_path / "ray" / "results" / "trials" / "sac-seed0" / "episodes.csv").read_text().splitlines()
     index = [int(line.split(",")[1]) for line in episodes[1:]]
     assert index == list(range(1, len(index) + 1))  # no episode twice, none missing
-    assert episodes == (tmp_path / "local" / "results" / "trials" / "sac-seed0" / "episodes.csv").read_text().splitlines()
+    local, remote = _records(tmp_path / "local" / "results"), _records(tmp_path / "ray" / "results")
+    assert len(local) == 2 and local == remote  # the same outcome counts and the same training logs, trial by trial
+
+
+def test_a_ray_task_without_storage_trains_in_its_own_scratch_and_leaves_none(tmp_path, monkeypatch):
+    """What a Ray worker runs without --storage (the function itself, here: Ray only ships it)."""
+    import tempfile
+
+    from softland.study.executors import ray_trial
+    from softland.study.records import TrialOutput
+
+    study, base = load_study(_kill_study(tmp_path, "scratch"))
+    spec = next(s for s in plan_trials(study, base) if s.name == "baseline")
+    scratch = tmp_path / "scratch-tmp"
+    scratch.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(scratch))
+    out = ray_trial(spec, None)
+    assert isinstance(out, TrialOutput) and sum(out.result.table5["outcomes"].values()) == 4
+    assert list(scratch.iterdir()) == []  # its run directory went with it
+    assert not (tmp_path / "scratch").exists()  # and nothing of the study was written: the driver writes the records
+    run_trial(spec)  # the local executor's record of the same trial
+    assert _records(tmp_path / "scratch" / "results")["baseline-seed0"][0] == out.result.table5["outcomes"]
 
 
 def _sweep_file(tmp_path, budget=400):

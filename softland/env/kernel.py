@@ -441,9 +441,11 @@ class CompiledStep:
         period (:class:`softland.env.step.NumpyStep`'s arguments and results); None where ``action``
         holds a NaN or inf (the outputs unfinished, nothing else changed)."""
         plan = plans.plan if plans is not None and plans.plan is not None else self.no_plan
-        n = state.shape[0]
+        # C-ordered in and out, whatever the env's layout: numba types one lander's (1, 14) state as C
+        # and several landers' Fortran-ordered state as F, which would be two compilations of the step
+        state, n = np.ascontiguousarray(state), state.shape[0]
         lander = self.shared_lander if dispersed is None else lander_arrays(self.params, dispersed)
-        new_state, new_time = np.empty((n, state.shape[1]), order="F"), np.empty(n)
+        new_state, new_time = np.empty((n, state.shape[1])), np.empty(n)
         obs, thrust, terms = np.empty((n, self.obs_dim), dtype=np.float32), np.empty((n, 6)), np.empty((n, len(REWARD_TERMS)))
         reward, outcome, flags, speed, mass_rate = np.empty(n), np.empty(n, dtype=np.int8), np.empty((n, 4), dtype=bool), np.empty(n), np.empty(n)
         bad = step_kernel(state, time, action, *wind, self.constants, *plan, *lander,
