@@ -61,3 +61,43 @@ def test_opposite_tilts_cancel_and_random_tilts_mostly_do_not_near_t_min(paper):
     F, G = dd.T[None], np.cross(thruster_positions(lander), dd).T[None]
     span = yaw_torque_range(F, G, *_bounds(lander, 1), axial=9000.0)
     assert span[0, 0] < -1.0 and span[0, 1] > 1.0 and least_yaw_torque(span)[0] == 0.0
+
+
+def test_the_shortest_soft_flight_coasts_then_brakes_as_a_fine_integration_does():
+    from softland.analysis.misalignment import shortest_soft_flight
+
+    h0, v0, a_lo, a_hi = 100.0, -10.0, -0.5, 5.0
+    flight = shortest_soft_flight(np.array([h0]), np.array([v0]), np.array([a_lo]), np.array([a_hi]))[0]
+    # by hand: the brake starts at h1 = (v0^2 - 2 a_lo h0) / 2 (a_hi - a_lo) = 200 / 11 m
+    h1 = 200.0 / 11.0
+    v1 = -math.sqrt(2 * a_hi * h1)
+    assert flight == pytest.approx((v1 - v0) / a_lo - v1 / a_hi, rel=1e-12)
+    # another method: coast until the braking distance reaches the altitude, brake until at rest
+    h, v, t, dt = h0, v0, 0.0, 1e-4
+    while v < 0.0:
+        a = a_hi if v * v / (2 * a_hi) >= h else a_lo
+        h, v, t = h + v * dt + 0.5 * a * dt * dt, v + a * dt, t + dt
+    assert abs(h) < 0.01 and t == pytest.approx(flight, abs=1e-3)
+    # too fast to stop braking now, and a coast that already stops above the ground: no soft flight
+    assert np.isnan(shortest_soft_flight(np.array([100.0, 100.0]), np.array([-40.0, -5.0]), np.array([-0.5, 1.0]), np.array([5.0, 5.0]))).all()
+
+
+def test_the_touchdown_yaw_rate_of_a_fixed_tilt_is_the_shortest_flights(paper):
+    """A common tangential tilt: the yaw torque is fixed by the axial force (above), so over a
+    flight of T it turns the lander by arm tan(delta) m (g T + descent speed) / (cos(cant) I_z),
+    least for the shortest soft flight."""
+    from softland.analysis.misalignment import least_touchdown_yaw_rate, shortest_soft_flight
+
+    lander, delta, g = paper.lander, math.radians(0.5), paper.world.gravity
+    a = np.deg2rad(np.asarray(lander.azimuths_deg, dtype=float))
+    tangent = np.stack([-np.sin(a), np.cos(a), np.zeros(6)], axis=1)
+    d = math.cos(delta) * thruster_directions(lander) + math.sin(delta) * tangent
+    F, G = d.T[None], np.cross(thruster_positions(lander), d).T[None]
+    m, iz, h0, v0 = np.array([lander.wet_mass]), np.array([2300.0]), np.array([300.0]), np.array([-20.0])
+    low, high = _bounds(lander, 1)
+    accel = [F[0, 2] @ t[0] / m - g for t in (low, high)]
+    shortest = shortest_soft_flight(h0, v0, *accel)[0]
+    assert 12.0 < shortest < 20.0  # the paper's lander: 15 s or so, not its 8 s free fall
+    want = lander.arm * math.tan(delta) * m[0] * (g * shortest + 20.0) / (math.cos(math.radians(lander.cant_deg)) * iz[0])
+    rate = least_touchdown_yaw_rate(F, G, low, high, m, iz, h0, v0, np.zeros(1), g)
+    assert rate[0] == pytest.approx(want, rel=1e-4)
