@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from softland.analysis.engine_out import balanced_thrust_range, vertical_landing_possible
+from softland.analysis.misalignment import least_touchdown_yaw_rate
 from softland.checkpoint import KeyedRecords, sha256_of
 from softland.config import EXPERIMENTS_DIR, shipped_names, to_dict
 from softland.control.recovery import RecoveryGains, recovering
@@ -92,6 +93,46 @@ def landable(results: dict, scenario: ScenarioConfig) -> np.ndarray:
         out[rows] = vertical_landing_possible(s[rows, 2], -s[rows, 5], s[rows, 13], band, scenario.world.gravity,
                                               lim.touchdown_attitude_deg, lim.touchdown_speed)
     return out
+
+
+LANDABLE_VERSION = 1  # of the yaw-landable records
+
+
+def yaw_landable(scenario: ScenarioConfig, landers: int) -> np.ndarray:
+    """Per lander of the stream under ``scenario``'s dispersions: can it touch down within the rate
+    limit as far as its yaw goes, whatever the controller? Only a misalignment or a centre-of-mass
+    offset gives the canted thrusters a yaw torque (Eq. 3), so elsewhere every lander can; with one,
+    :func:`softland.analysis.misalignment.least_touchdown_yaw_rate` over flyable flights (a linear
+    programme per lander and flight, ~20 s per 1000 landers). A lander with no soft flight at all cannot."""
+    d_cfg = scenario.dispersions
+    if d_cfg.misalignment_deg == 0.0 and d_cfg.com_offset_m == 0.0:
+        return np.ones(landers, dtype=bool)
+    from softland.env.vector import VectorLanderEnv
+
+    env = VectorLanderEnv(landers, scenario, kernel=KERNEL)
+    env.reset(seed=SEED)
+    d, s, lander = env.dispersed, env.state, scenario.lander
+    rate = least_touchdown_yaw_rate(d.params.force_matrix, d.params.torque_matrix, d.gain * lander.t_min, d.gain * lander.t_max,
+                                    d.wet_mass, d.wet_mass * d.params.inertia_per_mass[:, 2], s[:, 2], s[:, 5], s[:, 12],
+                                    scenario.world.gravity)
+    return rate < scenario.limits.touchdown_rate  # NaN, no soft flight: False
+
+
+def column_landable(records: KeyedRecords, scenario: ScenarioConfig, landers: int) -> str:
+    """:func:`yaw_landable` as a string of 0/1 a lander, from its record where one was made from the same
+    lander, initial states, world, limits, dispersions and landers."""
+    inputs = {"lander": to_dict(scenario.lander), "initial": to_dict(scenario.initial), "world": to_dict(scenario.world),
+              "limits": to_dict(scenario.limits), "dispersions": to_dict(scenario.dispersions), "landers": landers, "seed": SEED}
+
+    def check(result):
+        flags = result["landable"]
+        return None if len(flags) == landers and set(flags) <= {"0", "1"} else f"{len(flags)} flags of 0/1 for {landers} landers"
+
+    result = records.load(inputs, check)
+    if result is None:
+        result = {"landable": "".join("1" if f else "0" for f in yaw_landable(scenario, landers))}
+        records.save(inputs, result)
+    return result["landable"]
 
 
 CELL_VERSION = 1  # of the cell records (KeyedRecords): bump when what a cell holds or how it is flown changes
@@ -169,9 +210,21 @@ SUBSETS = {"engine_out_in_flight": ("engine_out", "in_flight"), "engine_out_land
            "recovery_in_flight": ("engine_out_recovery", "in_flight"), "recovery_landable": ("engine_out_recovery", "landable")}
 
 
-def format_table(cells: dict, rows: list[str], cols: list[str]) -> list[str]:
+def of_landable(cell: dict, landable: str) -> str:
+    """'X% of K landable': the cell's landings among the landers ``landable`` (one 0/1 a lander) marks,
+    every flier of the row flying the same landers; '' where every lander is landable."""
+    flags = np.array([c == "1" for c in landable], dtype=bool)
+    if flags.all():
+        return ""
+    landed = np.array([int(o) for o in cell["outcome"]]).reshape(-1, flags.size) == Outcome.LANDED
+    return f"<br>{100 * landed[:, flags].mean():.1f}% of {int(flags.sum())} landable" if flags.any() else "<br>none landable"
+
+
+def format_table(cells: dict, rows: list[str], cols: list[str], landable: dict | None = None) -> list[str]:
     """The markdown table; after ``engine_out``, the same landers counted only where the failure came in
-    flight, and only where it came in a state a landing is possible from; ``engine_out_recovery`` by those two subsets."""
+    flight, and only where it came in a state a landing is possible from; ``engine_out_recovery`` by those two subsets.
+    ``landable``: (row, column) -> :func:`column_landable`, each such cell's landings counted again among its landable landers."""
+    landable = landable or {}
     expand = {"engine_out": ["engine_out", "engine_out_in_flight", "engine_out_landable"],
               "engine_out_recovery": ["recovery_in_flight", "recovery_landable"]}
     cols = [x for c in cols for x in expand.get(c, [c])]
@@ -192,7 +245,8 @@ def format_table(cells: dict, rows: list[str], cols: list[str]) -> list[str]:
                 out.append("not run")
                 continue
             lo, hi = cell["success_ci95"]
-            out.append(f"{100 * cell['success_rate']:.1f}% [{100 * lo:.1f}, {100 * hi:.1f}]<br>{dominant_failure(cell)}")
+            share = of_landable(cell, landable[(r, c)]) if (r, c) in landable else ""
+            out.append(f"{100 * cell['success_rate']:.1f}% [{100 * lo:.1f}, {100 * hi:.1f}]{share}<br>{dominant_failure(cell)}")
         lines.append(f"| {r} | " + " | ".join(out) + " |")
     return lines
 
@@ -256,7 +310,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     cols = columns(campaign)
     cells = _fly_cells(args, cols, policies_dir)
-    md = _write_markdown(args, cells, cols)
+    md = _write_markdown(args, cells, cols, _landable(args, cols, policies_dir))
     print(f"wrote {md}")
     return 0
 
@@ -297,7 +351,23 @@ def _fly_cells(args: argparse.Namespace, cols: dict, policies_dir: Path) -> dict
     return cells
 
 
-def _write_markdown(args: argparse.Namespace, cells: dict, cols: dict) -> Path:
+def _landable(args: argparse.Namespace, cols: dict, policies_dir: Path) -> dict:
+    """(row, column) -> :func:`column_landable` of the row's scenario under the column's dispersions, for
+    every column but engine-out's (those cells count their own landable failures)."""
+    from softland.scenario import load_scenario
+
+    baseline_scenario, records = load_scenario(), KeyedRecords(args.results / "robustness" / "landable", "yaw-landable", LANDABLE_VERSION)
+    out = {}
+    for r in args.rows:
+        scenario = row_policies(r, policies_dir)[0][2] or baseline_scenario
+        for c, d in cols.items():
+            if d.engine_out.probability == 0.0:
+                n = args.together if c == "together" else args.landers
+                out[(r, c)] = column_landable(records, dataclasses.replace(scenario, dispersions=d), n)
+    return out
+
+
+def _write_markdown(args: argparse.Namespace, cells: dict, cols: dict, landable: dict) -> Path:
     """robustness.md and its engine-out figure, from the cells."""
     md = args.results / "robustness.md"
     fig = engine_out_figure(cells, args.rows, args.results / "robustness_engine_out.png")
@@ -319,10 +389,12 @@ def _write_markdown(args: argparse.Namespace, cells: dict, cols: dict) -> Path:
              "is out, to the recovery guidance of softland.control.recovery. It is told which thruster and when, as the baseline "
              "is: a classical contingency mode, not the policy's own flying;",
              "- *together*: the whole campaign, engine-out excluded.", "",
-             "docs/controllability.md also says how many misaligned landers no controller can land within the touchdown rate "
-             "limit: for nominal.yaml, 39 of the first 1000 of these landers under the misalignment alone and 42 under everything "
-             "together, so no row can pass about 96% in either column.", ""]
-    lines += format_table(cells, args.rows, list(cols))
+             "Where some landers cannot touch down within the rate limit whatever the controller, a second line counts the "
+             "cell's landings among the landers that can: a misalignment or a centre-of-mass offset gives the canted thrusters "
+             "a yaw torque they cannot always cancel, and over the shortest flight a lander can fly (coasting at T_min, then "
+             "braking at T_max) or any longer one, the yaw rate it leaves may stay above 0.2 rad/s "
+             "(softland.analysis.misalignment; docs/controllability.md).", ""]
+    lines += format_table(cells, args.rows, list(cols), landable)
     if fig is not None:
         lines += ["", f"![success against the failure time]({fig.name})"]
     md.write_text("\n".join(lines) + "\n", encoding="utf-8")

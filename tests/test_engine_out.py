@@ -138,5 +138,47 @@ def test_the_robust_precision_rows_committed_together_cell_is_reproduced():
     expected = "".join(committed["outcome"][k * 10000 : k * 10000 + 10] for k in range(3))
     assert len(set(expected)) > 1  # landings and failures both
     for digit in set(expected) | set(again["outcome"]):
-        tolerance = 2 if digit == "0" else 5  # Outcome.LANDED is 0
+        tolerance = 2 if digit == str(int(Outcome.LANDED)) else 5
         assert abs(again["outcome"].count(digit) - expected.count(digit)) <= tolerance, (digit, again["outcome"], expected)
+
+
+def test_a_cells_landings_of_its_landable_landers_by_hand():
+    from softland.robustness import of_landable
+
+    landed, hard = str(int(Outcome.LANDED)), str(int(Outcome.HARD_LANDING))
+    cell = {"outcome": landed + hard + hard + landed + landed + landed}  # two fliers on the same three landers
+    assert of_landable(cell, "101") == "<br>75.0% of 2 landable"  # landers 0 and 2: 3 of their 4 flights landed
+    assert of_landable(cell, "111") == ""  # every lander landable: the share above says it
+    assert of_landable(cell, "000") == "<br>none landable"
+
+
+def test_no_lander_the_yaw_ceiling_calls_unlandable_lands_in_any_committed_cell(monkeypatch):
+    """The committed landable records (results/robustness/landable/) against every committed cell they
+    count: a lander that cannot touch down within the rate limit whatever the controller never
+    landed, in any row. The records must answer for the committed policies and campaign: the
+    analysis is patched to fail."""
+    import argparse
+    from pathlib import Path
+
+    from softland import robustness
+    from softland.scenario import load_dispersions
+
+    def unavailable(*_):
+        raise AssertionError("a committed landable record is missing or stale")
+
+    monkeypatch.setattr(robustness, "yaw_landable", unavailable)
+    root = Path(__file__).resolve().parents[1] / "results"
+    args = argparse.Namespace(results=root, rows=list(robustness.DEFAULT_ROWS), landers=1000, together=10000)
+    cols = robustness.columns(load_dispersions(root.parent / "experiments" / "dispersions" / "nominal.yaml"))
+    landable = robustness._landable(args, cols, root / "policies")
+    counted = 0
+    for (row, column), flags in landable.items():
+        if "0" not in flags:
+            continue
+        n = len(flags)
+        cell = json.loads((root / "robustness" / f"{row}__{column}__{n}.json").read_text())["result"]
+        outcome = np.array([int(o) for o in cell["outcome"]]).reshape(-1, n)
+        unlandable = np.array([f == "0" for f in flags])
+        assert not (outcome[:, unlandable] == Outcome.LANDED).any(), (row, column)
+        counted += int(unlandable.sum()) * outcome.shape[0]
+    assert counted > 10000  # the misalignment and together columns of every row: tens of thousands of flights
