@@ -393,7 +393,8 @@ def _write_markdown(args: argparse.Namespace, cells: dict, cols: dict, landable:
              "cell's landings among the landers that can: a misalignment or a centre-of-mass offset gives the canted thrusters "
              "a yaw torque they cannot always cancel, and over the shortest flight a lander can fly (coasting at T_min, then "
              "braking at T_max) or any longer one, the yaw rate it leaves may stay above 0.2 rad/s "
-             "(softland.analysis.misalignment; docs/controllability.md).", ""]
+             "(softland.analysis.misalignment). The analysis counts fewer unlandable landers than stricter models do, so some "
+             "landers it counts landable cannot land either, and these shares are if anything low (docs/controllability.md).", ""]
     lines += format_table(cells, args.rows, list(cols), landable)
     if fig is not None:
         lines += ["", f"![success against the failure time]({fig.name})"]
