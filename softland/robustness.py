@@ -34,6 +34,7 @@ from softland.env.outcome import OUTCOME_NAMES, Outcome
 from softland.evaluate import baseline_policy, plan_cache, run_episodes
 from softland.plotting import row_colours
 from softland.scenario import DispersionConfig, EngineOutConfig, ScenarioConfig, load_dispersions
+from softland.sim.dynamics import POS, RATE, VEL
 from softland.stats import wilson_interval
 from softland.version import __version__
 
@@ -98,29 +99,34 @@ def landable(results: dict, scenario: ScenarioConfig) -> np.ndarray:
 LANDABLE_VERSION = 1  # of the yaw-landable records
 
 
+def yaw_torque_possible(dispersions: DispersionConfig) -> bool:
+    """Only a misalignment or a centre-of-mass offset gives the radially canted thrusters a yaw torque (Eq. 3)."""
+    return dispersions.misalignment_deg > 0.0 or dispersions.com_offset_m > 0.0
+
+
 def yaw_landable(scenario: ScenarioConfig, landers: int) -> np.ndarray:
-    """Per lander of the stream under ``scenario``'s dispersions: can it touch down within the rate
-    limit as far as its yaw goes, whatever the controller? Only a misalignment or a centre-of-mass
-    offset gives the canted thrusters a yaw torque (Eq. 3), so elsewhere every lander can; with one,
+    """Per lander of the stream under ``scenario``'s dispersions (ones with :func:`yaw_torque_possible`):
+    can it touch down within the rate limit as far as its yaw goes, whatever the controller?
     :func:`softland.analysis.misalignment.least_touchdown_yaw_rate` over flyable flights (a linear
     programme per lander and flight, ~20 s per 1000 landers). A lander with no soft flight at all cannot."""
-    d_cfg = scenario.dispersions
-    if d_cfg.misalignment_deg == 0.0 and d_cfg.com_offset_m == 0.0:
-        return np.ones(landers, dtype=bool)
     from softland.env.vector import VectorLanderEnv
 
     env = VectorLanderEnv(landers, scenario, kernel=KERNEL)
     env.reset(seed=SEED)
     d, s, lander = env.dispersed, env.state, scenario.lander
+    up = 2  # the vertical component of the position, velocity and rate blocks
     rate = least_touchdown_yaw_rate(d.params.force_matrix, d.params.torque_matrix, d.gain * lander.t_min, d.gain * lander.t_max,
-                                    d.wet_mass, d.wet_mass * d.params.inertia_per_mass[:, 2], s[:, 2], s[:, 5], s[:, 12],
-                                    scenario.world.gravity)
+                                    d.wet_mass, d.wet_mass * d.params.inertia_per_mass[:, up], s[:, POS][:, up], s[:, VEL][:, up],
+                                    s[:, RATE][:, up], scenario.world.gravity)
     return rate < scenario.limits.touchdown_rate  # NaN, no soft flight: False
 
 
 def column_landable(records: KeyedRecords, scenario: ScenarioConfig, landers: int) -> str:
     """:func:`yaw_landable` as a string of 0/1 a lander, from its record where one was made from the same
-    lander, initial states, world, limits, dispersions and landers."""
+    lander, initial states, world, limits, dispersions and landers; all landable, with no record, where
+    the dispersions give no yaw torque."""
+    if not yaw_torque_possible(scenario.dispersions):
+        return "1" * landers
     inputs = {"lander": to_dict(scenario.lander), "initial": to_dict(scenario.initial), "world": to_dict(scenario.world),
               "limits": to_dict(scenario.limits), "dispersions": to_dict(scenario.dispersions), "landers": landers, "seed": SEED}
 
