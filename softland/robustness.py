@@ -11,7 +11,8 @@ Rows: ``baseline`` (the Eq. 31 tracker; told of a failed thruster, it recovers) 
 The landers are the Table 5 landers' stream (seed 20211201): its first 100 are Table 5's.
 Each cell is kept under ``results/robustness/`` (``ROW__COLUMN__N.json``) beside what it was flown from
 (the policy files' SHA-256, the campaign, the landers, the kernel, the recovery gains), so an interrupted
-run goes on where it stopped and a cell of anything else is flown again.
+run goes on where it stopped and a cell of anything else is flown again. Which landers each misaligned
+column's landers could land at all, as far as their yaw goes, is kept beside it in ``results/robustness/landable/``.
 """
 
 from __future__ import annotations
