@@ -110,11 +110,10 @@ def bench_bound(landers: int = 50) -> dict:
     from softland.scenario import load_scenario
 
     scenario = load_scenario()
-    env = VectorLanderEnv(landers, scenario)
-    env.reset(seed=31337)
+    starts = VectorLanderEnv(landers, scenario).reset(seed=31337)[1]["truth"].state
     problem = fuel_bound_problem(scenario)
     fixed, free, fuel = [], [], []
-    for s in env.state:
+    for s in starts:
         t0 = time.perf_counter()
         problem.solve(s[0:3], s[3:6], s[13], 20.0)
         t1 = time.perf_counter()

@@ -20,8 +20,9 @@ import numpy as np
 
 from softland.checkpoint import KeyedRecords, check_output_path, write_json
 from softland.config import shipped_names, to_dict
-from softland.env.dispersions import thruster_out
+from softland.control.privileged import act
 from softland.env.outcome import OUTCOME_NAMES, Outcome
+from softland.env.truth import Truth
 from softland.env.vector import VectorLanderEnv
 from softland.env.wrappers import EpisodeStatistics, GymnasiumVectorEnv
 from softland.runconfig import MAX_SEED
@@ -46,8 +47,10 @@ def run_episodes(
 ) -> dict:
     """Fly ``episodes`` landers once each; return per-episode arrays (and trajectories if ``record``).
 
-    A policy with a ``retire(mask)`` method is told which landers' episodes are recorded, so it
-    can stop spending effort (an optimiser's solves) on the episodes that follow them.
+    A privileged controller (:class:`~softland.control.privileged.Privileged`) is handed each step's
+    truth; any other policy sees the observation alone. A policy with a ``retire(mask)`` method is
+    told which landers' episodes are recorded, so it can stop spending effort (an optimiser's
+    solves) on the episodes that follow them.
     ``plan_memo``: a dict that keeps the precision task's plans for the next evaluation of the same landers.
     ``kernel``: the env's (:class:`VectorLanderEnv`; default ``scenario.sim.kernel``); the compiled one
     equals the reference to rounding. ``kernel`` of the result names the one that ran.
@@ -55,21 +58,23 @@ def run_episodes(
     lander = VectorLanderEnv(episodes, scenario, plan_memo=plan_memo, kernel=kernel)
     policy = make_policy(lander)
     env = EpisodeStatistics(lander)
-    obs, _ = env.reset(seed=seed)
+    obs, info = env.reset(seed=seed)
     lander.retire(np.ones(episodes, dtype=bool))  # one episode each: the autoresets after it solve no plan
-    out = _unfinished_results(lander, episodes)
-    d = lander.dispersed
+    truth = info["truth"]
+    out = _unfinished_results(truth, lander.kernel)
+    d = truth.dispersed
     watch = d is not None and bool((d.failed >= 0).any())
     finished = np.zeros(episodes, dtype=bool)
-    traj_pos, traj_dv = [lander.state[:, POS].copy()], [obs[:, 0:3].copy()]
+    traj_pos, traj_dv = [truth.state[:, POS].copy()], [obs[:, 0:3].copy()]
     while not finished.all():
         if watch:
-            now = thruster_out(d, lander.time) & ~finished & np.isnan(out["failure_state"][:, 0])
-            out["failure_state"][now] = lander.state[now]
-        obs, _, terminated, truncated, info = env.step(policy(obs))
+            now = truth.thruster_out & ~finished & np.isnan(out["failure_state"][:, 0])
+            out["failure_state"][now] = truth.state[now]
+        obs, _, terminated, truncated, info = env.step(act(policy, obs, truth))
+        truth = info["truth"]
         done = (terminated | truncated) & ~finished
         if record:
-            pos, dv = _trajectory_step(lander, obs, info, finished, done)
+            pos, dv = _trajectory_step(truth, obs, info, finished, done)
             traj_pos.append(pos)
             traj_dv.append(dv)
         if done.any():
@@ -84,26 +89,27 @@ def run_episodes(
     return out
 
 
-def _unfinished_results(lander: VectorLanderEnv, n: int) -> dict:
+def _unfinished_results(truth: Truth, kernel: str) -> dict:
     """:func:`run_episodes`'s result before any lander's episode ends: NaN, and the start each flies from."""
+    n, dim = truth.state.shape
     out = {k: np.full(n, np.nan) for k in _EPISODE_KEYS}
     out["outcome"] = np.zeros(n, dtype=np.int8)
-    out["kernel"] = lander.kernel
+    out["kernel"] = kernel
     out["final_position"] = np.full((n, 3), np.nan)
-    out["final_state"] = np.full((n, lander.state.shape[1]), np.nan)  # the true state at the end
-    out["initial_state"] = lander.state.copy()
-    d = lander.dispersed
+    out["final_state"] = np.full((n, dim), np.nan)  # the true state at the end
+    out["initial_state"] = truth.state.copy()
+    d = truth.dispersed
     if d is not None:  # which thruster fails and when (-1: none), for engine-out studies
         out["failed_thruster"], out["fail_time"] = d.failed.copy(), np.where(d.failed >= 0, d.fail_time, np.nan)
-        out["failure_state"] = np.full((n, lander.state.shape[1]), np.nan)  # the true state as the thruster goes out
+        out["failure_state"] = np.full((n, dim), np.nan)  # the true state as the thruster goes out
     return out
 
 
-def _trajectory_step(lander: VectorLanderEnv, obs: np.ndarray, info: dict, finished: np.ndarray, done: np.ndarray):
+def _trajectory_step(truth: Truth, obs: np.ndarray, info: dict, finished: np.ndarray, done: np.ndarray):
     """One step of the recorded trajectories: (positions, body-frame velocity errors), NaN once a
     lander's episode is over; an episode ending now keeps its final observation's error."""
     alive = ~finished
-    pos = np.where(alive[:, None], lander.state[:, POS], np.nan)
+    pos = np.where(alive[:, None], truth.state[:, POS], np.nan)
     dv = np.where(alive[:, None], obs[:, 0:3], np.nan)
     if done.any():
         pos[done] = np.nan
@@ -254,9 +260,8 @@ def _bound_starts(scenario: ScenarioConfig, episodes: int, seed: int) -> np.ndar
     seed), drawn about Eq. (31)'s field in every reference mode, without any plan solved."""
     draw = ScenarioConfig(lander=scenario.lander, world=scenario.world, sim=scenario.sim, wind=scenario.wind,
                           reference=dataclasses.replace(scenario.reference, mode="guidance", plan_position_gain=0.0), initial=scenario.initial)
-    env = VectorLanderEnv(episodes, draw)
-    env.reset(seed=seed)
-    return env.state
+    _, info = VectorLanderEnv(episodes, draw).reset(seed=seed)
+    return info["truth"].state
 
 
 def _bound_optima(scenario: ScenarioConfig, starts: np.ndarray) -> list:
@@ -389,6 +394,14 @@ def main(argv: list[str] | None = None) -> int:
         if args.dispersions:
             scenario = dataclasses.replace(scenario, dispersions=load_dispersions(args.dispersions))
             title += f", dispersions {args.dispersions}"
+        if args.recovery:
+            out = scenario.dispersions.engine_out
+            if out.probability <= 0 or out.mode != "off":
+                raise ValueError("--recovery needs a campaign whose thrusters fail off (dispersions engine_out.probability > 0, "
+                                 f"mode 'off'), got probability {out.probability} and mode {out.mode!r}")
+            from softland.control.recovery import recovering
+
+            make_policy, title = recovering(make_policy), title + ", told of failed thrusters (recovery)"
     except (ValueError, OSError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
@@ -407,6 +420,8 @@ def _parser() -> argparse.ArgumentParser:
                     + ", ".join(shipped_names("scenario")))
     ap.add_argument("--dispersions", type=str, help="a dispersion campaign, a YAML file or a shipped name: "
                     + ", ".join(shipped_names("campaign")) + "; every lander is drawn from it, from its own seed")
+    ap.add_argument("--recovery", action="store_true",
+                    help="tell the flier of a failed thruster: each lander is handed to the recovery guidance once its thruster is out")
     ap.add_argument("--json", type=Path, help="write the report, and every lander under per_episode, as JSON here")
     ap.add_argument("--device", default="cpu", help="where the policy network runs: cpu (default), cuda or auto")
     ap.add_argument("--fuel-bound", action="store_true",

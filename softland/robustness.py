@@ -6,7 +6,7 @@ Monte Carlo with Wilson intervals.
     python -m softland.robustness                       # results/robustness.md and its figure
     python -m softland.robustness --rows baseline sac-tuned --landers 200 --together 1000
 
-Rows: ``baseline`` (the Eq. 31 tracker; told of a failed thruster, it recovers) and the committed policies
+Rows: ``baseline`` (the Eq. 31 tracker; told of a failed thruster in every engine-out column, it recovers) and the committed policies
 ``results/policies/{row}_seed{k}.pt``, every seed flying the same landers (pooled, as Table 5).
 The landers are the Table 5 landers' stream (seed 20211201): its first 100 are Table 5's.
 Each cell is kept under ``results/robustness/`` (``ROW__COLUMN__N.json``) beside what it was flown from
@@ -43,6 +43,7 @@ SEED = 20211201  # the Table 5 landers' stream
 DEFAULT_ROWS = ("baseline", "sac", "td3", "ddpg", "sac-tuned", "td3-tuned", "ddpg-tuned", "sac-precision", "td3-precision", "ddpg-precision",
                 "sac-robust", "sac-precision-robust")
 ENGINE_OUT = EngineOutConfig(probability=1.0, time=(0.0, 45.0), mode="off")
+TOLD_OF_FAILURES = frozenset({"baseline"})  # rows told of a failed thruster in every engine-out column, as a GNC stack is: they recover
 SCALARS = ("wet_mass_pct", "isp_pct", "thrust_bias_pct", "thrust_noise_pct", "misalignment_deg", "com_offset_m", "inertia_pct",
            "delay_steps")
 
@@ -112,9 +113,8 @@ def yaw_landable(scenario: ScenarioConfig, landers: int) -> np.ndarray:
     programme per lander and flight, ~20 s per 1000 landers). A lander with no soft flight at all cannot."""
     from softland.env.vector import VectorLanderEnv
 
-    env = VectorLanderEnv(landers, scenario, kernel=KERNEL)
-    env.reset(seed=SEED)
-    d, s, lander = env.dispersed, env.state, scenario.lander
+    truth = VectorLanderEnv(landers, scenario, kernel=KERNEL).reset(seed=SEED)[1]["truth"]
+    d, s, lander = truth.dispersed, truth.state, scenario.lander
     up = 2  # the vertical component of the position, velocity and rate blocks
     rate = least_touchdown_yaw_rate(d.params.force_matrix, d.params.torque_matrix, d.gain * lander.t_min, d.gain * lander.t_max,
                                     d.wet_mass, d.wet_mass * d.params.inertia_per_mass[:, up], s[:, POS][:, up], s[:, VEL][:, up],
@@ -162,7 +162,9 @@ def fly_cell(row: str, column: str, dispersions: DispersionConfig, landers: int,
              plan_memo: dict | None = None, recovery: bool = False) -> dict:
     """One cell: every flier of the row on ``landers`` landers under ``dispersions``, pooled.
     ``plan_memo``: the precision task's plans, shared by every cell that flies the same landers.
-    ``recovery``: each lander is handed to the guidance of :mod:`softland.control.recovery` once its thruster is out."""
+    ``recovery``: each lander is handed to the guidance of :mod:`softland.control.recovery` once its thruster is out
+    (always, for a row :data:`TOLD_OF_FAILURES` flying a failure)."""
+    recovery = recovery or (row in TOLD_OF_FAILURES and dispersions.engine_out.probability > 0)
     outcome, fail_time, in_flight, can_land = [], [], [], []
     for _, make_policy, scenario in row_policies(row, policies_dir):
         scenario = dataclasses.replace(scenario or baseline_scenario, dispersions=dispersions)
@@ -394,7 +396,7 @@ def _write_markdown(args: argparse.Namespace, cells: dict, cols: dict, landable:
              "limit, reaches the ground below the touchdown speed (docs/controllability.md);",
              "- *recovery in flight* and *recovery landable*: the same failures, with each row's lander handed, once its thruster "
              "is out, to the recovery guidance of softland.control.recovery. It is told which thruster and when, as the baseline "
-             "is: a classical contingency mode, not the policy's own flying;",
+             "row is in every engine-out column: a classical contingency mode, not the policy's own flying;",
              "- *together*: the whole campaign, engine-out excluded.", "",
              "Where some landers cannot touch down within the rate limit whatever the controller, a second line counts the "
              "cell's landings among the landers that can: a misalignment or a centre-of-mass offset gives the canted thrusters "

@@ -21,6 +21,7 @@ import numpy as np
 
 from softland.checkpoint import CheckpointError, WriteError, check_output_path, write_bytes_atomic
 from softland.config import shipped_names
+from softland.control.privileged import act
 from softland.env.outcome import OUTCOME_NAMES
 from softland.env.vector import VectorLanderEnv
 from softland.scenario import ScenarioConfig
@@ -52,17 +53,19 @@ def fly(scenario: ScenarioConfig, make_policy, seed: int) -> Flight:
     """Fly lander ``seed`` (lander 0 of ``run_episodes(..., seed)``) once with ``make_policy(env)``."""
     env = VectorLanderEnv(1, scenario)
     policy = make_policy(env)
-    obs, _ = env.reset(seed=seed)
-    states, v_ref, thrust, times = [env.state[0].copy()], [_v_ref(env.state[0], obs[0])], [], [0.0]
+    obs, info = env.reset(seed=seed)
+    truth = info["truth"]
+    states, v_ref, thrust, times = [truth.state[0].copy()], [_v_ref(truth.state[0], obs[0])], [], [0.0]
     while True:
-        obs, _, terminated, truncated, info = env.step(policy(obs))
+        obs, _, terminated, truncated, info = env.step(act(policy, obs, truth))
+        truth = info["truth"]
         thrust.append(info["thrust"][0].copy())
         if terminated[0] or truncated[0]:
             state, last_obs, outcome = info["final_state"][0], info["final_obs"][0], OUTCOME_NAMES[int(info["outcome"][0])]
             times.append(float(info["flight_time"][0]))
         else:
-            state, last_obs, outcome = env.state[0].copy(), obs[0], None
-            times.append(float(env.time[0]))
+            state, last_obs, outcome = truth.state[0].copy(), obs[0], None
+            times.append(float(truth.time[0]))
         states.append(state)
         v_ref.append(_v_ref(state, last_obs))
         if outcome is not None:

@@ -59,3 +59,30 @@ def test_the_house_limits_hold():
             if limit is not None and node.end_lineno - node.lineno + 1 > limit:
                 over.append(f"{path.relative_to(ROOT)}: {node.name}, {node.end_lineno - node.lineno + 1} lines")
     assert not over, over
+
+
+ENV_INTERNALS = {"state", "time", "dispersed", "wind", "plans", "plan", "last_action", "draws", "retired", "dispersions"}
+
+
+def _env_reads(path: Path) -> list[str]:
+    """Where a module reads an env's state (``env.state``, ``self.env.time``, ``lander.dispersed``, ``env._x``)."""
+    reads = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if not isinstance(node, ast.Attribute) or not (node.attr in ENV_INTERNALS or node.attr.startswith("_")):
+            continue
+        owner = node.value
+        name = owner.attr if isinstance(owner, ast.Attribute) else owner.id if isinstance(owner, ast.Name) else None
+        if name in ("env", "lander", "core"):
+            reads.append(f"{path.relative_to(ROOT)}:{node.lineno}: {ast.unparse(node)}")
+    return reads
+
+
+def test_no_module_outside_the_env_reads_its_state():
+    """Controllers and evaluation take the truth the env hands out (softland.env.truth), never its attributes."""
+    reads = [r for path in sorted((ROOT / "softland").rglob("*.py")) if "env" not in path.relative_to(ROOT).parts[1:2]
+             for r in _env_reads(path)]
+    assert not reads, reads
+
+
+def test_the_env_read_check_finds_a_read():
+    assert _env_reads(ROOT / "tests" / "test_env.py")  # the env's own tests read its state

@@ -63,14 +63,15 @@ def test_vertical_envelope_by_hand():
 
 def test_the_baseline_keeps_its_attitude_with_a_known_failed_thruster(paper):
     from softland.control.baseline import BaselineController
+    from softland.control.recovery import recovering
 
     scenario = dataclasses.replace(paper, dispersions=DispersionConfig(engine_out=EngineOutConfig(probability=1.0, time=(5.0, 20.0))))
     env = VectorLanderEnv(40, scenario)
-    policy = BaselineController(env)
-    obs, _ = env.reset(seed=3)
+    policy = recovering(BaselineController)(env)  # told of the failure: five-thruster allocation and the recovery guidance
+    obs, info = env.reset(seed=3)
     done, outcome = np.zeros(40, dtype=bool), np.zeros(40, dtype=int)
     while not done.all():
-        obs, _, term, trunc, info = env.step(policy(obs))
+        obs, _, term, trunc, info = env.step(policy(obs, info["truth"]))
         new = (term | trunc) & ~done
         outcome[new] = info["outcome"][new]
         done |= new

@@ -214,3 +214,27 @@ def test_running_out_of_fuel_ends_the_episode(calm):
     assert outcomes[-1] == Outcome.OUT_OF_FUEL
     assert info["fuel_used"][0] == pytest.approx(2.0)
     assert info["reward_terms"]["crash"][0] == -100.0
+
+
+def test_every_reset_and_step_hands_out_the_truth_behind_its_observation(paper):
+    """info["truth"]: the state and clock the observation was made from (the new episode's after an
+    autoreset), which landers start an episode with it, and when a failed thruster is out."""
+    from softland.scenario import DispersionConfig, EngineOutConfig
+
+    failing = dataclasses.replace(paper, sim=dataclasses.replace(paper.sim, t_final=1.0),
+                                  dispersions=DispersionConfig(engine_out=EngineOutConfig(probability=1.0, time=(0.3, 0.5))))
+    env = VectorLanderEnv(3, failing, kernel="numpy")
+    obs, info = env.reset(seed=5)
+    truth = info["truth"]
+    assert truth.episode_start.all() and not truth.thruster_out.any() and (truth.time == 0).all()
+    np.testing.assert_array_equal(truth.state, env.state)
+    seen_out = []
+    for k in range(1, 7):  # the 1 s limit ends every episode at the fifth step
+        obs, _, terminated, truncated, info = env.step(np.zeros((3, 6)))
+        truth = info["truth"]
+        np.testing.assert_array_equal(truth.episode_start, terminated | truncated)
+        np.testing.assert_array_equal(truth.state, env.state)
+        np.testing.assert_allclose(truth.time, 0.0 if k == 5 else (k % 5) * 0.2, atol=1e-12)
+        np.testing.assert_array_equal(truth.thruster_out, truth.time >= truth.dispersed.fail_time)
+        seen_out.append(truth.thruster_out.copy())
+    assert np.array(seen_out)[:4].any() and not np.array(seen_out)[4].any()  # out at 0.4-0.8 s; a new episode at 1 s

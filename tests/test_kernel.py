@@ -106,10 +106,10 @@ def test_a_landing_flown_by_the_baseline_agrees_with_the_numpy_step(paper):
     for kernel in ("numpy", "numba"):
         env = VectorLanderEnv(16, paper, kernel=kernel)
         policy = BaselineController(env)
-        obs, _ = env.reset(seed=2021)
+        obs, info = env.reset(seed=2021)
         done, final = np.zeros(16, dtype=bool), {}
         while not done.all():
-            obs, _, term, trunc, info = env.step(policy(obs))
+            obs, _, term, trunc, info = env.step(policy(obs, info["truth"]))
             new = (term | trunc) & ~done
             for k in ("landing_error", "fuel_used", "flight_time"):
                 final.setdefault(k, np.zeros(16))[new] = info[k][new] if new.any() else 0

@@ -1,9 +1,11 @@
 """Classical baseline: velocity tracking of v_ref with gravity compensation, a
 thrust-vector attitude loop and bounded allocation of the six thrusts.
 
-It reads the full state (position, velocity, attitude, rates, mass), as a GNC
-stack would from its navigation filter, so it is a reference row for Table 5
-rather than a competitor on the RL agents' observation (Eq. 38).
+It reads the true state (position, velocity, attitude, rates, mass) from the env's
+:class:`~softland.env.truth.Truth`, as a GNC stack would from its navigation filter, so it is a
+reference row for Table 5 rather than a competitor on the RL agents' observation (Eq. 38). It knows
+nothing of failed thrusters; :func:`softland.control.recovery.recovering` hands its landers, or any
+policy's, to the recovery guidance where a row is told of them.
 """
 
 from __future__ import annotations
@@ -13,8 +15,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from softland.control.attitude import ThrustVectorControl
-from softland.control.recovery import EngineOutRecovery
+from softland.control.privileged import Privileged
 from softland.env.reference import reference_velocity
+from softland.env.truth import Truth
 from softland.env.vector import VectorLanderEnv
 from softland.sim.dynamics import MASS, POS, VEL
 
@@ -28,21 +31,16 @@ class BaselineGains:
     attitude_damping: float = 1.0
 
 
-class BaselineController:
-    """Policy ``controller(obs) -> action (N, 6)`` for a :class:`VectorLanderEnv` (reads ``env.state``)."""
+class BaselineController(Privileged):
+    """``controller(obs, truth) -> action (N, 6)`` for the landers of a :class:`VectorLanderEnv`."""
 
     def __init__(self, env: VectorLanderEnv, gains: BaselineGains | None = None):
-        self.env = env
+        self.reference, self.gravity = env.scenario.reference, env.params.gravity
         self.gains = gains or BaselineGains()
         self.attitude = ThrustVectorControl(env, self.gains.attitude_bandwidth, self.gains.attitude_damping)
-        # told of a failed thruster, it stops tracking v_ref, which the five cannot follow, and recovers
-        out = env.scenario.dispersions.engine_out
-        self.recovery = EngineOutRecovery(env, self.attitude) if out.probability > 0 and out.mode == "off" else None
 
-    def __call__(self, obs: np.ndarray) -> np.ndarray:
-        env, g = self.env, self.gains
-        ref = env.scenario.reference
-        s = env.state
+    def __call__(self, obs: np.ndarray, truth: Truth) -> np.ndarray:
+        g, ref, s = self.gains, self.reference, truth.state
         r, v, m = s[:, POS], s[:, VEL], s[:, MASS]
         # translational loop: a = K (v_ref - v) + dv_ref/dt + g
         v_ref = reference_velocity(r, ref)
@@ -53,7 +51,7 @@ class BaselineController:
             a_ff = np.zeros_like(v)
         gain = np.array([g.velocity_horizontal, g.velocity_horizontal, g.velocity_vertical])
         acc = gain * (v_ref - v) + a_ff
-        acc[:, 2] += env.params.gravity
+        acc[:, 2] += self.gravity
         force = m[:, None] * acc
         # limit the thrust axis tilt
         horiz = np.hypot(force[:, 0], force[:, 1])
@@ -62,6 +60,4 @@ class BaselineController:
         scale = np.where(horiz > max_h, max_h / np.maximum(horiz, 1e-12), 1.0)
         force[:, :2] *= scale[:, None]
         force[:, 2] = vert
-        if self.recovery is not None:
-            force = self.recovery.override(force)
-        return self.attitude(force)
+        return self.attitude(force, truth)

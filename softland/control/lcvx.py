@@ -11,6 +11,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from softland.control.attitude import ThrustVectorControl
+from softland.control.privileged import Privileged
+from softland.env.truth import Truth
 from softland.env.vector import VectorLanderEnv
 from softland.optimal import Plan, PlanSettings, flight_plan_problem
 from softland.sim.dynamics import MASS, POS, VEL
@@ -26,26 +28,25 @@ class LcvxSettings:
     bandwidth: float = 3.0  # rad/s, attitude loop
 
 
-class LcvxController:
-    """Policy ``controller(obs) -> action (N, 6)`` for a :class:`VectorLanderEnv` (reads ``env.state``)."""
+class LcvxController(Privileged):
+    """``controller(obs, truth) -> action (N, 6)`` for the landers of a :class:`VectorLanderEnv`, planning from the true state."""
 
     def __init__(self, env: VectorLanderEnv, settings: LcvxSettings | None = None):
-        self.env, self.cfg = env, settings or LcvxSettings()
+        self.gravity, self.cfg = env.params.gravity, settings or LcvxSettings()
         c = self.cfg
         self.problem = flight_plan_problem(env.scenario, c.plan)
         self.attitude = ThrustVectorControl(env, c.bandwidth)
         n = env.num_envs
         self.plans: list[Plan | None] = [None] * n
         self.plan_time = np.zeros(n)  # env time at which each plan starts
-        self.last_time = np.full(n, np.inf)  # env time at the previous call
         self.retired = np.zeros(n, dtype=bool)  # landers whose flights no longer matter: no more solves
 
     def retire(self, mask: np.ndarray) -> None:
         self.retired = mask.copy()
 
-    def _replan(self, i: int, t: float, fresh: bool) -> None:
-        """A new plan for lander i: over the final time for a new episode, else for the time left."""
-        s, old = self.env.state[i], self.plans[i]
+    def _replan(self, i: int, s: np.ndarray, t: float, fresh: bool) -> None:
+        """A new plan for lander i in state ``s``: over the final time for a new episode, else for the time left."""
+        old = self.plans[i]
         if fresh or old is None:
             self.plans[i], self.plan_time[i] = self.problem.solve_free_time(s[POS], s[VEL], s[MASS]), t
             return
@@ -56,18 +57,17 @@ class LcvxController:
         if plan is not None:
             self.plans[i], self.plan_time[i] = plan, t
 
-    def __call__(self, obs: np.ndarray) -> np.ndarray:
-        env, c = self.env, self.cfg
-        s, time = env.state, env.time
-        g = np.array([0.0, 0.0, env.params.gravity])
-        force = np.empty((env.num_envs, 3))
-        for i in range(env.num_envs):
-            fresh = time[i] < self.last_time[i]  # the env reset this lander: a new episode
+    def __call__(self, obs: np.ndarray, truth: Truth) -> np.ndarray:
+        c = self.cfg
+        s, time = truth.state, truth.time
+        g = np.array([0.0, 0.0, self.gravity])
+        force = np.empty((len(time), 3))
+        for i in range(len(time)):
+            fresh = truth.episode_start[i]
             if self.retired[i]:
                 self.plans[i] = None
             elif fresh or time[i] - self.plan_time[i] >= c.replan_s - 1e-9:
-                self._replan(i, float(time[i]), fresh)
-            self.last_time[i] = time[i]
+                self._replan(i, s[i], float(time[i]), fresh)
             plan, m = self.plans[i], s[i, MASS]
             if plan is None:  # no feasible plan: brake towards the touchdown speed straight down
                 force[i] = m * (g + c.velocity_gain * (np.array([0.0, 0.0, -c.plan.touchdown_speed]) - s[i, VEL]))
@@ -81,4 +81,4 @@ class LcvxController:
                 u = plan.thrust_at(tau) / m
             fb = c.position_gain * (target_r - s[i, POS]) + c.velocity_gain * (target_v - s[i, VEL])
             force[i] = m * (u + fb) if tau < plan.final_time else m * (g + fb)
-        return self.attitude(force)
+        return self.attitude(force, truth)

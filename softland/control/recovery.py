@@ -13,8 +13,9 @@ floor's upright deceleration at the mass left when that braking ends). In :class
   at ``touchdown_speed``, ``(w^2 - v_td^2) / 2h`` (kept inside the band by the allocation),
   and damps its horizontal velocity by small tilts.
 
-Both read the true state and are told which thruster failed and when, like the baseline.
-:class:`WithRecovery` hands any policy's landers to it from the control period their thruster is out.
+Both read the true state and are told which thruster failed and when (:class:`~softland.env.truth.Truth`).
+:class:`WithRecovery` hands any policy's landers to it from the control period their thruster is out:
+that is what a row told of failed thrusters flies (:func:`recovering`).
 """
 
 from __future__ import annotations
@@ -24,7 +25,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from softland.control.attitude import ThrustVectorControl
-from softland.env.dispersions import thruster_out
+from softland.control.privileged import Privileged, act
+from softland.env.truth import Truth
 from softland.env.vector import VectorLanderEnv
 from softland.sim.dynamics import MASS, POS, VEL
 
@@ -40,40 +42,40 @@ class RecoveryGains:
 
 
 class EngineOutRecovery:
-    """``recovery.override(force (N, 3)) -> force``: the commanded thrust vectors (surface frame, N)
+    """``recovery.override(force (N, 3), truth) -> force``: the commanded thrust vectors (surface frame, N)
     with those of the landers whose thruster is out replaced by the recovery's. ``attitude``: the
-    :class:`ThrustVectorControl` that will allocate them (its five-thruster allocation's band)."""
+    :class:`ThrustVectorControl` told of failures that will allocate them (its five-thruster allocation's band)."""
 
     def __init__(self, env: VectorLanderEnv, attitude: ThrustVectorControl, gains: RecoveryGains | None = None):
-        if attitude.failure_alloc is None:
+        if env.scenario.dispersions.engine_out.probability <= 0:
             raise ValueError("EngineOutRecovery needs a scenario whose dispersions.engine_out.probability > 0")
+        if attitude.failure_alloc is None:
+            raise ValueError("EngineOutRecovery needs a ThrustVectorControl told of failures (told_of_failures=True)")
         if env.scenario.dispersions.engine_out.mode != "off":
             raise ValueError(f"EngineOutRecovery needs dispersions.engine_out.mode 'off' (its band has the failed thruster at 0 N), "
                              f"got {env.scenario.dispersions.engine_out.mode!r}")
-        self.env, self.gains = env, gains or RecoveryGains()
+        self.gravity, self.gains = env.params.gravity, gains or RecoveryGains()
         self.floor = np.array([attitude.failure_alloc.band[j][0] for j in range(6)])  # least balanced axial force by failed thruster, N
         self.flow_per_axial = 1.0 / (env.params.exhaust_velocity * attitude.cos_cant)  # kg/s per N of axial force
         self.heading = np.full((env.num_envs, 2), np.nan)  # each lander's tilt heading (surface x, y), NaN until it tilts
-        self.clock = np.zeros(env.num_envs)  # each lander's time at the last call
 
     def floor_deceleration(self, floor: np.ndarray, m: np.ndarray, w: np.ndarray, dry: np.ndarray) -> np.ndarray:
         """The least upright deceleration at the end of a braking from descent speed ``w``: the band's
         floor against the mass left then (burning lightens the lander, so the floor brakes harder)."""
-        g = self.env.params.gravity
+        g = self.gravity
         a_now = np.maximum(floor / m - g, 0.05)
         t_brake = np.maximum(w - self.gains.touchdown_speed, 0.0) / a_now
         m_end = np.maximum(m - floor * self.flow_per_axial * t_brake, dry)
         return floor / m_end - g
 
-    def force(self, rows: np.ndarray) -> np.ndarray:
-        env = self.env
-        s, g = env.state[rows], env.params.gravity
+    def force(self, rows: np.ndarray, truth: Truth) -> np.ndarray:
+        s, g = truth.state[rows], self.gravity
         m, h, v = s[:, MASS], np.maximum(s[:, POS][:, 2], 0.5), s[:, VEL]
-        floor = self.floor[env.dispersed.failed[rows]]
+        floor = self.floor[truth.dispersed.failed[rows]]
         w, vt, k = -v[:, 2], self.gains.touchdown_speed, self.gains
         energy = w * np.abs(w) - vt * vt
         # the floor would stop it above the ground; near the ground it stays upright for the touchdown
-        dry = env.dispersed.params.dry_mass[rows]
+        dry = truth.dispersed.params.dry_mass[rows]
         below = (energy < 2.0 * self.floor_deceleration(floor, m, np.maximum(w, vt), dry) * h) & (h > k.upright_height)
         brake = np.maximum(energy / (2.0 * h), 0.0)  # constant deceleration to v_td at the ground
         v_h = v[:, :2]
@@ -99,42 +101,37 @@ class EngineOutRecovery:
         out[:, 2] = np.where(below, floor * np.cos(tilt), vertical)
         return out
 
-    def override(self, force: np.ndarray) -> np.ndarray:
-        """Call it every control period: it also keeps each lander's tilt heading, reset where a new
-        episode has begun (its clock went back) or the thruster is not out."""
-        env = self.env
-        if env.dispersed is None:  # not reset yet
-            return force
-        out = thruster_out(env.dispersed, env.time)
-        self.heading[~out | (env.time < self.clock)] = np.nan  # not failed yet, or a new episode (its clock went back)
-        self.clock = env.time.copy()
+    def override(self, force: np.ndarray, truth: Truth) -> np.ndarray:
+        """Call it every control period: it also keeps each lander's tilt heading, forgotten where a new
+        episode begins or the thruster is not out."""
+        out = truth.thruster_out
+        self.heading[~out | truth.episode_start] = np.nan
         down = np.flatnonzero(out)
         if down.size:
             force = force.copy()
-            force[down] = self.force(down)
+            force[down] = self.force(down, truth)
         return force
 
 
-class WithRecovery:
-    """``policy(obs)`` until a lander's thruster is out, :class:`EngineOutRecovery` from then on
-    (told which thruster and when, as the baseline is): a learned nominal flight with a classical
-    contingency mode."""
+class WithRecovery(Privileged):
+    """``policy``'s action (a learned policy's, or a privileged controller's) until a lander's thruster
+    is out, :class:`EngineOutRecovery`'s from then on, told which thruster and when: a nominal flight
+    with a classical contingency mode."""
 
     def __init__(self, env: VectorLanderEnv, policy, gains: RecoveryGains | None = None):
-        self.env, self.policy = env, policy
-        self.attitude = ThrustVectorControl(env)
+        self.policy, self.gravity = policy, env.params.gravity
+        self.attitude = ThrustVectorControl(env, told_of_failures=True)
         self.recovery = EngineOutRecovery(env, self.attitude, gains)
 
-    def __call__(self, obs: np.ndarray) -> np.ndarray:
-        env = self.env
-        action = np.asarray(self.policy(obs), dtype=np.float64)
-        force = np.zeros((env.num_envs, 3))
-        force[:, 2] = env.state[:, MASS] * env.params.gravity
-        force = self.recovery.override(force)  # every period, so that it keeps its headings
-        down = thruster_out(env.dispersed, env.time)
+    def __call__(self, obs: np.ndarray, truth: Truth) -> np.ndarray:
+        action = np.asarray(act(self.policy, obs, truth), dtype=np.float64)
+        force = np.zeros((len(truth.time), 3))
+        force[:, 2] = truth.state[:, MASS] * self.gravity
+        force = self.recovery.override(force, truth)  # every period, so that it keeps its headings
+        down = truth.thruster_out
         if down.any():
             action = action.copy()
-            action[down] = self.attitude(force)[down]
+            action[down] = self.attitude(force, truth)[down]
         return action
 
     def retire(self, mask: np.ndarray) -> None:
@@ -145,13 +142,9 @@ class WithRecovery:
 
 def recovering(make_policy):
     """A policy factory ``env -> policy`` (as :func:`softland.evaluate.run_episodes` takes) whose
-    landers are handed to the recovery once their thruster is out; a policy that recovers by
-    itself (the baseline) is left as it is."""
+    landers are handed to the recovery once their thruster is out: what a row told of failed thrusters flies."""
 
     def make(env: VectorLanderEnv):
-        policy = make_policy(env)
-        if isinstance(getattr(policy, "recovery", None), EngineOutRecovery):  # the baseline: it recovers by itself
-            return policy
-        return WithRecovery(env, policy)
+        return WithRecovery(env, make_policy(env))
 
     return make

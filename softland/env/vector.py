@@ -4,6 +4,9 @@ reward, termination and resets around the pure dynamics of :mod:`softland.sim`.
 One lander is ``num_envs=1`` of the same code. Episodes that end are reset in
 the same call (Gymnasium's same-step autoreset): the returned observation is the
 new episode's first, and ``info["final_obs"]`` holds the one the episode ended on.
+Every ``reset`` and ``step`` also hands out ``info["truth"]`` (:class:`~softland.env.truth.Truth`):
+the true state behind the observation, for privileged controllers and evaluation. Nothing
+outside ``softland.env`` reads the env's state.
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ from softland.env.outcome import Ending, episode_steps
 from softland.env.planning import Planner, PlanStart, PlanTrack
 from softland.env.reference import PlanReference
 from softland.env.step import NumpyStep, control_periods
+from softland.env.truth import truth_now
 from softland.env.wind import WindParams
 from softland.scenario import ScenarioConfig, load_scenario
 from softland.sim.dynamics import MASS, POS, QUAT, STATE_DIM, VEL, LanderParams, make_params
@@ -157,8 +161,9 @@ class VectorLanderEnv:
         """Reset every lander. ``seed`` gives lander i the generator SeedSequence(seed).spawn(N)[i]."""
         if seed is not None or self.draws.rngs is None:
             self.draws.seed(seed)
-        self._reset_where(np.ones(self.num_envs, dtype=bool))
-        return self.observe(), {}
+        everyone = np.ones(self.num_envs, dtype=bool)
+        self._reset_where(everyone)
+        return self.observe(), {"truth": truth_now(self.state, self.time, everyone, self.dispersed)}
 
     def _reset_where(self, mask: np.ndarray) -> None:
         idx = np.flatnonzero(mask)
@@ -281,6 +286,7 @@ class VectorLanderEnv:
         if done.any():
             info.update(ended(self.state, self.time, end, self.scenario.lander.wet_mass if self.dispersed is None else self.dispersed.wet_mass, obs))
             obs = self._autoreset(done, obs)
+        info["truth"] = truth_now(self.state, self.time, done, self.dispersed)
         return obs, reward, end.terminated, end.truncated, info
 
     def _autoreset(self, done: np.ndarray, obs: np.ndarray) -> np.ndarray:
