@@ -17,6 +17,7 @@ trials:                         # longest first, so parallel workers finish toge
   - {name: td3-budget, config: td3-budget.yaml}
   - {name: ddpg-budget, config: ddpg-budget.yaml}
   - {name: baseline, controller: baseline}   # classical reference row of Table 5
+  - {name: observer, controller: observer}   # braking guidance and a disturbance observer: the robust classical anchor
   # Tuned rows: documented deviations from Tables 2-4 and from the paper scenario's unstated
   # choices (docs/paper-notes.md); how each was found, and what else was tried, is in
   # docs/experiments-log.md.

@@ -200,7 +200,13 @@ def lcvx_policy(env: VectorLanderEnv) -> Policy:
     return LcvxController(env)
 
 
-CONTROLLERS = {"baseline": baseline_policy, "lcvx": lcvx_policy}
+def observer_policy(env: VectorLanderEnv) -> Policy:
+    from softland.control.observer import ObserverController
+
+    return ObserverController(env)
+
+
+CONTROLLERS = {"baseline": baseline_policy, "lcvx": lcvx_policy, "observer": observer_policy}
 
 
 BOUND_NODES = 40  # converged to ~0.1% of the optimum (tests/test_optimal.py)

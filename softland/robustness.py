@@ -6,7 +6,8 @@ Monte Carlo with Wilson intervals.
     python -m softland.robustness                       # results/robustness.md and its figure
     python -m softland.robustness --rows baseline sac-tuned --landers 200 --together 1000
 
-Rows: ``baseline`` (the Eq. 31 tracker; told of a failed thruster in every engine-out column, it recovers) and the committed policies
+Rows: the classical controllers ``baseline`` (the Eq. 31 tracker) and ``observer`` (braking guidance and a
+disturbance observer), each told of a failed thruster in every engine-out column, where it recovers, and the committed policies
 ``results/policies/{row}_seed{k}.pt``, every seed flying the same landers (pooled, as Table 5).
 The landers are the Table 5 landers' stream (seed 20211201): its first 100 are Table 5's.
 Each cell is kept under ``results/robustness/`` (``ROW__COLUMN__N.json``) beside what it was flown from
@@ -32,7 +33,7 @@ from softland.checkpoint import KeyedRecords, sha256_of
 from softland.config import EXPERIMENTS_DIR, shipped_names, to_dict
 from softland.control.recovery import RecoveryGains, recovering
 from softland.env.outcome import OUTCOME_NAMES, Outcome
-from softland.evaluate import baseline_policy, plan_cache, run_episodes
+from softland.evaluate import CONTROLLERS, plan_cache, run_episodes
 from softland.plotting import row_colours
 from softland.scenario import DispersionConfig, EngineOutConfig, ScenarioConfig, load_dispersions
 from softland.sim.dynamics import POS, RATE, VEL
@@ -40,10 +41,11 @@ from softland.stats import wilson_interval
 from softland.version import __version__
 
 SEED = 20211201  # the Table 5 landers' stream
-DEFAULT_ROWS = ("baseline", "sac", "td3", "ddpg", "sac-tuned", "td3-tuned", "ddpg-tuned", "sac-precision", "td3-precision", "ddpg-precision",
-                "sac-robust", "sac-precision-robust")
+DEFAULT_ROWS = ("baseline", "observer", "sac", "td3", "ddpg", "sac-tuned", "td3-tuned", "ddpg-tuned", "sac-precision", "td3-precision",
+                "ddpg-precision", "sac-robust", "sac-precision-robust")
 ENGINE_OUT = EngineOutConfig(probability=1.0, time=(0.0, 45.0), mode="off")
-TOLD_OF_FAILURES = frozenset({"baseline"})  # rows told of a failed thruster in every engine-out column, as a GNC stack is: they recover
+CLASSICAL = ("baseline", "observer")  # rows flown by softland.evaluate.CONTROLLERS, of the paper's scenario and their gains
+TOLD_OF_FAILURES = frozenset(CLASSICAL)  # rows told of a failed thruster in every engine-out column, as a GNC stack is: they recover
 SCALARS = ("wet_mass_pct", "isp_pct", "thrust_bias_pct", "thrust_noise_pct", "misalignment_deg", "com_offset_m", "inertia_pct",
            "delay_steps")
 
@@ -67,9 +69,9 @@ def columns(campaign: DispersionConfig) -> dict[str, DispersionConfig]:
 
 
 def row_policies(row: str, policies_dir: Path) -> list:
-    """The row's fliers: ``baseline``, or its committed policy files, seed by seed."""
-    if row == "baseline":
-        return [("baseline", baseline_policy, None)]
+    """The row's fliers: a classical controller, or its committed policy files, seed by seed."""
+    if row in CLASSICAL:
+        return [(row, CONTROLLERS[row], None)]
     from softland.policy import load_policy
 
     files = sorted(policies_dir.glob(f"{row}_seed*.pt"))
@@ -142,6 +144,14 @@ def column_landable(records: KeyedRecords, scenario: ScenarioConfig, landers: in
     return result["landable"]
 
 
+def classical_gains(row: str) -> dict | None:
+    """A classical row's gains as data (what its cells are flown with), None for a learned row."""
+    from softland.control.baseline import BaselineGains
+    from softland.control.observer import ObserverGains
+
+    return to_dict({"baseline": BaselineGains(), "observer": ObserverGains()}[row]) if row in CLASSICAL else None
+
+
 CELL_VERSION = 1  # of the cell records (KeyedRecords): bump when what a cell holds or how it is flown changes
 KERNEL = "numpy"  # the reference kernel flies every cell, whatever is installed (docs/reproducibility.md)
 
@@ -149,13 +159,16 @@ KERNEL = "numpy"  # the reference kernel flies every cell, whatever is installed
 def cell_inputs(row: str, column: str, dispersions: DispersionConfig, landers: int, policies_dir: Path,
                 baseline_scenario: ScenarioConfig) -> dict:
     """What a cell is made from: the row's fliers (each policy file's SHA-256, which holds its scenario;
-    the baseline's scenario), the column's campaign as data, the landers (count and seed), the kernel,
-    and the recovery gains an engine-out cell flies."""
-    files = [] if row == "baseline" else sorted(policies_dir.glob(f"{row}_seed*.pt"))
-    return {"row": row, "column": column, "landers": landers, "seed": SEED, "kernel": KERNEL, "dispersions": to_dict(dispersions),
-            "policies": {f.name: sha256_of(f) for f in files},
-            "scenario": to_dict(baseline_scenario) if row == "baseline" else None,
-            "recovery": to_dict(RecoveryGains()) if dispersions.engine_out.probability > 0 else None}
+    a classical row's scenario and gains), the column's campaign as data, the landers (count and seed),
+    the kernel, and the recovery gains an engine-out cell flies."""
+    files = [] if row in CLASSICAL else sorted(policies_dir.glob(f"{row}_seed*.pt"))
+    inputs = {"row": row, "column": column, "landers": landers, "seed": SEED, "kernel": KERNEL, "dispersions": to_dict(dispersions),
+              "policies": {f.name: sha256_of(f) for f in files},
+              "scenario": to_dict(baseline_scenario) if row in CLASSICAL else None,
+              "recovery": to_dict(RecoveryGains()) if dispersions.engine_out.probability > 0 else None}
+    if row in CLASSICAL:
+        inputs["gains"] = classical_gains(row)
+    return inputs
 
 
 def fly_cell(row: str, column: str, dispersions: DispersionConfig, landers: int, policies_dir: Path, baseline_scenario: ScenarioConfig,
@@ -310,7 +323,7 @@ def main(argv: list[str] | None = None) -> int:
         campaign = load_dispersions(args.campaign)
         policies_dir = args.results / "policies"
         for r in args.rows:  # every row's files before any flight
-            if r != "baseline" and not sorted(policies_dir.glob(f"{r}_seed*.pt")):
+            if r not in CLASSICAL and not sorted(policies_dir.glob(f"{r}_seed*.pt")):
                 raise FileNotFoundError(f"no committed policy for row {r!r} in {policies_dir} (expected {r}_seed<k>.pt)")
         if not (1 <= args.landers <= 10**6 and 1 <= args.together <= 10**6):
             raise ValueError(f"--landers and --together must be in [1, 1000000], got {args.landers} and {args.together}")
@@ -387,16 +400,16 @@ def _write_markdown(args: argparse.Namespace, cells: dict, cols: dict, landable:
              f"flies the same {args.landers} landers of the Table 5 stream (seed {SEED}; its first 100 are Table 5's), "
              f"{args.together} for 'together'. The columns:", "",
              "- *nominal*, then each dispersion of the campaign alone (docs/paper-notes.md, 'Dispersions', defines each key);",
-             "- *engine out*: one thruster, uniform, off at a time uniform in 0-45 s. The baseline is told which and when, and "
-             "recovers;",
+             "- *engine out*: one thruster, uniform, off at a time uniform in 0-45 s. The classical rows (baseline, observer) are "
+             "told which and when, and recover;",
              "- *engine out in flight*: the same landers, counted only where the thruster failed in flight, in a control period "
              "before the last. A failure drawn later never happens, so fast fliers meet fewer. The figure counts only these;",
              "- *engine out landable*: counted only where the thruster failed in a state a landing is still possible from: a "
              "constant deceleration inside the five thrusters' balanced band, the thrust tilted at most the touchdown attitude "
              "limit, reaches the ground below the touchdown speed (docs/controllability.md);",
              "- *recovery in flight* and *recovery landable*: the same failures, with each row's lander handed, once its thruster "
-             "is out, to the recovery guidance of softland.control.recovery. It is told which thruster and when, as the baseline "
-             "row is in every engine-out column: a classical contingency mode, not the policy's own flying;",
+             "is out, to the recovery guidance of softland.control.recovery. It is told which thruster and when, as the classical "
+             "rows are in every engine-out column: a classical contingency mode, not the policy's own flying;",
              "- *together*: the whole campaign, engine-out excluded.", "",
              "Where some landers cannot touch down within the rate limit whatever the controller, a second line counts the "
              "cell's landings among the landers that can: a misalignment or a centre-of-mass offset gives the canted thrusters "

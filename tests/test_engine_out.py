@@ -182,4 +182,4 @@ def test_no_lander_the_yaw_ceiling_calls_unlandable_lands_in_any_committed_cell(
         unlandable = np.array([f == "0" for f in flags])
         assert not (outcome[:, unlandable] == Outcome.LANDED).any(), (row, column)
         counted += int(unlandable.sum()) * outcome.shape[0]
-    assert counted == 40000  # 113 and 1,137 unlandable landers of the misalignment and together columns, each flier of every row
+    assert counted == 41250  # 113 and 1,137 unlandable landers of the misalignment and together columns, times the 33 fliers of all rows

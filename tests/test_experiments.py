@@ -54,7 +54,7 @@ def test_quick_study_writes_every_table_figure_and_record(quick):
         assert [int(c) for c in cells[4].split("/")] == [int((last[:, 1] == code).sum()) for code in OUTCOME_NAMES]
         assert float(cells[5]) == pytest.approx(last[:, 0].mean(), rel=5e-3, abs=0.05)  # as printed, three figures
     records = sorted((results / "trials").glob("*/result.json"))
-    assert len(records) == len(study["trials"]) == 18  # 16 learning trials and the two controllers, one seed each
+    assert len(records) == len(study["trials"]) == 19  # 16 learning trials and the three controllers, one seed each
     for p in records:
         assert 0 < json.loads(p.read_text())["result"]["eval_wall_s"] < 600
         assert (p.parent / "eval_trajectories.npz").exists()

@@ -1,0 +1,125 @@
+"""A classical controller with disturbance rejection: what a GNC engineer adds to the baseline
+before a dispersed lander flies.
+
+- **Braking guidance.** Coast, then brake along the curve ``w^2 = v_td^2 + 2 a_b h`` (w the descent
+  speed, h the height) at a fixed share of the nominal lander's most upright deceleration: flights
+  of about 20 s, half the Eq. (31) field's, so that a misaligned lander's yaw rate has less time to grow.
+  The horizontal velocity is steered towards the target within the time to go, no faster than a
+  half-tilt deceleration can take out before touchdown.
+- **A roll/pitch disturbance observer**: each period's torque the lander met but was not
+  commanded, ``I dω/dt + ω × Iω - G T`` (Eq. 5 with the nominal torque matrix G of Eq. 3 and the
+  thrusts that acted, which a delay of ``dispersions.delay_steps`` periods makes the ones sent that
+  many periods earlier), low-passed over ``observer_time_s``; the attitude loop's torque is
+  corrected by it. A centre-of-mass offset or a misalignment gives such a torque.
+- **Delay awareness**: besides pairing each period's motion with the command that acted in it, the
+  attitude loop's bandwidth is lowered so that the delay costs it at most ``delay_phase`` of phase
+  (1.5 rad/s, the baseline's, is unstable with two periods of delay).
+
+Yaw is left alone. The nominal thrusters give no yaw torque (Eq. 3); a misaligned lander's do, but
+it coasts with every thruster at the floor T_min, where no thrust pattern is left to trade for
+yaw (a trim within the null space of the axial force and the roll and pitch torques, with levers
+identified online, moved nothing on the validation landers: docs/experiments-log.md). Like the
+baseline, it reads the true state (:class:`~softland.env.truth.Truth`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from softland.control.attitude import ThrustVectorControl
+from softland.control.privileged import Privileged
+from softland.env.truth import Truth
+from softland.env.vector import VectorLanderEnv
+from softland.sim.dynamics import MASS, POS, RATE, VEL
+from softland.sim.thrusters import action_from_thrust, thrust_from_action
+
+
+@dataclass(frozen=True)
+class ObserverGains:
+    braking_share: float = 0.6  # of the nominal lander's most upright deceleration at its wet mass
+    touchdown_speed: float = 0.7  # m/s, aimed at (the limit is 2)
+    velocity_gain: float = 1.0  # 1/s
+    max_horizontal_speed: float = 5.0  # m/s, towards the target
+    settle_s: float = 1.5  # s before touchdown with no horizontal velocity asked for
+    max_tilt_deg: float = 8.0
+    observer_time_s: float = 1.0
+    attitude_bandwidth: float = 1.5  # rad/s, without delay
+    attitude_damping: float = 1.0
+    delay_phase: float = 0.4  # rad: the bandwidth is lowered to this over the actuation delay, where that is less
+
+
+class DisturbanceObserver:
+    """The torque (N, 3) each lander met beyond the one its thrusts were meant to give, low-passed:
+    ``update(truth, thrust)`` with the thrusts that acted over the period that just ended."""
+
+    def __init__(self, env: VectorLanderEnv, time_s: float):
+        self.params, self.dt = env.params, env.scenario.sim.dt
+        self.gain = min(1.0, self.dt / time_s)
+        self.estimate = np.zeros((env.num_envs, 3))
+        self.rate = np.zeros((env.num_envs, 3))  # each lander's body rates at the last call
+
+    def update(self, truth: Truth, thrust: np.ndarray) -> np.ndarray:
+        w, m = truth.state[:, RATE], truth.state[:, MASS]
+        inertia = m[:, None] * self.params.inertia_per_mass
+        mid = 0.5 * (w + self.rate)
+        gyro = np.cross(mid, inertia * mid)
+        given = np.einsum("ij,nj->ni", self.params.torque_matrix, thrust)  # G T, Eq. (3)
+        met = inertia * (w - self.rate) / self.dt + gyro - given
+        self.estimate += self.gain * (met - self.estimate)
+        start = truth.episode_start
+        self.estimate[start] = 0.0
+        self.rate = w.copy()
+        return self.estimate
+
+
+class ObserverController(Privileged):
+    """``controller(obs, truth) -> action (N, 6)``: braking guidance and a roll/pitch disturbance
+    observer around the baseline's thrust-vector attitude loop, aware of the actuation delay."""
+
+    def __init__(self, env: VectorLanderEnv, gains: ObserverGains | None = None):
+        self.gains = k = gains or ObserverGains()
+        lander, self.gravity, self.dt = env.scenario.lander, env.params.gravity, env.scenario.sim.dt
+        self.lander = lander
+        delay = env.scenario.dispersions.delay_steps if env.scenario.dispersions.active else 0
+        self.bandwidth = min(k.attitude_bandwidth, k.delay_phase / (delay * self.dt)) if delay else k.attitude_bandwidth
+        self.attitude = ThrustVectorControl(env, self.bandwidth, k.attitude_damping)
+        most = 6.0 * lander.t_max * np.cos(np.deg2rad(lander.cant_deg)) / lander.wet_mass - self.gravity
+        self.braking = k.braking_share * most  # a_b, m/s^2
+        self.observer = DisturbanceObserver(env, k.observer_time_s)
+        self.sent = np.zeros((env.num_envs, delay + 1, 6))  # the last actions sent, oldest first: [0] acted over the last period
+
+    def guidance(self, truth: Truth) -> np.ndarray:
+        """The commanded thrust vector (N, 3), surface frame."""
+        k, s = self.gains, truth.state
+        r, v, m = s[:, POS], s[:, VEL], s[:, MASS]
+        h, w = np.maximum(r[:, 2], 0.0), -v[:, 2]
+        w_ref = np.sqrt(k.touchdown_speed**2 + 2.0 * self.braking * h)
+        # time to go: coast to the curve, then brake along it
+        meet = np.clip((w * w - k.touchdown_speed**2) / (2.0 * self.braking), 0.0, h)
+        t_go = np.maximum((h - meet) / np.maximum(w, 1.0) + (np.maximum(w, k.touchdown_speed) - k.touchdown_speed) / self.braking, 1.0)
+        v_ref = np.empty_like(v)
+        v_ref[:, :2] = -r[:, :2] / t_go[:, None]
+        speed = np.linalg.norm(v_ref[:, :2], axis=1)
+        stoppable = 0.5 * self.gravity * np.tan(np.deg2rad(k.max_tilt_deg)) * np.maximum(t_go - k.settle_s, 0.0)
+        v_ref[:, :2] *= (np.minimum(np.minimum(k.max_horizontal_speed, stoppable) / np.maximum(speed, 1e-9), 1.0))[:, None]
+        v_ref[:, 2] = -w_ref
+        acc = k.velocity_gain * (v_ref - v)
+        acc[:, 2] += self.gravity + self.braking * np.clip(w / w_ref, 0.0, 1.0)  # the curve's own deceleration once on it
+        force = m[:, None] * acc
+        vert = np.maximum(force[:, 2], 1e-6)
+        horiz = np.hypot(force[:, 0], force[:, 1])
+        most = vert * np.tan(np.deg2rad(k.max_tilt_deg))
+        force[:, :2] *= np.where(horiz > most, most / np.maximum(horiz, 1e-12), 1.0)[:, None]
+        force[:, 2] = vert
+        return force
+
+    def __call__(self, obs: np.ndarray, truth: Truth) -> np.ndarray:
+        self.sent[truth.episode_start] = 0.0  # the env's queue starts empty (zero actions) with each episode
+        disturbance = self.observer.update(truth, thrust_from_action(self.sent[:, 0], self.lander))
+        torque, axial = self.attitude.command(self.guidance(truth), truth)
+        torque[:, :2] -= disturbance[:, :2]
+        action = action_from_thrust(self.attitude.thrusts(torque, axial, truth), self.lander)
+        self.sent = np.concatenate([self.sent[:, 1:], action[:, None]], axis=1)
+        return action

@@ -1,0 +1,60 @@
+"""The classical controller with disturbance rejection (softland.control.observer)."""
+
+import dataclasses
+
+import numpy as np
+
+from softland.control.observer import DisturbanceObserver, ObserverController, ObserverGains
+from softland.env.outcome import Outcome
+from softland.env.truth import truth_now
+from softland.env.vector import VectorLanderEnv
+from softland.evaluate import run_episodes
+from softland.robustness import columns
+from softland.scenario import DispersionConfig, load_dispersions
+from softland.sim.dynamics import MASS, RATE
+
+
+def test_the_observer_finds_a_constant_torque_at_its_first_order_rate(paper):
+    """A lander spun up about x by its thrusts' torque G T plus a constant d: each update sees exactly
+    d (no gyroscopic term on one axis), so the low-passed estimate after k periods is d (1 - (1 - dt/tau)^k)."""
+    env = VectorLanderEnv(2, paper)
+    state = env.reset(seed=0)[1]["truth"].state.copy()
+    state[:, RATE] = 0.0
+    observer, dt, tau = DisturbanceObserver(env, 1.0), paper.sim.dt, 1.0
+    d = np.array([[40.0, 0.0, 0.0], [-25.0, 0.0, 0.0]])
+    thrust = np.full((2, 6), 1500.0)
+    thrust[:, 1:3] += 100.0  # a roll torque of its own: G T is not zero
+    inertia = state[:, MASS][:, None] * env.params.inertia_per_mass
+    torque = np.einsum("ij,nj->ni", env.params.torque_matrix, thrust) + d
+    start = np.array([True, True])
+    for k in range(12):
+        observer.update(truth_now(state, np.full(2, k * dt), start, None), thrust)
+        start = np.array([False, False])
+        state[:, RATE] += dt * torque / inertia  # what the period's torque does (Eq. 5, one axis)
+    np.testing.assert_allclose(observer.estimate, d * (1.0 - (1.0 - dt / tau) ** 11), rtol=1e-9, atol=1e-9)
+
+
+def _landed(dispersions, landers, gains=None):
+    scenario = dataclasses.replace(VectorLanderEnv(1).scenario, dispersions=dispersions)
+    res = run_episodes(scenario, lambda env: ObserverController(env, gains), landers, 31337, kernel="numpy")
+    return int((res["outcome"] == Outcome.LANDED).sum()), res
+
+
+def test_the_observer_cancels_a_centre_of_mass_offset_that_the_attitude_loop_alone_cannot():
+    """On validation landers under the campaign's offset alone: the observer lands every one;
+    without it (a time constant of ~forever) the loop's steady tilt crashes many."""
+    offset = columns(load_dispersions("nominal"))["com_offset_m"]
+    with_it, res = _landed(offset, 40)
+    without, _ = _landed(offset, 40, ObserverGains(observer_time_s=1e9))
+    assert with_it == 40 and without <= 30, (with_it, without)
+    assert np.median(res["flight_time"]) < 20.0  # the braking guidance flies short
+
+
+def test_the_observer_knows_the_delay_and_lands_with_it(paper):
+    """Two periods of actuation delay on top of an offset: at the baseline's attitude bandwidth the
+    loop tumbles; lowered for the delay it lands, its observer pairing each period's motion with the
+    command that acted in it."""
+    delayed = DispersionConfig(com_offset_m=0.05, delay_steps=2)
+    aware, _ = _landed(delayed, 30)
+    unaware, _ = _landed(delayed, 30, ObserverGains(delay_phase=1e9))
+    assert aware >= 29 and unaware <= 10, (aware, unaware)
