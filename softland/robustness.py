@@ -46,6 +46,7 @@ DEFAULT_ROWS = ("baseline", "observer", "sac", "td3", "ddpg", "sac-tuned", "td3-
 ENGINE_OUT = EngineOutConfig(probability=1.0, time=(0.0, 45.0), mode="off")
 CLASSICAL = ("baseline", "observer")  # rows flown by softland.evaluate.CONTROLLERS, of the paper's scenario and their gains
 TOLD_OF_FAILURES = frozenset(CLASSICAL)  # rows told of a failed thruster in every engine-out column, as a GNC stack is: they recover
+HARSH = EXPERIMENTS_DIR / "dispersions" / "harsh.yaml"  # every key of nominal.yaml 1.4-2x
 SCALARS = ("wet_mass_pct", "isp_pct", "thrust_bias_pct", "thrust_noise_pct", "misalignment_deg", "com_offset_m", "inertia_pct",
            "delay_steps")
 
@@ -53,7 +54,8 @@ SCALARS = ("wet_mass_pct", "isp_pct", "thrust_bias_pct", "thrust_noise_pct", "mi
 def columns(campaign: DispersionConfig) -> dict[str, DispersionConfig]:
     """nominal, each active key of ``campaign`` alone, engine-out (a thruster off at a uniform time in
     0-45 s; once as the row flies it, once handed to the recovery guidance when the thruster goes
-    out), and the whole campaign without engine-out."""
+    out), the whole campaign without engine-out, then with one and two more control periods of
+    actuation delay, and the shipped harsher campaign :data:`HARSH` whole."""
     none = DispersionConfig()
     out = {"nominal": none}
     for key in SCALARS:
@@ -65,6 +67,11 @@ def columns(campaign: DispersionConfig) -> dict[str, DispersionConfig]:
         out["wind_scale"] = dataclasses.replace(none, wind_scale=campaign.wind_scale)
     out["engine_out"] = out["engine_out_recovery"] = dataclasses.replace(none, engine_out=ENGINE_OUT)
     out["together"] = dataclasses.replace(campaign, engine_out=EngineOutConfig())
+    for k in (1, 2):
+        out[f"together_delay_{k}"] = dataclasses.replace(out["together"], delay_steps=campaign.delay_steps + k)
+    harsh = load_dispersions(HARSH)
+    if harsh != campaign:
+        out["harsh"] = dataclasses.replace(harsh, engine_out=EngineOutConfig())
     return out
 
 
@@ -410,7 +417,10 @@ def _write_markdown(args: argparse.Namespace, cells: dict, cols: dict, landable:
              "- *recovery in flight* and *recovery landable*: the same failures, with each row's lander handed, once its thruster "
              "is out, to the recovery guidance of softland.control.recovery. It is told which thruster and when, as the classical "
              "rows are in every engine-out column: a classical contingency mode, not the policy's own flying;",
-             "- *together*: the whole campaign, engine-out excluded.", "",
+             "- *together*: the whole campaign, engine-out excluded;",
+             "- *together delay 1* and *together delay 2*: the same with one and two more control periods (0.2 s each) of "
+             "actuation delay;",
+             "- *harsh*: the campaign experiments/dispersions/harsh.yaml whole (every key 1.4-2x nominal's), engine-out excluded.", "",
              "Where some landers cannot touch down within the rate limit whatever the controller, a second line counts the "
              "cell's landings among the landers that can: a misalignment or a centre-of-mass offset gives the canted thrusters "
              "a yaw torque they cannot always cancel, and over the shortest flight a lander can fly (coasting at T_min, then "

@@ -218,3 +218,22 @@ def test_a_run_config_names_its_campaign_by_file(tmp_path):
     assert cfg.env.dispersions == DispersionConfig(isp_pct=2.0)
     with pytest.raises(ConfigError, match="env.dispersions: no campaign .dispersions/none.yaml."):
         from_mapping(apply_overrides(data, ["env.dispersions=dispersions/none.yaml"]))
+
+
+def test_the_harsh_campaign_is_every_nominal_key_raised_and_the_table_flies_it_and_the_delays():
+    from softland.config import to_dict
+    from softland.robustness import HARSH, columns
+
+    nominal, harsh = (to_dict(load_dispersions(name)) for name in ("nominal", HARSH))
+    flat = {}
+    for key, value in nominal.items():
+        for k, v in (value.items() if isinstance(value, dict) else [(None, value)]):
+            if isinstance(v, float) and v > 0 and key != "engine_out":
+                got = harsh[key][k] if k else harsh[key]
+                flat[f"{key}.{k}" if k else key] = got / v
+    assert len(flat) == 12 and all(1.4 <= r <= 2.0 for r in flat.values()), flat  # every active key, wind included
+    cols = columns(load_dispersions("nominal"))
+    assert cols["together_delay_1"] == dataclasses.replace(cols["together"], delay_steps=1)
+    assert cols["together_delay_2"].delay_steps == 2
+    assert cols["harsh"] == load_dispersions(HARSH)
+    assert "harsh" not in columns(load_dispersions(HARSH))  # a harsh campaign's own table has it as "together"

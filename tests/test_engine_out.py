@@ -86,11 +86,12 @@ def test_robustness_table_writes_and_resumes(tmp_path, capsys):
     table = (tmp_path / "robustness.md").read_text()
     assert "| baseline | " in table and "engine out" in table and (tmp_path / "robustness_engine_out.png").exists()
     cells = sorted((tmp_path / "robustness").glob("*.json"))
-    assert len(cells) == 12  # nominal, 8 single keys of nominal.yaml, engine-out as flown and with the recovery, together
+    assert len(cells) == 15  # nominal, 8 single keys of nominal.yaml, engine-out as flown and with the recovery, together, its two delays, harsh
     together = json.loads((tmp_path / "robustness" / "baseline__together__16.json").read_text())["result"]
     assert together["episodes"] == 16 and len(together["outcome"]) == 16
     out = json.loads((tmp_path / "robustness" / "baseline__engine_out__12.json").read_text())["result"]
-    assert "| engine out | engine out in flight | engine out landable | recovery in flight | recovery landable | together |" in table
+    assert ("| engine out | engine out in flight | engine out landable | recovery in flight | recovery landable | together | "
+            "together delay 1 | together delay 2 | harsh |") in table
     assert f"] of {out['in_flight'].count('1')}<br>" in table and f"] of {out['landable'].count('1')}<br>" in table
     capsys.readouterr()
     assert main(args) == 0  # every cell cached: nothing flown again
@@ -182,4 +183,5 @@ def test_no_lander_the_yaw_ceiling_calls_unlandable_lands_in_any_committed_cell(
         unlandable = np.array([f == "0" for f in flags])
         assert not (outcome[:, unlandable] == Outcome.LANDED).any(), (row, column)
         counted += int(unlandable.sum()) * outcome.shape[0]
-    assert counted == 41250  # 113 and 1,137 unlandable landers of the misalignment and together columns, times the 33 fliers of all rows
+    # 113, 1,137, 118, 118 and 204 unlandable landers of the misalignment, together, its two delay and harsh columns, times 33 fliers
+    assert counted == 55770
