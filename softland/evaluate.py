@@ -26,7 +26,7 @@ from softland.env.truth import Truth
 from softland.env.vector import VectorLanderEnv
 from softland.env.wrappers import EpisodeStatistics, GymnasiumVectorEnv
 from softland.runconfig import MAX_SEED
-from softland.scenario import ScenarioConfig, load_dispersions, load_scenario
+from softland.scenario import ScenarioConfig, load_dispersions, load_scenario, main_engine_inputs
 from softland.sim.dynamics import MASS, POS, VEL
 from softland.stats import summarize, wilson_interval
 from softland.version import __version__
@@ -254,7 +254,8 @@ def _stored(records: list[KeyedRecords], inputs: dict, implausible):
 def _bound_inputs(scenario: ScenarioConfig, episodes: int, seed: int) -> dict:
     """What fixes the landers' initial states and their bound (no kernel: the initial states come
     from the NumPy reset whatever steps them)."""
-    relevant = {k: to_dict(getattr(scenario, k)) for k in ("lander", "world", "initial", "reference", "limits")}
+    relevant = {k: to_dict(getattr(scenario, k)) for k in ("world", "initial", "reference", "limits")}
+    relevant["lander"] = main_engine_inputs(scenario.lander)  # the bound is the main thrusters' (3-DOF)
     relevant["t_final"] = scenario.sim.t_final
     for name in ("plan_thrust_margin", "plan_position_gain"):  # how landers track their plans: neither initial states nor the bound
         relevant["reference"].pop(name)

@@ -265,12 +265,12 @@ class PlanCache(dict):
         self._inputs: dict = {}  # plan_inputs -> those inputs as data, made once
 
     def _record_inputs(self, key) -> dict:
-        from softland.config import to_dict
+        from softland.scenario import main_engine_inputs
 
         inputs, state, mass = key
         if inputs not in self._inputs:
             lander, gravity, margin, t_final = inputs
-            self._inputs[inputs] = {"planner": repr(PlanSettings()), "lander": to_dict(lander), "gravity": gravity,
+            self._inputs[inputs] = {"planner": repr(PlanSettings()), "lander": main_engine_inputs(lander), "gravity": gravity,
                                     "thrust_margin": list(margin), "t_final": t_final}
         return {**self._inputs[inputs], "initial_state": np.frombuffer(state, dtype=float).tolist(), "initial_mass": float(mass)}
 

@@ -55,14 +55,14 @@ class LoadedPolicy:
     def check_scenario(self, scenario: ScenarioConfig) -> None:
         """Refuse to fly this policy on ``scenario`` unless its observations and actions fit."""
         from softland.env.observation import observation_dim
-        from softland.env.vector import ACT_DIM
+        from softland.env.vector import action_dim
 
         what = f"the Gymnasium env {self.gym_env}" if self.gym_env else "the lander"
-        obs = observation_dim(scenario)
-        if self.gym_env or (self.obs_dim, self.act_dim) != (obs, ACT_DIM):
+        obs, act = observation_dim(scenario), action_dim(scenario)
+        if self.gym_env or (self.obs_dim, self.act_dim) != (obs, act):
             raise CheckpointError(
                 f"{self.path or 'the policy'} was trained on {what} with {self.obs_dim} observations and {self.act_dim} actions; "
-                f"this scenario gives {obs} observations and takes {ACT_DIM} actions"
+                f"this scenario gives {obs} observations and takes {act} actions"
             )
         if self.scenario is not None and _layout(self.scenario) != _layout(scenario):  # same size, other meaning
             raise CheckpointError(

@@ -6,8 +6,9 @@ Monte Carlo with Wilson intervals.
     python -m softland.robustness                       # results/robustness.md and its figure
     python -m softland.robustness --rows baseline sac-tuned --landers 200 --together 1000
 
-Rows: the classical controllers ``baseline`` (the Eq. 31 tracker) and ``observer`` (braking guidance and a
-disturbance observer), each told of a failed thruster in every engine-out column, where it recovers, and the committed policies
+Rows: the classical controllers ``baseline`` (the Eq. 31 tracker), ``observer`` (braking guidance and a
+disturbance observer) and ``observer-rcs`` (the same on the lander of ``experiments/scenarios/rcs.yaml``,
+with a yaw RCS), each told of a failed thruster in every engine-out column, where it recovers, and the committed policies
 ``results/policies/{row}_seed{k}.pt``, every seed flying the same landers (pooled, as Table 5).
 The landers are the Table 5 landers' stream (seed 20211201): its first 100 are Table 5's.
 Each cell is kept under ``results/robustness/`` (``ROW__COLUMN__N.json``) beside what it was flown from
@@ -35,16 +36,17 @@ from softland.control.recovery import RecoveryGains, recovering
 from softland.env.outcome import OUTCOME_NAMES, Outcome
 from softland.evaluate import CONTROLLERS, plan_cache, run_episodes
 from softland.plotting import row_colours
-from softland.scenario import DispersionConfig, EngineOutConfig, ScenarioConfig, load_dispersions
+from softland.scenario import DispersionConfig, EngineOutConfig, ScenarioConfig, load_dispersions, main_engine_inputs
 from softland.sim.dynamics import POS, RATE, VEL
 from softland.stats import wilson_interval
 from softland.version import __version__
 
 SEED = 20211201  # the Table 5 landers' stream
-DEFAULT_ROWS = ("baseline", "observer", "sac", "td3", "ddpg", "sac-tuned", "td3-tuned", "ddpg-tuned", "sac-precision", "td3-precision",
-                "ddpg-precision", "sac-robust", "sac-precision-robust")
+DEFAULT_ROWS = ("baseline", "observer", "observer-rcs", "sac", "td3", "ddpg", "sac-tuned", "td3-tuned", "ddpg-tuned", "sac-precision",
+                "td3-precision", "ddpg-precision", "sac-robust", "sac-precision-robust")
 ENGINE_OUT = EngineOutConfig(probability=1.0, time=(0.0, 45.0), mode="off")
-CLASSICAL = ("baseline", "observer")  # rows flown by softland.evaluate.CONTROLLERS, of the paper's scenario and their gains
+CLASSICAL = ("baseline", "observer", "observer-rcs")  # rows flown by a controller of softland.evaluate.CONTROLLERS with its gains
+RCS_SCENARIO = EXPERIMENTS_DIR / "scenarios" / "rcs.yaml"  # the lander of a classical "-rcs" row: the paper's with a yaw RCS
 TOLD_OF_FAILURES = frozenset(CLASSICAL)  # rows told of a failed thruster in every engine-out column, as a GNC stack is: they recover
 HARSH = EXPERIMENTS_DIR / "dispersions" / "harsh.yaml"  # every key of nominal.yaml 1.4-2x
 SCALARS = ("wet_mass_pct", "isp_pct", "thrust_bias_pct", "thrust_noise_pct", "misalignment_deg", "com_offset_m", "inertia_pct",
@@ -76,9 +78,12 @@ def columns(campaign: DispersionConfig) -> dict[str, DispersionConfig]:
 
 
 def row_policies(row: str, policies_dir: Path) -> list:
-    """The row's fliers: a classical controller, or its committed policy files, seed by seed."""
+    """The row's fliers: a classical controller (on the paper's lander, the scenario None, or for a "-rcs"
+    row on :data:`RCS_SCENARIO`'s), or its committed policy files, seed by seed."""
     if row in CLASSICAL:
-        return [(row, CONTROLLERS[row], None)]
+        from softland.scenario import load_scenario
+
+        return [(row, CONTROLLERS[row.removesuffix("-rcs")], load_scenario(RCS_SCENARIO) if row.endswith("-rcs") else None)]
     from softland.policy import load_policy
 
     files = sorted(policies_dir.glob(f"{row}_seed*.pt"))
@@ -127,7 +132,7 @@ def yaw_landable(scenario: ScenarioConfig, landers: int) -> np.ndarray:
     up = 2  # the vertical component of the position, velocity and rate blocks
     rate = least_touchdown_yaw_rate(d.params.force_matrix, d.params.torque_matrix, d.gain * lander.t_min, d.gain * lander.t_max,
                                     d.wet_mass, d.wet_mass * d.params.inertia_per_mass[:, up], s[:, POS][:, up], s[:, VEL][:, up],
-                                    s[:, RATE][:, up], scenario.world.gravity)
+                                    s[:, RATE][:, up], scenario.world.gravity, lander.rcs.yaw_torque_nm)
     return rate < scenario.limits.touchdown_rate  # NaN, no soft flight: False
 
 
@@ -137,8 +142,10 @@ def column_landable(records: KeyedRecords, scenario: ScenarioConfig, landers: in
     the dispersions give no yaw torque."""
     if not yaw_torque_possible(scenario.dispersions):
         return "1" * landers
-    inputs = {"lander": to_dict(scenario.lander), "initial": to_dict(scenario.initial), "world": to_dict(scenario.world),
+    inputs = {"lander": main_engine_inputs(scenario.lander), "initial": to_dict(scenario.initial), "world": to_dict(scenario.world),
               "limits": to_dict(scenario.limits), "dispersions": to_dict(scenario.dispersions), "landers": landers, "seed": SEED}
+    if scenario.lander.rcs.enabled:
+        inputs["rcs"] = to_dict(scenario.lander.rcs)
 
     def check(result):
         flags = result["landable"]
@@ -156,7 +163,7 @@ def classical_gains(row: str) -> dict | None:
     from softland.control.baseline import BaselineGains
     from softland.control.observer import ObserverGains
 
-    return to_dict({"baseline": BaselineGains(), "observer": ObserverGains()}[row]) if row in CLASSICAL else None
+    return to_dict({"baseline": BaselineGains(), "observer": ObserverGains()}[row.removesuffix("-rcs")]) if row in CLASSICAL else None
 
 
 CELL_VERSION = 1  # of the cell records (KeyedRecords): bump when what a cell holds or how it is flown changes
@@ -171,7 +178,7 @@ def cell_inputs(row: str, column: str, dispersions: DispersionConfig, landers: i
     files = [] if row in CLASSICAL else sorted(policies_dir.glob(f"{row}_seed*.pt"))
     inputs = {"row": row, "column": column, "landers": landers, "seed": SEED, "kernel": KERNEL, "dispersions": to_dict(dispersions),
               "policies": {f.name: sha256_of(f) for f in files},
-              "scenario": to_dict(baseline_scenario) if row in CLASSICAL else None,
+              "scenario": to_dict(row_policies(row, policies_dir)[0][2] or baseline_scenario) if row in CLASSICAL else None,
               "recovery": to_dict(RecoveryGains()) if dispersions.engine_out.probability > 0 else None}
     if row in CLASSICAL:
         inputs["gains"] = classical_gains(row)
@@ -407,7 +414,7 @@ def _write_markdown(args: argparse.Namespace, cells: dict, cols: dict, landable:
              f"flies the same {args.landers} landers of the Table 5 stream (seed {SEED}; its first 100 are Table 5's), "
              f"{args.together} for 'together'. The columns:", "",
              "- *nominal*, then each dispersion of the campaign alone (docs/paper-notes.md, 'Dispersions', defines each key);",
-             "- *engine out*: one thruster, uniform, off at a time uniform in 0-45 s. The classical rows (baseline, observer) are "
+             "- *engine out*: one thruster, uniform, off at a time uniform in 0-45 s. The classical rows (baseline, observer, observer-rcs) are "
              "told which and when, and recover;",
              "- *engine out in flight*: the same landers, counted only where the thruster failed in flight, in a control period "
              "before the last. A failure drawn later never happens, so fast fliers meet fewer. The figure counts only these;",

@@ -13,14 +13,37 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
-from softland.config import EXPERIMENTS_DIR, ConfigError, check, check_bounds, find_config, from_dict, read_yaml
+from softland.config import EXPERIMENTS_DIR, ConfigError, check, check_bounds, find_config, from_dict, read_yaml, to_dict
 
 Vec3 = tuple[float, float, float]
 
 
 @dataclass(frozen=True)
+class RcsConfig:
+    """Attitude-control thrusters for yaw, which the canted main thrusters cannot give (Eq. 3): a
+    couple of two jets at ``arm`` from the z axis, either way, as a seventh action in [-1, 1]
+    (torque = action x ``yaw_torque_nm``). Their propellant comes from the same tank at their own
+    ``isp``: each newton-metre burns 1 / (arm isp g0) kg/s. Off (``yaw_torque_nm: 0``) on the paper's lander."""
+
+    yaw_torque_nm: float = 0.0  # the couple's most torque, N m; 0: no RCS
+    isp: float = 220.0  # s: hydrazine monopropellant thrusters
+    arm: float = 1.5  # m
+
+    def __post_init__(self):
+        check(self.yaw_torque_nm >= 0, "yaw_torque_nm", f"must be >= 0 (0: no RCS), got {self.yaw_torque_nm}")
+        check(self.isp > 0, "isp", f"must be > 0, got {self.isp}")
+        check(self.arm > 0, "arm", f"must be > 0, got {self.arm}")
+        check_bounds(self, yaw_torque_nm=(0.0, 1e7), isp=(1.0, 1e5), arm=(1e-3, 1e3))
+
+    @property
+    def enabled(self) -> bool:
+        return self.yaw_torque_nm > 0.0
+
+
+@dataclass(frozen=True)
 class LanderConfig:
-    """Vehicle (Table 1). Thrusters sit on a regular hexagon of radius ``arm`` (L)."""
+    """Vehicle (Table 1). Thrusters sit on a regular hexagon of radius ``arm`` (L); ``rcs``: an
+    attitude-control system for yaw, off on the paper's lander."""
 
     wet_mass: float = 1700.0  # m0
     fuel_mass: float = 300.0  # unstated in the paper
@@ -32,6 +55,7 @@ class LanderConfig:
     arm: float = 2.0  # L, m
     cant_deg: float = 27.0  # phi
     azimuths_deg: tuple[float, ...] = (180.0, 240.0, 300.0, 0.0, 60.0, 120.0)
+    rcs: RcsConfig = field(default_factory=RcsConfig)
 
     def __post_init__(self):
         for key in ("wet_mass", "isp", "g0", "arm", "t_max"):
@@ -50,6 +74,14 @@ class LanderConfig:
     @property
     def dry_mass(self) -> float:
         return self.wet_mass - self.fuel_mass
+
+
+def main_engine_inputs(lander: LanderConfig) -> dict:
+    """The lander as data for a record that the RCS cannot change (a 3-DOF plan or bound of the main
+    thrusters): without ``rcs``, so that records made before the RCS existed still answer."""
+    out = to_dict(lander)
+    out.pop("rcs")
+    return out
 
 
 @dataclass(frozen=True)
@@ -305,6 +337,10 @@ class ScenarioConfig:
         check(dry > 0, "dispersions.wet_mass_pct", f"the lightest dispersed lander ({dry + lander.fuel_mass:.6g} kg) would not hold "
               f"its {lander.fuel_mass:g} kg of fuel")
         check(not self.observation.plan or self.reference.mode == "optimal", "observation.plan", "needs reference.mode: optimal")
+        check(not (self.observation.previous_action and lander.rcs.enabled), "observation.previous_action",
+              "holds the six main thrusters' actions: it does not combine with lander.rcs yet")
+        check(not (lander.rcs.enabled and self.sim.kernel == "numba"), "sim.kernel",
+              "numba does not model lander.rcs yet: set sim.kernel: numpy (or auto, which picks it for an RCS lander)")
         check(self.reference.mode != "optimal" or all(importlib.util.find_spec(m) for m in ("cvxpy", "clarabel")), "reference.mode",
               "optimal needs the optimal extra: pip install 'softland-rl[optimal]' (cvxpy, clarabel)")
         check(self.reward.position == 0 or self.reference.mode == "optimal", "reward.position", "needs reference.mode: optimal")

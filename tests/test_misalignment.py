@@ -7,7 +7,7 @@ import pytest
 
 pytest.importorskip("cvxpy")
 
-from softland.analysis.misalignment import least_final_yaw_rate, least_yaw_torque, yaw_torque_range  # noqa: E402
+from softland.analysis.misalignment import least_final_yaw_rate, least_yaw_torque, uncancellable_yaw_torque, yaw_torque_range  # noqa: E402
 from softland.env import dispersions as disp  # noqa: E402
 from softland.scenario import DispersionConfig  # noqa: E402
 from softland.sim.dynamics import make_params  # noqa: E402
@@ -45,6 +45,10 @@ def test_a_common_tangential_tilt_gives_the_hand_computed_yaw_torque(paper):
     assert least_final_yaw_rate(span, np.array([-want * 10.0 / iz]), 10.0, np.array([iz]))[0] == pytest.approx(0.0, abs=1e-9)
     # a thrust the band cannot give balanced: NaN, not a number
     assert np.isnan(yaw_torque_range(F, G, *_bounds(lander, 1), axial=3000.0)).all()
+    # what an RCS must give: the most of it, with every thruster at T_max, 6 arm sin(delta) T_max
+    low, high = _bounds(lander, 1)
+    assert uncancellable_yaw_torque(F, G, low, high)[0] == pytest.approx(6 * lander.arm * math.sin(delta) * lander.t_max, rel=1e-5)
+    assert uncancellable_yaw_torque(force_matrix(lander)[None], torque_matrix(lander)[None], low, high)[0] == pytest.approx(0.0, abs=1e-6)
 
 
 def test_opposite_tilts_cancel_and_random_tilts_mostly_do_not_near_t_min(paper):

@@ -55,6 +55,20 @@ def least_yaw_torque(torque_range: np.ndarray) -> np.ndarray:
     return np.where((lo <= 0.0) & (hi >= 0.0), 0.0, np.minimum(np.abs(lo), np.abs(hi)))
 
 
+def uncancellable_yaw_torque(force_matrix: np.ndarray, torque_matrix: np.ndarray, low: np.ndarray, high: np.ndarray,
+                             shares: tuple[float, ...] = (0.0, 0.02, 0.5, 0.98, 1.0)) -> np.ndarray:
+    """The yaw torque (N m), (N,), that each lander's thrusters cannot cancel with roll and pitch
+    balanced: the distance of zero from their :func:`yaw_torque_range`, the most over axial forces
+    at ``shares`` of the way from all at ``low`` to all at ``high`` (the range narrows to a point at
+    both ends). What an RCS must at least give (docs/paper-notes.md, "The RCS")."""
+    f_z = force_matrix[:, 2]
+    floor, top = (np.einsum("nk,nk->n", f_z, t) for t in (low, high))
+    worst = np.zeros(len(force_matrix))
+    for share in shares:
+        worst = np.fmax(worst, least_yaw_torque(yaw_torque_range(force_matrix, torque_matrix, low, high, floor + share * (top - floor))))
+    return worst
+
+
 def least_final_yaw_rate(torque_range: np.ndarray, yaw_rate: np.ndarray, flight_time: float, inertia_z: np.ndarray) -> np.ndarray:
     """|yaw rate| (rad/s) the lander cannot end a flight of ``flight_time`` s below, from its yaw
     rate now: r + tau T / I_z with the average torque tau anywhere in the range (the time average
@@ -89,12 +103,13 @@ FLIGHT_MULTIPLES = (1.0, 1.1, 1.25, 1.5, 2.0, 2.5, 3.0, 4.0)  # flights tried, f
 
 def least_touchdown_yaw_rate(force_matrix: np.ndarray, torque_matrix: np.ndarray, low: np.ndarray, high: np.ndarray,
                              mass: np.ndarray, inertia_z: np.ndarray, altitude: np.ndarray, vertical_speed: np.ndarray,
-                             yaw_rate: np.ndarray, gravity: float) -> np.ndarray:
+                             yaw_rate: np.ndarray, gravity: float, couple: float = 0.0) -> np.ndarray:
     """The least |yaw rate| (rad/s), (N,), each lander can touch down with, whatever its
     controller: over flights of :data:`FLIGHT_MULTIPLES` times its :func:`shortest_soft_flight`,
     each at the mean axial force its vertical impulse needs, m (g + descent speed / T), the best
     :func:`least_final_yaw_rate`. The full lander's mass and I_z (the mass falls in flight, which
-    lowers I_z and speeds the spin-up, so the rate is a lower bound); NaN where no flight stops."""
+    lowers I_z and speeds the spin-up, so the rate is a lower bound); NaN where no flight stops.
+    ``couple``: an RCS's most yaw torque (N m), either way, which widens the thrusters' range by as much."""
     f_z = force_matrix[:, 2]
     accel = [np.einsum("nk,nk->n", f_z, t) / mass - gravity for t in (low, high)]
     shortest = shortest_soft_flight(altitude, vertical_speed, *accel)
@@ -103,7 +118,7 @@ def least_touchdown_yaw_rate(force_matrix: np.ndarray, torque_matrix: np.ndarray
         flight = k * shortest
         axial = mass * (gravity + np.maximum(-np.asarray(vertical_speed, dtype=float), 0.0) / flight)
         rows = np.flatnonzero(np.isfinite(flight))
-        span = yaw_torque_range(force_matrix[rows], torque_matrix[rows], low[rows], high[rows], axial[rows])
+        span = yaw_torque_range(force_matrix[rows], torque_matrix[rows], low[rows], high[rows], axial[rows]) + [-couple, couple]
         rate = np.full(len(mass), np.nan)
         rate[rows] = least_final_yaw_rate(span, yaw_rate[rows], flight[rows], inertia_z[rows])
         best = np.fmin(best, rate)

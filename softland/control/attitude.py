@@ -14,7 +14,7 @@ from softland.sim.thrusters import action_from_thrust
 
 
 class ThrustVectorControl:
-    """``control(force (N, 3), truth) -> action (N, 6)``: rotate the body z axis towards the commanded
+    """``control(force (N, 3), truth) -> action (N, 6)`` (N, 7 with an RCS): rotate the body z axis towards the commanded
     force (a PD law on the attitude error, natural frequency ``bandwidth`` rad/s), then allocate:
     the torque first, the axial force within the thrust range that is left. ``told_of_failures``:
     a lander whose thruster is out (the truth says which) is allocated over the five that work
@@ -57,5 +57,9 @@ class ThrustVectorControl:
         return thrust
 
     def allocate(self, torque: np.ndarray, axial: np.ndarray, truth: Truth) -> np.ndarray:
-        """:meth:`thrusts` as the action (N, 6)."""
-        return action_from_thrust(self.thrusts(torque, axial, truth), self.lander)
+        """:meth:`thrusts` as the action (N, 6); with an RCS (N, 7), its couple giving the yaw torque,
+        which the canted thrusters cannot."""
+        action = action_from_thrust(self.thrusts(torque, axial, truth), self.lander)
+        if self.lander.rcs.enabled:
+            action = np.concatenate([action, np.clip(torque[:, 2:3] / self.lander.rcs.yaw_torque_nm, -1.0, 1.0)], axis=1)
+        return action

@@ -33,7 +33,7 @@ from softland.control.privileged import Privileged
 from softland.env.truth import Truth
 from softland.env.vector import VectorLanderEnv
 from softland.sim.dynamics import MASS, POS, RATE, VEL
-from softland.sim.thrusters import action_from_thrust, thrust_from_action
+from softland.sim.thrusters import thrust_from_action
 
 
 @dataclass(frozen=True)
@@ -52,7 +52,8 @@ class ObserverGains:
 
 class DisturbanceObserver:
     """The torque (N, 3) each lander met beyond the one its thrusts were meant to give, low-passed:
-    ``update(truth, thrust)`` with the thrusts that acted over the period that just ended."""
+    ``update(truth, thrust, rcs_torque)`` with the thrusts (and an RCS's yaw torque) that acted over
+    the period that just ended."""
 
     def __init__(self, env: VectorLanderEnv, time_s: float):
         self.params, self.dt = env.params, env.scenario.sim.dt
@@ -60,12 +61,13 @@ class DisturbanceObserver:
         self.estimate = np.zeros((env.num_envs, 3))
         self.rate = np.zeros((env.num_envs, 3))  # each lander's body rates at the last call
 
-    def update(self, truth: Truth, thrust: np.ndarray) -> np.ndarray:
+    def update(self, truth: Truth, thrust: np.ndarray, rcs_torque: np.ndarray | float = 0.0) -> np.ndarray:
         w, m = truth.state[:, RATE], truth.state[:, MASS]
         inertia = m[:, None] * self.params.inertia_per_mass
         mid = 0.5 * (w + self.rate)
         gyro = np.cross(mid, inertia * mid)
         given = np.einsum("ij,nj->ni", self.params.torque_matrix, thrust)  # G T, Eq. (3)
+        given[:, 2] += rcs_torque
         met = inertia * (w - self.rate) / self.dt + gyro - given
         self.estimate += self.gain * (met - self.estimate)
         start = truth.episode_start
@@ -88,7 +90,7 @@ class ObserverController(Privileged):
         most = 6.0 * lander.t_max * np.cos(np.deg2rad(lander.cant_deg)) / lander.wet_mass - self.gravity
         self.braking = k.braking_share * most  # a_b, m/s^2
         self.observer = DisturbanceObserver(env, k.observer_time_s)
-        self.sent = np.zeros((env.num_envs, delay + 1, 6))  # the last actions sent, oldest first: [0] acted over the last period
+        self.sent = np.zeros((env.num_envs, delay + 1, env.act_dim))  # the last actions sent, oldest first: [0] acted over the last period
 
     def guidance(self, truth: Truth) -> np.ndarray:
         """The commanded thrust vector (N, 3), surface frame."""
@@ -117,9 +119,12 @@ class ObserverController(Privileged):
 
     def __call__(self, obs: np.ndarray, truth: Truth) -> np.ndarray:
         self.sent[truth.episode_start] = 0.0  # the env's queue starts empty (zero actions) with each episode
-        disturbance = self.observer.update(truth, thrust_from_action(self.sent[:, 0], self.lander))
+        acted = self.sent[:, 0]
+        rcs = self.lander.rcs
+        yaw = acted[:, 6] * rcs.yaw_torque_nm if rcs.enabled else 0.0
+        disturbance = self.observer.update(truth, thrust_from_action(acted[:, :6], self.lander), yaw)
         torque, axial = self.attitude.command(self.guidance(truth), truth)
-        torque[:, :2] -= disturbance[:, :2]
-        action = action_from_thrust(self.attitude.thrusts(torque, axial, truth), self.lander)
+        torque -= disturbance if rcs.enabled else np.pad(disturbance[:, :2], ((0, 0), (0, 1)))  # yaw only where an RCS can answer it
+        action = self.attitude.allocate(torque, axial, truth)
         self.sent = np.concatenate([self.sent[:, 1:], action[:, None]], axis=1)
         return action

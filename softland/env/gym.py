@@ -33,7 +33,7 @@ def _scenario(scenario: ScenarioConfig | str | Path | None) -> ScenarioConfig:
 def _spaces(core: VectorLanderEnv) -> tuple[gym.spaces.Box, gym.spaces.Box]:
     bound = observation_bound(core.scenario)
     obs = gym.spaces.Box(-bound, bound, dtype=np.float32)
-    act = gym.spaces.Box(-1.0, 1.0, shape=(ACT_DIM,), dtype=np.float32)
+    act = gym.spaces.Box(-1.0, 1.0, shape=(core.act_dim,), dtype=np.float32)
     return obs, act
 
 
@@ -78,8 +78,8 @@ class LanderEnv(gym.Env):
 
     def step(self, action):
         a = np.asarray(action)
-        if a.shape != (ACT_DIM,):
-            raise ValueError(f"action must have shape ({ACT_DIM},), got {a.shape}")
+        if a.shape != (self.core.act_dim,):
+            raise ValueError(f"action must have shape ({self.core.act_dim},), got {a.shape}")
         if self.render_mode is not None and self._ended:  # stepping on past an episode's end flies the core's fresh lander
             self._trail, self._ended = [self.core.state[0, :3].copy()], False
         obs, reward, terminated, truncated, info = self.core.step(a[None, :])

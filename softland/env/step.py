@@ -16,7 +16,7 @@ from softland.env.wind import wind_force
 from softland.scenario import ScenarioConfig
 from softland.sim.dynamics import MASS, POS, QUAT, flow, fuel_limited_thrust, rk4_step
 from softland.sim.rotation import dcm_earth_to_body
-from softland.sim.thrusters import thrust_from_action
+from softland.sim.thrusters import rcs_couple, thrust_from_action
 
 
 def control_periods(time: np.ndarray, dt: float) -> np.ndarray:
@@ -37,13 +37,19 @@ class NumpyStep:
         :class:`~softland.env.planning.PlanTrack`, or None; ``dispersed``: each lander's dispersions, or None."""
         cfg = self.scenario
         dt = cfg.sim.dt
-        params, thrust = self.params, thrust_from_action(action, cfg.lander)
+        params, thrust = self.params, thrust_from_action(action[:, :6], cfg.lander)
         if dispersed is not None:
             params = dispersed.params
             thrust = disp.actual_thrust(thrust, dispersed, control_periods(time, dt), time, cfg.dispersions)
-        thrust, exhausted = fuel_limited_thrust(thrust, state[:, MASS], params, dt)
+        couple = None
+        if cfg.lander.rcs.enabled:  # the seventh action: the RCS's yaw couple, from the same tank
+            torque, rcs_flow = rcs_couple(action[:, 6], cfg.lander)
+            thrust, exhausted, scale = fuel_limited_thrust(thrust, state[:, MASS], params, dt, rcs_flow)
+            couple = (torque * scale, rcs_flow * scale)
+        else:
+            thrust, exhausted = fuel_limited_thrust(thrust, state[:, MASS], params, dt)
         ext = wind_force(wind, time) if cfg.wind.enabled else np.zeros((state.shape[0], 3))
-        s = rk4_step(state, thrust, ext, params, dt, cfg.sim.substeps)
+        s = rk4_step(state, thrust, ext, params, dt, cfg.sim.substeps, couple)
         time = time + dt
         ref = None if plans is None or plans.plan is None else plans.reference(time, slice(None), self.params.gravity)
         dry = None if dispersed is None else params.dry_mass
@@ -52,7 +58,7 @@ class NumpyStep:
             seen = disp.observed_state(s, dispersed, control_periods(time, dt), cfg.dispersions)  # the ending and the reward the true one
             obs = observe(seen, dcm_earth_to_body(seen[:, QUAT]), cfg, ref, dry)[0]
         end = classify(s, cos_euler, exhausted, time, cfg)
-        mass_rate = flow(thrust, params.exhaust_velocity)
+        mass_rate = flow(thrust, params.exhaust_velocity) if couple is None else flow(thrust, params.exhaust_velocity) + couple[1]
         r_err = 0.0 if ref is None else np.linalg.norm(s[:, POS] - ref[0], axis=1)
         touchdown = (end.outcome == Outcome.LANDED) | (end.outcome == Outcome.HARD_LANDING)
         terms = reward_terms(np.sqrt(np.einsum("ni,ni->n", v_err, v_err)), mass_rate, end.landed, end.failed, cfg.reward,

@@ -54,13 +54,16 @@ def _unflatten(x: list | None) -> disp.Dispersed | None:
     return disp.Dispersed(x[0], LanderParams(*x[1]), *x[2:])
 
 
-def resolve_kernel(kernel: str) -> str:
-    """The step kernel that ``sim.kernel`` names: "auto" is numba where installed, else NumPy."""
+def resolve_kernel(kernel: str, rcs: bool = False) -> str:
+    """The step kernel that ``sim.kernel`` names: "auto" is numba where installed, else NumPy; NumPy for
+    a lander with an RCS (``rcs``), which only the NumPy step models."""
     if kernel not in ("auto", "numpy", "numba"):
         raise ConfigError("sim.kernel", f"must be 'auto', 'numpy' or 'numba', got {kernel!r}")
+    if kernel == "numba" and rcs:
+        raise ConfigError("sim.kernel", "numba does not model lander.rcs yet: set sim.kernel: numpy (or auto)")
     if kernel == "numba" and not compiled.AVAILABLE:
         raise ConfigError("sim.kernel", "numba needs numba: pip install 'softland-rl[fast]', or set sim.kernel: numpy")
-    return ("numba" if compiled.AVAILABLE else "numpy") if kernel == "auto" else kernel
+    return ("numba" if compiled.AVAILABLE and not rcs else "numpy") if kernel == "auto" else kernel
 
 
 def with_kernel(scenario: ScenarioConfig, kernel: str) -> ScenarioConfig:
@@ -68,15 +71,20 @@ def with_kernel(scenario: ScenarioConfig, kernel: str) -> ScenarioConfig:
     return scenario if scenario.sim.kernel == kernel else dataclasses.replace(scenario, sim=dataclasses.replace(scenario.sim, kernel=kernel))
 
 
-ACT_DIM = 6
+ACT_DIM = 6  # the main thrusters' actions (Eq. 39); an RCS adds one (action_dim)
 
 
-def checked_action(action, num_envs: int) -> np.ndarray:
+def action_dim(scenario: ScenarioConfig) -> int:
+    """Actions a step of ``scenario``'s landers takes: the six thrusters, then the RCS's yaw couple where it has one."""
+    return ACT_DIM + int(scenario.lander.rcs.enabled)
+
+
+def checked_action(action, num_envs: int, act_dim: int = ACT_DIM) -> np.ndarray:
     """An action batch for ``num_envs`` landers as float64, clipped to [-1, 1]; a wrong shape or a
     NaN or inf is refused, by lander and thruster."""
     a = np.asarray(action, dtype=np.float64)
-    if a.shape != (num_envs, ACT_DIM):
-        raise ValueError(f"action must have shape ({num_envs}, {ACT_DIM}), got {a.shape}")
+    if a.shape != (num_envs, act_dim):
+        raise ValueError(f"action must have shape ({num_envs}, {act_dim}), got {a.shape}")
     if not np.isfinite(a).all():
         bad = np.argwhere(~np.isfinite(a))[0]
         raise ValueError(f"action contains NaN or inf (lander {bad[0]}, thruster {bad[1]}: {a[tuple(bad)]})")
@@ -100,7 +108,8 @@ def ended(state: np.ndarray, time: np.ndarray, end: Ending, wet_mass, obs: np.nd
 class VectorLanderEnv:
     """N landers stepped together. Arrays in, arrays out; no Gymnasium needed.
 
-    step(action (N, 6) in [-1, 1]) -> obs (N, obs_dim) float32 (Eq. 38: 16 values), reward (N,), terminated (N,),
+    step(action (N, act_dim) in [-1, 1]: the six thrusters, then an RCS's yaw couple where ``lander.rcs``
+    has one) -> obs (N, obs_dim) float32 (Eq. 38: 16 values), reward (N,), terminated (N,),
     truncated (N,), info. Actions outside [-1, 1] are clipped; NaN/inf or a wrong
     shape raise ValueError.
 
@@ -120,19 +129,19 @@ class VectorLanderEnv:
         if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
         scenario = scenario if scenario is not None else load_scenario()
-        self.kernel = resolve_kernel(scenario.sim.kernel if kernel is None else kernel)
+        self.kernel = resolve_kernel(scenario.sim.kernel if kernel is None else kernel, scenario.lander.rcs.enabled)
         self.scenario = with_kernel(scenario, self.kernel)
         self.dispersions = self.scenario.dispersions if self.scenario.dispersions.active else None
         self.num_envs = int(num_envs)
         self.params = make_params(self.scenario)
-        self.obs_dim, self.act_dim = observation_dim(self.scenario), ACT_DIM
+        self.obs_dim, self.act_dim = observation_dim(self.scenario), action_dim(self.scenario)
         self.state = np.zeros((self.num_envs, STATE_DIM), order="F")  # columns contiguous, see sim.dynamics
         self.time = np.zeros(self.num_envs)
         self.wind: WindParams | None = None
         self.draws = LanderDraws(self.scenario, self.params, self.num_envs, episode_steps(self.scenario))
         self.dispersed: disp.Dispersed | None = None  # dispersions: each lander of the current episodes
         self._commands = None  # dispersions.delay_steps: the commands still on their way (N, delay, 6)
-        self.last_action = np.zeros((self.num_envs, ACT_DIM))  # observation.previous_action: the policy's last action, clipped; else zeros
+        self.last_action = np.zeros((self.num_envs, self.act_dim))  # observation.previous_action: the policy's last action, clipped; else zeros
         # reference.mode optimal: each lander's plan; plan_memo: plans by their inputs and start, for envs that fly the same landers
         self.plans = PlanTrack(self.scenario, self.num_envs, planner, plan_memo) if self.scenario.reference.mode == "optimal" else None
         self.retired = np.zeros(self.num_envs, dtype=bool)  # landers whose next episodes no longer matter
@@ -198,7 +207,7 @@ class VectorLanderEnv:
             if idx.size == 0:
                 return
         else:
-            self._commands = np.zeros((self.num_envs, self.dispersions.delay_steps, ACT_DIM))
+            self._commands = np.zeros((self.num_envs, self.dispersions.delay_steps, self.act_dim))
         self.dispersed = disp.refresh(self.dispersed, idx, self.draws.dispersions(idx), self.dispersions, self.scenario, self.params,
                                       self.num_envs)
         self._commands[idx] = 0.0
@@ -264,7 +273,7 @@ class VectorLanderEnv:
             if a.shape != (self.num_envs, ACT_DIM):
                 checked_action(a, self.num_envs)  # refused, naming the shape
         else:
-            a = checked_action(action, self.num_envs)  # with a delay: a NaN or inf is refused before it joins the queue
+            a = checked_action(action, self.num_envs, self.act_dim)  # with a delay: a NaN or inf is refused before it joins the queue
         if delay:
             a, self._commands = disp.delayed(self._commands, a)
         out = self._step(self.state, self.time, a, self.wind, self.plans, self.dispersed)

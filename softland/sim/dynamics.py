@@ -100,14 +100,19 @@ def rk4_step(
     params: LanderParams,
     dt: float,
     substeps: int = 1,
+    yaw_couple: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> np.ndarray:
     """Advance states (N, 14) by ``dt`` with classical RK4, thrusts (N, 6) held constant.
 
     Thrusts must already respect the fuel left (see :func:`fuel_limited_thrust`).
+    ``yaw_couple``: an RCS's (yaw torque (N,), propellant flow (N,)), held as the thrusts are.
     The quaternion is renormalised after each substep.
     """
     force_b, torque_b = body_force(thrust, params.force_matrix), body_force(thrust, params.torque_matrix)
     mass_rate = flow(thrust, params.exhaust_velocity)
+    if yaw_couple is not None:
+        torque_b[:, 2] += yaw_couple[0]
+        mass_rate = mass_rate + yaw_couple[1]
     h = dt / substeps
 
     def f(x):
@@ -147,15 +152,21 @@ def flow(thrust: np.ndarray, exhaust_velocity, dt: float = 1.0) -> np.ndarray:
     return thrust.sum(axis=1) * (dt / exhaust_velocity)
 
 
-def fuel_limited_thrust(thrust: np.ndarray, mass: np.ndarray, params: LanderParams, dt: float):
+def fuel_limited_thrust(thrust: np.ndarray, mass: np.ndarray, params: LanderParams, dt: float, other_flow: np.ndarray | None = None):
     """Scale thrusts so a control period burns at most the fuel left.
 
     Returns (thrust, exhausted) where ``exhausted`` (N,) marks landers whose fuel
     ran out during this period. Constant thrust gives linear mass loss, so the
-    scaled thrust empties the tank exactly at the period's end.
+    scaled thrust empties the tank exactly at the period's end. ``other_flow`` (N,), kg/s:
+    propellant drawn from the same tank besides (an RCS's); then the scale (N,) that it too must take
+    comes third.
     """
     fuel_left = np.maximum(mass - params.dry_mass, 0.0)
     burn = flow(thrust, params.exhaust_velocity, dt)
+    if other_flow is not None:
+        burn = burn + other_flow * dt
     scale = np.where(burn > fuel_left, fuel_left / np.maximum(burn, 1e-300), 1.0)
     exhausted = scale < 1.0
+    if other_flow is not None:
+        return thrust * scale[:, None], exhausted, scale
     return thrust * scale[:, None], exhausted

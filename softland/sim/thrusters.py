@@ -45,3 +45,10 @@ def thrust_from_action(action: np.ndarray, cfg: LanderConfig) -> np.ndarray:
 def action_from_thrust(thrust: np.ndarray, cfg: LanderConfig) -> np.ndarray:
     """Inverse of Eq. (39)."""
     return (2.0 * thrust - (cfg.t_max + cfg.t_min)) / (cfg.t_max - cfg.t_min)
+
+
+def rcs_couple(action: np.ndarray, cfg: LanderConfig) -> tuple[np.ndarray, np.ndarray]:
+    """The RCS's yaw torque (N,), N m, and its propellant flow (N,), kg/s, for its action (N,) in [-1, 1]:
+    two jets of |torque| / (2 arm) each at ``rcs.isp``."""
+    torque = action * cfg.rcs.yaw_torque_nm
+    return torque, np.abs(torque) / (cfg.rcs.arm * cfg.rcs.isp * cfg.g0)
