@@ -38,10 +38,11 @@ def save_policy(actor: torch.nn.Module, algo: str, agent_cfg, obs_dim: int, act_
 
 
 def _layout(scenario: ScenarioConfig) -> str:
-    """The optional blocks of a scenario's observation, in their order (``observation.*``)."""
+    """The optional blocks of a scenario's observation, in their order (``observation.*``), and its frames where more than one."""
     from softland.env.observation import observation_blocks
 
-    return ", ".join(observation_blocks(scenario))
+    frames = scenario.observation.history
+    return ", ".join(observation_blocks(scenario) + ((f"{frames} frames",) if frames > 1 else ()))
 
 
 class LoadedPolicy:

@@ -194,8 +194,10 @@ class ObservationConfig:
     plan_error_scale: float = 100.0  # m
     previous_action: bool = False  # append the action the policy gave in the last period (zeros after a reset)
     failure: bool = False  # dispersions' engine_out: append a one-hot of the thruster that is out (zeros until it fails)
+    history: int = 1  # frames: the observation above now, then the history - 1 before it (a new episode repeats its first)
 
     def __post_init__(self):
+        check(1 <= self.history <= 64, "history", f"must be a whole number of frames in [1, 64], got {self.history!r}")
         check(self.position_scale > 0, "position_scale", f"must be > 0, got {self.position_scale}")
         check(self.plan_error_scale > 0, "plan_error_scale", f"must be > 0, got {self.plan_error_scale}")
         check_bounds(self, position_scale=(1e-3, 1e9), plan_error_scale=(1e-3, 1e9))

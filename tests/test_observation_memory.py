@@ -119,3 +119,71 @@ def test_the_memory_follows_every_other_term_and_both_kernels_agree(paper):
         memory = [obs[:, 26:] for obs in outs[len(KERNELS) :]]
         np.testing.assert_array_equal(memory[0], memory[-1])
         firsts = []
+
+
+def _history(paper, frames, **observation):
+    obs = dataclasses.replace(paper.observation, history=frames, **observation)
+    short = dataclasses.replace(paper.sim, t_final=1.0)  # episodes of five steps: autoresets come early
+    return dataclasses.replace(paper, observation=obs, sim=short, dispersions=DispersionConfig(thrust_noise_pct=1.0))
+
+
+@pytest.mark.parametrize("kernel", KERNELS)
+def test_the_history_holds_the_last_frames_newest_first_and_a_new_episode_repeats_its_first(paper, kernel):
+    """observation.history: 3 frames of the one-frame env's observation (the same landers and
+    actions): at a reset all three are the first frame; each step shifts them; an autoreset repeats
+    the new episode's first, and final_obs holds the ended episode's last three."""
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1, 1, size=(7, 4, 6))
+    one, three = (VectorLanderEnv(4, _history(paper, k, previous_action=True), kernel=kernel) for k in (1, 3))
+    w = one.obs_dim
+    assert three.obs_dim == 3 * w and observation_bound(three.scenario).shape == (3 * w,)
+    frames = [one.reset(seed=3)[0]]
+    got = three.reset(seed=3)[0]
+    np.testing.assert_array_equal(got, np.tile(frames[0], 3))
+    for k in range(7):
+        frame, *_, info1 = one.step(actions[k])
+        got, _, term, trunc, info3 = three.step(actions[k])
+        done = term | trunc
+        want = [frame, frames[-1], frames[-2] if len(frames) > 1 else frames[-1]]
+        if done.any():  # the 1 s limit: every lander at the fifth step
+            assert k == 4 and done.all()
+            np.testing.assert_array_equal(info3["final_obs"], np.hstack([info1["final_obs"], frames[-1], frames[-2]]))
+            np.testing.assert_array_equal(got, np.tile(frame, 3))
+            frames = [frame]
+            continue
+        np.testing.assert_array_equal(got, np.hstack(want))
+        frames.append(frame)
+
+
+def test_the_history_resumes_exactly_through_a_checkpoint(paper):
+    sc = _history(paper, 4, failure=True)
+    a, actions = VectorLanderEnv(3, sc, kernel="numpy"), np.random.default_rng(1).uniform(-1, 1, size=(6, 3, 6))
+    a.reset(seed=9)
+    for k in range(3):
+        a.step(actions[k])
+    b = VectorLanderEnv(3, sc, kernel="numpy")
+    b.load_state_dict(decode(encode(a.state_dict())))
+    for k in range(3, 6):
+        np.testing.assert_array_equal(a.step(actions[k])[0], b.step(actions[k])[0])
+
+
+def test_a_history_of_no_frames_or_of_part_of_one_is_refused_by_key():
+    for bad, why in ((0, "must be a whole number of frames in"), (65, "must be a whole number of frames in"), (1.5, "expected an integer")):
+        with pytest.raises(ConfigError, match=f"history: {why}"):
+            from_dict(ObservationConfig, {"history": bad})
+
+
+def test_a_gymnasium_env_with_a_history_passes_check_env_and_a_policy_names_its_frames(paper):
+    pytest.importorskip("gymnasium")
+    from gymnasium.utils.env_checker import check_env
+
+    from softland.checkpoint import CheckpointError
+    from softland.env.gym import make_lander_env
+    from softland.policy import load_policy
+
+    sc = dataclasses.replace(paper, observation=dataclasses.replace(paper.observation, history=2))
+    env = make_lander_env(sc)
+    assert env.observation_space.shape == (2 * OBS_DIM,)
+    check_env(env.unwrapped, skip_render_check=True)
+    with pytest.raises(CheckpointError, match="this scenario gives 32 observations"):
+        load_policy("results/policies/sac_seed0.pt").check_scenario(sc)  # trained on one frame of Eq. (38)

@@ -24,34 +24,39 @@ def observation_blocks(scenario: ScenarioConfig) -> tuple[str, ...]:
     return tuple(name for name, _ in OBSERVATION_BLOCKS if getattr(scenario.observation, name))
 
 
-def observation_dim(scenario: ScenarioConfig) -> int:
-    """Length of the observation vector for ``scenario``: Eq. (38) plus the configured extras."""
+def frame_dim(scenario: ScenarioConfig) -> int:
+    """Length of one frame of ``scenario``'s observation: Eq. (38) plus the configured extras."""
     return OBS_DIM + sum(width for name, width in OBSERVATION_BLOCKS if getattr(scenario.observation, name))
+
+
+def observation_dim(scenario: ScenarioConfig) -> int:
+    """Length of the observation vector for ``scenario``: ``observation.history`` frames (:mod:`softland.env.history`)."""
+    return frame_dim(scenario) * scenario.observation.history
 
 
 def memory_start(scenario: ScenarioConfig) -> int:
     """The first column of the extras the env fills from its own memory (previous action, failure
     flag: the last blocks of the table), after those :func:`observe` computes from the state."""
     memory = sum(width for name, width in OBSERVATION_BLOCKS if name in ("previous_action", "failure") and getattr(scenario.observation, name))
-    return observation_dim(scenario) - memory
+    return frame_dim(scenario) - memory
 
 
 def observation_bound(scenario: ScenarioConfig) -> np.ndarray:
     """|obs_i| <= bound_i for the layout of :func:`observation_dim`: dv_b, (p, q, r), the position
     and the plan's terms are unbounded; sines, cosines, the quaternion, the fuel fraction, the
-    previous action and the failure flag lie in [-1, 1]."""
+    previous action and the failure flag lie in [-1, 1]; each frame of the history alike."""
     o = scenario.observation
-    bound = np.full(observation_dim(scenario), np.inf, dtype=np.float32)
+    bound = np.full(frame_dim(scenario), np.inf, dtype=np.float32)
     bound[3:9] = bound[12:OBS_DIM] = 1.0
     if o.mass:
         bound[OBS_DIM + 3 * o.position] = 1.0
     bound[memory_start(scenario):] = 1.0
-    return bound
+    return np.tile(bound, o.history)
 
 
 def observe(s: np.ndarray, c_eb: np.ndarray, scenario: ScenarioConfig, ref=None, dry_mass=None):
     """Eq. (38) for states ``s`` (N, 14) with C_e^b ``c_eb``, and what the rest of the step
-    reuses: (obs (N, obs_dim) float32, cos of the Euler angles (N, 3), v - v_ref (N, 3)).
+    reuses: (obs (N, frame_dim) float32, one frame, cos of the Euler angles (N, 3), v - v_ref (N, 3)).
     The memory columns (``observation.previous_action``, ``observation.failure``) come back as
     zeros: :func:`fill_memory` fills them.
     ``ref``: (r_ref, v_ref, u_ref) of an optimal reference; None: v_ref of Eq. (31) or constant.
@@ -63,7 +68,7 @@ def observe(s: np.ndarray, c_eb: np.ndarray, scenario: ScenarioConfig, ref=None,
         v_ref = v_ref.copy()
         v_ref[:, 0:2] -= gain * (s[:, 0:2] - ref[0][:, 0:2])
     v_err = s[:, VEL] - v_ref
-    obs = np.empty((s.shape[0], observation_dim(scenario)), dtype=np.float32)
+    obs = np.empty((s.shape[0], frame_dim(scenario)), dtype=np.float32)
     obs[:, 0:3] = np.einsum("nij,nj->ni", c_eb, v_err)  # dv_b, Eq. (37)
     obs[:, 3:9:2] = sin
     obs[:, 4:9:2] = cos

@@ -19,7 +19,8 @@ from softland.config import ConfigError
 from softland.env import dispersions as disp
 from softland.env import kernel as compiled
 from softland.env.draws import LanderDraws
-from softland.env.observation import fill_memory, observation_dim, observe
+from softland.env.memory import ObservationMemory
+from softland.env.observation import frame_dim, observation_dim, observe
 from softland.env.outcome import Ending, episode_steps
 from softland.env.planning import Planner, PlanStart, PlanTrack
 from softland.env.reference import PlanReference
@@ -141,12 +142,13 @@ class VectorLanderEnv:
         self.draws = LanderDraws(self.scenario, self.params, self.num_envs, episode_steps(self.scenario))
         self.dispersed: disp.Dispersed | None = None  # dispersions: each lander of the current episodes
         self._commands = None  # dispersions.delay_steps: the commands still on their way (N, delay, 6)
-        self.last_action = np.zeros((self.num_envs, self.act_dim))  # observation.previous_action: the policy's last action, clipped; else zeros
+        self.memory = ObservationMemory(self.scenario, self.num_envs, self.act_dim)  # the previous action, the failure flag, the history
         # reference.mode optimal: each lander's plan; plan_memo: plans by their inputs and start, for envs that fly the same landers
         self.plans = PlanTrack(self.scenario, self.num_envs, planner, plan_memo) if self.scenario.reference.mode == "optimal" else None
         self.retired = np.zeros(self.num_envs, dtype=bool)  # landers whose next episodes no longer matter
-        # one control period: the NumPy arrays of softland.env.step, or the same arithmetic compiled
-        self._step = (compiled.CompiledStep(self.scenario, self.params, self.obs_dim, self.plans.descent if self.plans is not None else 0.0)
+        # one control period, one frame of the observation: the NumPy arrays of softland.env.step, or the same arithmetic compiled
+        descent = self.plans.descent if self.plans is not None else 0.0
+        self._step = (compiled.CompiledStep(self.scenario, self.params, frame_dim(self.scenario), descent)
                       if self.kernel == "numba" else NumpyStep(self.scenario, self.params))
 
     @property
@@ -172,7 +174,7 @@ class VectorLanderEnv:
             self.draws.seed(seed)
         everyone = np.ones(self.num_envs, dtype=bool)
         self._reset_where(everyone)
-        return self.observe(), {"truth": truth_now(self.state, self.time, everyone, self.dispersed)}
+        return self.memory.begin(everyone, self.observe()), {"truth": truth_now(self.state, self.time, everyone, self.dispersed)}
 
     def _reset_where(self, mask: np.ndarray) -> None:
         idx = np.flatnonzero(mask)
@@ -186,7 +188,7 @@ class VectorLanderEnv:
         s[idx, 12] = 0.0
         s[idx, MASS] = self.scenario.lander.wet_mass
         wind = start.wind
-        self.last_action[idx] = 0.0
+        self.memory.forget(idx)
         if self.dispersions is not None:
             self._disperse_where(idx)
             s[idx, MASS] = self.dispersed.wet_mass[idx]
@@ -228,8 +230,8 @@ class VectorLanderEnv:
             **self.draws.state_dict(),  # rngs, dispersion_rngs
             "dispersed": _flatten(_copy_tree(self.dispersed)),
             "commands": None if self._commands is None else self._commands.copy(),
-            "last_action": self.last_action.copy(),
             "plan": [a.copy() for a in self.plan] if self.plan is not None else None,
+            **self.memory.state_dict(),  # last_action, history
         }
 
     def load_state_dict(self, d: dict) -> None:
@@ -244,7 +246,7 @@ class VectorLanderEnv:
             self.plans.forget_announced()  # the next starts told before this state was loaded are not this state's
         self.dispersed = _unflatten(d.get("dispersed"))
         self._commands = None if d.get("commands") is None else d["commands"].copy()
-        self.last_action = d["last_action"].copy() if d.get("last_action") is not None else np.zeros_like(self.last_action)
+        self.memory.load_state_dict(d)
 
     # ------------------------------------------------------------ observation
     def observe(self, idx=slice(None)) -> np.ndarray:
@@ -255,11 +257,8 @@ class VectorLanderEnv:
             d, periods = self.dispersed, control_periods(self.time, self.scenario.sim.dt)[idx]
             s = disp.observed_state(s, d._replace(nav_noise=None if d.nav_noise is None else d.nav_noise[idx]), periods, self.dispersions)
             dry = d.params.dry_mass[idx]
-        return self.remember(observe(s, dcm_earth_to_body(s[:, QUAT]), self.scenario, self.reference(idx), dry)[0], idx)
-
-    def remember(self, obs: np.ndarray, idx=slice(None)) -> np.ndarray:
-        """Fill ``obs``'s memory columns for landers ``idx`` (:func:`softland.env.observation.fill_memory`)."""
-        return fill_memory(obs, self.scenario, self.last_action[idx], self.dispersed, self.time, idx)
+        return self.memory.fill(observe(s, dcm_earth_to_body(s[:, QUAT]), self.scenario, self.reference(idx), dry)[0], self.dispersed,
+                                self.time, idx)
 
     # ------------------------------------------------------------------- step
     def step(self, action):
@@ -285,11 +284,7 @@ class VectorLanderEnv:
     def _finish(self, obs, reward, end: Ending, terms: dict, mass_rate, thrust, action):
         """The step's info, and the autoreset of the landers whose episode ended; ``action``: the
         policy's (valid by now), for the observation's memory."""
-        o = self.scenario.observation
-        if o.previous_action:
-            self.last_action = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
-        if o.previous_action or o.failure:  # nothing to fill otherwise: keep the step's hot path as it was
-            self.remember(obs)
+        obs = self.memory.after_step(obs, action, self.dispersed, self.time)
         info = {"reward_terms": terms, "outcome": end.outcome, "mass_rate": mass_rate, "thrust": thrust}
         done = end.terminated | end.truncated
         if done.any():
@@ -301,5 +296,5 @@ class VectorLanderEnv:
     def _autoreset(self, done: np.ndarray, obs: np.ndarray) -> np.ndarray:
         """Same-step autoreset: fresh landers where ``done``, their first observation in ``obs``."""
         self._reset_where(done)
-        obs[done] = self.observe(done)
+        obs[done] = self.memory.begin(done, self.observe(done))
         return obs
