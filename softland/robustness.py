@@ -36,7 +36,7 @@ from softland.control.recovery import RecoveryGains, recovering
 from softland.env.outcome import OUTCOME_NAMES, Outcome
 from softland.evaluate import CONTROLLERS, plan_cache, run_episodes
 from softland.plotting import row_colours
-from softland.scenario import DispersionConfig, EngineOutConfig, ScenarioConfig, load_dispersions, main_engine_inputs
+from softland.scenario import DispersionConfig, EngineOutConfig, ScenarioConfig, load_dispersions, main_engine_inputs, scenario_differences
 from softland.sim.dynamics import POS, RATE, VEL
 from softland.stats import wilson_interval
 from softland.version import __version__
@@ -369,7 +369,7 @@ def _fly_cells(args: argparse.Namespace, cols: dict, policies_dir: Path) -> dict
     from softland.scenario import load_scenario
 
     baseline_scenario = load_scenario()
-    records = KeyedRecords(args.results / "robustness", "robustness-cell", CELL_VERSION)
+    records = KeyedRecords(args.results / "robustness", "robustness-cell", CELL_VERSION, scenario_differences)
     cells = {}
     plan_memo = plan_cache()  # the precision rows' plans: one solve per lander and initial mass, kept on disk
     for r in args.rows:

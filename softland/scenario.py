@@ -76,6 +76,23 @@ class LanderConfig:
         return self.wet_mass - self.fuel_mass
 
 
+def scenario_differences(stored, wanted) -> list[str]:
+    """How a record's inputs that hold a scenario under ``"scenario"`` differ from ``wanted`` (a
+    :class:`~softland.checkpoint.KeyedRecords` comparison): the stored scenario with every key added
+    since filled in with its default, so that a new key at its default leaves records made before it
+    answering, and one set to anything else does not. A stored scenario that no longer loads is compared as stored."""
+    from softland.checkpoint import as_data
+
+    if isinstance(stored, dict) and isinstance(stored.get("scenario"), dict):
+        try:
+            stored = {**stored, "scenario": as_data(to_dict(from_dict(ScenarioConfig, stored["scenario"], "env")))}
+        except (ConfigError, TypeError, ValueError):
+            pass
+    if not isinstance(stored, dict) or not isinstance(wanted, dict):
+        return [] if stored == wanted else ["other inputs"]
+    return [f"{k} differs" for k in sorted(set(stored) | set(wanted)) if stored.get(k) != wanted.get(k)]
+
+
 def main_engine_inputs(lander: LanderConfig) -> dict:
     """The lander as data for a record that the RCS cannot change (a 3-DOF plan or bound of the main
     thrusters): without ``rcs``, so that records made before the RCS existed still answer."""

@@ -227,13 +227,16 @@ def test_every_reset_and_step_hands_out_the_truth_behind_its_observation(paper):
     obs, info = env.reset(seed=5)
     truth = info["truth"]
     assert truth.episode_start.all() and not truth.thruster_out.any() and (truth.time == 0).all()
-    np.testing.assert_array_equal(truth.state, env.state)
+    # Eq. (38) carries the rates and the quaternion as they are: the observation was made from this state
+    np.testing.assert_array_equal(obs[:, 9:16], np.hstack([truth.state[:, 10:13], truth.state[:, 6:10]]).astype(np.float32))
     seen_out = []
     for k in range(1, 7):  # the 1 s limit ends every episode at the fifth step
         obs, _, terminated, truncated, info = env.step(np.zeros((3, 6)))
         truth = info["truth"]
         np.testing.assert_array_equal(truth.episode_start, terminated | truncated)
-        np.testing.assert_array_equal(truth.state, env.state)
+        np.testing.assert_array_equal(obs[:, 9:16], np.hstack([truth.state[:, 10:13], truth.state[:, 6:10]]).astype(np.float32))
+        if k == 5:  # after the autoreset: the new episode's state, not the one the episode ended in
+            assert (np.abs(truth.state[:, :3] - info["final_state"][:, :3]).max(axis=1) > 1.0).all()
         np.testing.assert_allclose(truth.time, 0.0 if k == 5 else (k % 5) * 0.2, atol=1e-12)
         np.testing.assert_array_equal(truth.thruster_out, truth.time >= truth.dispersed.fail_time)
         seen_out.append(truth.thruster_out.copy())

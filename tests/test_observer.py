@@ -3,6 +3,7 @@
 import dataclasses
 
 import numpy as np
+import pytest
 
 from softland.control.observer import DisturbanceObserver, ObserverController, ObserverGains
 from softland.env.outcome import Outcome
@@ -50,10 +51,27 @@ def test_the_observer_cancels_a_centre_of_mass_offset_that_the_attitude_loop_alo
     assert np.median(res["flight_time"]) < 20.0  # the braking guidance flies short
 
 
+@pytest.mark.parametrize("delay", [1, 2])
+def test_the_observer_pairs_each_periods_motion_with_the_command_that_acted_in_it(paper, delay):
+    """A nominal lander with only an actuation delay meets no torque but its commands': the estimate
+    stays near zero (a few hundredths of a N m) while its commands change from period to period; paired
+    with the command sent one period later, it would read ~100-230 N m."""
+    scenario = dataclasses.replace(paper, dispersions=DispersionConfig(delay_steps=delay))
+    env = VectorLanderEnv(4, scenario, kernel="numpy")
+    controller = ObserverController(env)
+    obs, info = env.reset(seed=5)
+    worst, moved = 0.0, 0.0
+    for _ in range(40):
+        action = controller(obs, info["truth"])
+        worst = max(worst, float(np.abs(controller.observer.estimate[:, :2]).max()))
+        moved = max(moved, float(np.abs(np.diff(controller.sent[:, :, :6], axis=1)).max()))
+        obs, *_, info = env.step(action)
+    assert worst < 1.0 and moved > 0.05, (worst, moved)
+
+
 def test_the_observer_knows_the_delay_and_lands_with_it(paper):
     """Two periods of actuation delay on top of an offset: at the baseline's attitude bandwidth the
-    loop tumbles; lowered for the delay it lands, its observer pairing each period's motion with the
-    command that acted in it."""
+    loop tumbles; lowered for the delay it lands."""
     delayed = DispersionConfig(com_offset_m=0.05, delay_steps=2)
     aware, _ = _landed(delayed, 30)
     unaware, _ = _landed(delayed, 30, ObserverGains(delay_phase=1e9))

@@ -178,3 +178,22 @@ def test_a_robustness_cell_of_another_campaign_is_flown_again(tmp_path, capsys):
     assert "baseline       wet_mass_pct" in flown and "together" in flown  # the cells the campaign changed are flown again
     cell = json.loads((tmp_path / "robustness" / "baseline__together__3.json").read_text())
     assert cell["result"]["dispersions"]["wet_mass_pct"] == 9.0 and cell["result"]["kernel"] == "numpy"
+
+
+def test_a_record_made_before_a_scenario_key_existed_answers_while_the_key_keeps_its_default(tmp_path):
+    """robustness cells and zoo cards compare their scenario with every key added since at its default."""
+    import copy
+
+    from softland.config import to_dict
+    from softland.scenario import load_scenario, scenario_differences
+
+    now = {"scenario": to_dict(load_scenario()), "landers": 3}
+    old = json.loads(json.dumps(now))
+    del old["scenario"]["observation"]["history"], old["scenario"]["lander"]["rcs"]  # keys added after such a record
+    records = KeyedRecords(tmp_path, "cell", 1, scenario_differences)
+    records.write(old, {"landed": 3}, name="r")
+    assert records.load(now, name="r") == {"landed": 3}
+    other = copy.deepcopy(now)
+    other["scenario"]["observation"]["history"] = 2
+    with pytest.warns(UserWarning, match="scenario differs"):
+        assert records.load(other, name="r") is None

@@ -15,11 +15,13 @@ before a dispersed lander flies.
   attitude loop's bandwidth is lowered so that the delay costs it at most ``delay_phase`` of phase
   (1.5 rad/s, the baseline's, is unstable with two periods of delay).
 
-Yaw is left alone. The nominal thrusters give no yaw torque (Eq. 3); a misaligned lander's do, but
-it coasts with every thruster at the floor T_min, where no thrust pattern is left to trade for
-yaw (a trim within the null space of the axial force and the roll and pitch torques, with levers
-identified online, moved nothing on the validation landers: docs/experiments-log.md). Like the
-baseline, it reads the true state (:class:`~softland.env.truth.Truth`).
+Yaw: with an RCS (``lander.rcs``) the attitude loop damps the yaw rate through the couple and the
+observer's yaw estimate is taken out too; without one, yaw is left alone. The nominal thrusters
+give no yaw torque (Eq. 3); a misaligned lander's do, but it coasts with every thruster at the
+floor T_min, where no thrust pattern is left to trade for yaw (a trim within the null space of the
+axial force and the roll and pitch torques, with levers identified online, moved nothing on the
+validation landers: docs/experiments-log.md). Like the baseline, it reads the true state
+(:class:`~softland.env.truth.Truth`).
 """
 
 from __future__ import annotations
@@ -77,8 +79,8 @@ class DisturbanceObserver:
 
 
 class ObserverController(Privileged):
-    """``controller(obs, truth) -> action (N, 6)``: braking guidance and a roll/pitch disturbance
-    observer around the baseline's thrust-vector attitude loop, aware of the actuation delay."""
+    """``controller(obs, truth) -> action (N, 6)``, (N, 7) with an RCS: braking guidance and a
+    disturbance observer around the baseline's thrust-vector attitude loop, aware of the actuation delay."""
 
     def __init__(self, env: VectorLanderEnv, gains: ObserverGains | None = None):
         self.gains = k = gains or ObserverGains()

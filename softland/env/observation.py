@@ -30,7 +30,7 @@ def frame_dim(scenario: ScenarioConfig) -> int:
 
 
 def observation_dim(scenario: ScenarioConfig) -> int:
-    """Length of the observation vector for ``scenario``: ``observation.history`` frames (:mod:`softland.env.history`)."""
+    """Length of the observation vector for ``scenario``: ``observation.history`` frames (:mod:`softland.env.memory`)."""
     return frame_dim(scenario) * scenario.observation.history
 
 

@@ -73,13 +73,14 @@ def _off_study_card(path: Path, row: str, seed: int, study, records_dir: Path) -
     from softland.evaluate import plan_cache, run_episodes, summarize_landings
     from softland.policy import load_policy
     from softland.runconfig import load_run_config
+    from softland.scenario import scenario_differences
 
     cfg = load_run_config(EXPERIMENTS_DIR / f"{row}.yaml")
     policy = load_policy(path)
     scenario = to_dict(policy.scenario)
     inputs = {"policy_sha256": sha256_of(path), "scenario": scenario, "episodes": study.eval_episodes, "seed": study.eval_seed,
               "kernel": "numpy"}  # the reference step, as the robustness cells fly: a record reads the same on any machine
-    records = KeyedRecords(records_dir, "zoo-table5", 1)
+    records = KeyedRecords(records_dir, "zoo-table5", 1, scenario_differences)
     t5 = records.load(inputs, check=lambda r: None if r["episodes"] == study.eval_episodes else "another number of landers", name=path.stem)
     if t5 is None:
         plans = plan_cache() if policy.scenario.reference.mode == "optimal" else None
