@@ -412,7 +412,10 @@ def _write_markdown(args: argparse.Namespace, cells: dict, cols: dict, landable:
              f"`python -m softland.robustness` with the campaign `{shown}`. Each cell: the share of soft landings (Eq. 30) with "
              f"its 95% Wilson interval, and the most frequent failure below it. Every flier of a row (its committed seeds, pooled) "
              f"flies the same {args.landers} landers of the Table 5 stream (seed {SEED}; its first 100 are Table 5's), "
-             f"{args.together} for 'together'. The columns:", "",
+             f"{args.together} for 'together'. The rows: the classical controllers baseline (the Eq. 31 tracker), observer "
+             "(braking guidance and a disturbance observer, softland.control.observer) and observer-rcs (the same on the lander of "
+             "experiments/scenarios/rcs.yaml, with a 400 N m yaw RCS), then the committed learned policies; every row but "
+             "observer-rcs flies the paper's lander, which has no yaw authority. The columns:", "",
              "- *nominal*, then each dispersion of the campaign alone (docs/paper-notes.md, 'Dispersions', defines each key);",
              "- *engine out*: one thruster, uniform, off at a time uniform in 0-45 s. The classical rows (baseline, observer, observer-rcs) are "
              "told which and when, and recover;",
