@@ -15,7 +15,7 @@ STAMP := $(VENV)/.installed-dev
 TRAIN_STAMP := $(VENV)/.installed-fast
 STUDY_STAMP := $(VENV)/.installed-study
 
-.PHONY: test lint docs train reproduce bench clean
+.PHONY: test test-cache lint docs train reproduce bench clean
 
 $(VENV)/.torch: Makefile
 	$(PYTHON) -m venv $(VENV)
@@ -47,6 +47,10 @@ docs: $(STAMP)
 
 test: lint docs
 	$(PY) -m pytest -n 2 --dist loadgroup  # two workers, one per core; the quick study stays on one
+
+# the plans and fuel bounds the suite flies, solved from nothing and shipped in tests/data/cache (tests/conftest.py)
+test-cache: $(STAMP)
+	SOFTLAND_TEST_CACHE=rebuild $(PY) -m pytest -n 2 --dist loadgroup -q
 
 train: $(TRAIN_STAMP)
 	$(PY) -m softland.train --algo sac
