@@ -90,7 +90,8 @@ def test_a_stuck_thruster_is_flagged_once_the_thrust_it_holds_is_set(paper):
         assert not (terminated | truncated).any()
         stuck_since = start - dt >= d.fail_time  # it held its thrust through an earlier period already
         np.testing.assert_array_equal(obs[rows, OBS_DIM + 6 + d.failed] == 1.0, env.time - dt >= d.fail_time)
-        assert np.isnan(d.stuck[~(start >= d.fail_time)]).all() and np.isfinite(d.stuck[stuck_since]).all()
+        stuck = env.dispersed.stuck  # the step's new value: a step never changes the state it was given
+        assert np.isnan(stuck[~(start >= d.fail_time)]).all() and np.isfinite(stuck[stuck_since]).all()
 
 
 def test_the_memory_follows_every_other_term_and_both_kernels_agree(paper):

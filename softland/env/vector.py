@@ -24,35 +24,13 @@ from softland.env.observation import frame_dim, observation_dim, observe
 from softland.env.outcome import Ending, episode_steps
 from softland.env.planning import Planner, PlanStart, PlanTrack
 from softland.env.reference import PlanReference
+from softland.env.state import LanderState, StepOutput, advance
 from softland.env.step import NumpyStep, control_periods
 from softland.env.truth import truth_now
 from softland.env.wind import WindParams
 from softland.scenario import ScenarioConfig, load_scenario
-from softland.sim.dynamics import MASS, POS, QUAT, STATE_DIM, VEL, LanderParams, make_params
+from softland.sim.dynamics import MASS, POS, QUAT, STATE_DIM, VEL, make_params
 from softland.sim.rotation import dcm_earth_to_body
-
-
-def _copy_tree(x):
-    """A copy of nested NamedTuples of arrays (None stays None)."""
-    if x is None or isinstance(x, (float, int)):
-        return x
-    if isinstance(x, list):
-        return [_copy_tree(a) for a in x]
-    if isinstance(x, tuple):
-        return type(x)(*(_copy_tree(a) for a in x))
-    return x.copy()
-
-
-def _flatten(d: disp.Dispersed | None) -> list | None:
-    """Dispersed as a plain list (checkpoints hold plain data)."""
-    return None if d is None else [d.wet_mass, list(d.params), *d[2:]]
-
-
-def _unflatten(x: list | None) -> disp.Dispersed | None:
-    if x is None:
-        return None
-    x = _copy_tree(list(x))
-    return disp.Dispersed(x[0], LanderParams(*x[1]), *x[2:])
 
 
 def resolve_kernel(kernel: str, rcs: bool = False) -> str:
@@ -136,12 +114,9 @@ class VectorLanderEnv:
         self.num_envs = int(num_envs)
         self.params = make_params(self.scenario)
         self.obs_dim, self.act_dim = observation_dim(self.scenario), action_dim(self.scenario)
-        self.state = np.zeros((self.num_envs, STATE_DIM), order="F")  # columns contiguous, see sim.dynamics
-        self.time = np.zeros(self.num_envs)
-        self.wind: WindParams | None = None
+        # columns contiguous, see sim.dynamics
+        self.lander = LanderState(np.zeros((self.num_envs, STATE_DIM), order="F"), np.zeros(self.num_envs), None, None, None)
         self.draws = LanderDraws(self.scenario, self.params, self.num_envs, episode_steps(self.scenario))
-        self.dispersed: disp.Dispersed | None = None  # dispersions: each lander of the current episodes
-        self._commands = None  # dispersions.delay_steps: the commands still on their way (N, delay, 6)
         self.memory = ObservationMemory(self.scenario, self.num_envs, self.act_dim)  # the previous action, the failure flag, the history
         # reference.mode optimal: each lander's plan; plan_memo: plans by their inputs and start, for envs that fly the same landers
         self.plans = PlanTrack(self.scenario, self.num_envs, planner, plan_memo) if self.scenario.reference.mode == "optimal" else None
@@ -150,6 +125,24 @@ class VectorLanderEnv:
         descent = self.plans.descent if self.plans is not None else 0.0
         self._step = (compiled.CompiledStep(self.scenario, self.params, frame_dim(self.scenario), descent)
                       if self.kernel == "numba" else NumpyStep(self.scenario, self.params))
+
+    @property
+    def state(self) -> np.ndarray:
+        """(N, 14): each lander's rigid body and mass now."""
+        return self.lander.body
+
+    @property
+    def time(self) -> np.ndarray:
+        return self.lander.time
+
+    @property
+    def wind(self) -> WindParams | None:
+        return self.lander.wind
+
+    @property
+    def dispersed(self) -> disp.Dispersed | None:
+        """Dispersions: each lander of the current episodes."""
+        return self.lander.dispersed
 
     @property
     def planner(self) -> Planner | None:
@@ -180,7 +173,7 @@ class VectorLanderEnv:
         idx = np.flatnonzero(mask)
         if idx.size == 0:
             return
-        start, s = self.draws.starts(idx), self.state
+        start, s = self.draws.starts(idx), self.lander.body  # the reset layer writes the new episodes in place
         s[idx, POS] = start.position
         s[idx, VEL] = start.velocity
         s[idx, QUAT] = start.quaternion
@@ -193,26 +186,27 @@ class VectorLanderEnv:
             self._disperse_where(idx)
             s[idx, MASS] = self.dispersed.wet_mass[idx]
             wind = WindParams(*(a * self.dispersions.wind_scale for a in wind[:2]), *wind[2:])
-        if self.wind is None:
-            self.wind = WindParams(*(np.zeros((self.num_envs,) + a.shape[1:]) for a in wind))
-        for full, part in zip(self.wind, wind):
+        if self.lander.wind is None:
+            self.lander = self.lander._replace(wind=WindParams(*(np.zeros((self.num_envs,) + a.shape[1:]) for a in wind)))
+        for full, part in zip(self.lander.wind, wind):
             full[idx] = part
-        self.time[idx] = 0.0
+        self.lander.time[idx] = 0.0
         if self.plans is not None:
             self.plans.start(idx, [PlanStart(row[POS], row[VEL], float(row[MASS])) for row in s[idx]], self.retired, self.draws.next_starts)
 
     def _disperse_where(self, idx: np.ndarray) -> None:
         """Draw the landers of ``idx`` for their new episodes (softland.env.dispersions); retired
         landers keep their last draws."""
+        commands = self.lander.commands
         if self.dispersed is not None:
             idx = idx[~self.retired[idx]]
             if idx.size == 0:
                 return
         else:
-            self._commands = np.zeros((self.num_envs, self.dispersions.delay_steps, self.act_dim))
-        self.dispersed = disp.refresh(self.dispersed, idx, self.draws.dispersions(idx), self.dispersions, self.scenario, self.params,
-                                      self.num_envs)
-        self._commands[idx] = 0.0
+            commands = np.zeros((self.num_envs, self.dispersions.delay_steps, self.act_dim))
+        dispersed = disp.refresh(self.dispersed, idx, self.draws.dispersions(idx), self.dispersions, self.scenario, self.params, self.num_envs)
+        commands[idx] = 0.0
+        self.lander = self.lander._replace(dispersed=dispersed, commands=commands)
 
     def reference(self, idx=slice(None)):
         """(r_ref, v_plan, u_ref) of an optimal reference for landers ``idx`` now; None for the other modes.
@@ -222,14 +216,10 @@ class VectorLanderEnv:
         return self.plans.reference(self.time, idx, self.params.gravity)
 
     def state_dict(self) -> dict:
-        """Everything needed to continue bit for bit: states, clocks, wind, generators."""
+        """Everything needed to continue bit for bit: the landers' state, their generators, plans and memory."""
         return {
-            "state": self.state.copy(),
-            "time": self.time.copy(),
-            "wind": [a.copy() for a in self.wind] if self.wind is not None else None,
+            **self.lander.state_dict(),  # state, time, wind, dispersed, commands
             **self.draws.state_dict(),  # rngs, dispersion_rngs
-            "dispersed": _flatten(_copy_tree(self.dispersed)),
-            "commands": None if self._commands is None else self._commands.copy(),
             "plan": [a.copy() for a in self.plan] if self.plan is not None else None,
             **self.memory.state_dict(),  # last_action, history
         }
@@ -237,15 +227,11 @@ class VectorLanderEnv:
     def load_state_dict(self, d: dict) -> None:
         if d["state"].shape != self.state.shape:
             raise ValueError(f"env state has shape {d['state'].shape}, this env needs {self.state.shape}")
-        self.state = np.asfortranarray(d["state"])
-        self.time = d["time"].copy()
-        self.wind = WindParams(*(a.copy() for a in d["wind"])) if d["wind"] is not None else None
+        self.lander = LanderState.from_state_dict(d)
         self.draws.load_state_dict(d)
         if self.plans is not None:
             self.plans.plan = PlanReference(*(a.copy() for a in d["plan"])) if d.get("plan") is not None else None
             self.plans.forget_announced()  # the next starts told before this state was loaded are not this state's
-        self.dispersed = _unflatten(d.get("dispersed"))
-        self._commands = None if d.get("commands") is None else d["commands"].copy()
         self.memory.load_state_dict(d)
 
     # ------------------------------------------------------------ observation
@@ -266,24 +252,23 @@ class VectorLanderEnv:
         reward (Eqs. 30-36), then same-step autoreset of the landers whose episode ended."""
         if self.draws.rngs is None:
             raise RuntimeError("call reset() before step()")
-        delay = self.dispersed is not None and self._commands.shape[1]
+        delay = self.dispersed is not None and self.lander.commands.shape[1]
         if self.kernel == "numba" and not delay:  # the compiled step clips the action and finds a NaN or inf in it itself
             a = np.asarray(action, dtype=np.float64)
             if a.shape != (self.num_envs, ACT_DIM):
                 checked_action(a, self.num_envs)  # refused, naming the shape
         else:
             a = checked_action(action, self.num_envs, self.act_dim)  # with a delay: a NaN or inf is refused before it joins the queue
-        if delay:
-            a, self._commands = disp.delayed(self._commands, a)
-        out = self._step(self.state, self.time, a, self.wind, self.plans, self.dispersed)
-        if out is None:
+        stepped = advance(self._step, self.lander, a, self.plans)
+        if stepped is None:
             checked_action(a, self.num_envs)  # a NaN or inf, named; nothing changed
-        self.state, self.time, *step = out
-        return self._finish(*step, action)
+        self.lander, out = stepped
+        return self._finish(out, action)
 
-    def _finish(self, obs, reward, end: Ending, terms: dict, mass_rate, thrust, action):
-        """The step's info, and the autoreset of the landers whose episode ended; ``action``: the
-        policy's (valid by now), for the observation's memory."""
+    def _finish(self, out: StepOutput, action):
+        """The layers after the step: the observation's memory, the step's info, and the autoreset of the
+        landers whose episode ended; ``action``: the policy's (valid by now), for the memory."""
+        obs, reward, end, terms, mass_rate, thrust = out
         obs = self.memory.after_step(obs, action, self.dispersed, self.time)
         info = {"reward_terms": terms, "outcome": end.outcome, "mass_rate": mass_rate, "thrust": thrust}
         done = end.terminated | end.truncated

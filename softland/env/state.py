@@ -1,0 +1,93 @@
+"""The landers' state as one value, and the step as a function of it.
+
+:class:`LanderState` is everything one control period reads and changes of N landers: the rigid
+body and mass, each lander's clock, its wind, its dispersed parameters and failure, and the
+commands still on their way to the thrusters. It is its own ``state_dict``. :func:`advance` is the
+step: ``advance(physics, state, action) -> (state, StepOutput)``, the ``physics`` being either
+kernel (:class:`~softland.env.step.NumpyStep` or :class:`~softland.env.kernel.CompiledStep`, which
+hold the landers' nominal parameters). It never changes the state it is given.
+
+Around it, :class:`~softland.env.vector.VectorLanderEnv` composes the layers: the draws and plans
+of each reset, the observation's memory, and the same-step autoreset.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from softland.env import dispersions as disp
+from softland.env.dispersions import Dispersed
+from softland.env.outcome import Ending
+from softland.env.wind import WindParams
+from softland.sim.dynamics import LanderParams
+
+
+class StepOutput(NamedTuple):
+    """What one control period gives besides the new state."""
+
+    obs: np.ndarray  # (N, frame) float32: Eq. (38) as the navigation reports it, before the memory layer
+    reward: np.ndarray  # (N,)
+    end: Ending
+    terms: dict  # reward terms by name (softland.env.reward.REWARD_TERMS)
+    mass_rate: np.ndarray  # (N,) kg/s
+    thrust: np.ndarray  # (N, 6) N, what the thrusters gave
+
+
+class LanderState(NamedTuple):
+    """N landers at one instant."""
+
+    body: np.ndarray  # (N, 14): position, velocity, quaternion, rates, mass (softland.sim.dynamics), columns contiguous
+    time: np.ndarray  # (N,) s since each lander's episode began
+    wind: WindParams | None  # each lander's gusts (None before the first reset)
+    dispersed: Dispersed | None  # dispersions: each lander of the current episodes (None without)
+    commands: np.ndarray | None  # dispersions.delay_steps: the commands still on their way (N, delay, act_dim)
+
+    def copy(self) -> LanderState:
+        return LanderState(self.body.copy(order="K"), self.time.copy(), _copy(self.wind), _copy(self.dispersed), _copy(self.commands))
+
+    def state_dict(self) -> dict:
+        """Plain data (what checkpoints hold)."""
+        d = self.dispersed
+        return {"state": self.body.copy(), "time": self.time.copy(), "wind": None if self.wind is None else [a.copy() for a in self.wind],
+                "dispersed": None if d is None else _copy([d.wet_mass, list(d.params), *d[2:]]), "commands": _copy(self.commands)}
+
+    @classmethod
+    def from_state_dict(cls, d: dict) -> LanderState:
+        dispersed = None
+        if d.get("dispersed") is not None:
+            x = _copy(list(d["dispersed"]))
+            dispersed = Dispersed(x[0], LanderParams(*x[1]), *x[2:])
+        return cls(np.asfortranarray(d["state"]).copy(order="K"), d["time"].copy(),
+                   None if d["wind"] is None else WindParams(*(a.copy() for a in d["wind"])), dispersed, _copy(d.get("commands")))
+
+
+def _copy(x):
+    """A copy of nested tuples and lists of arrays (None and numbers stay)."""
+    if x is None or isinstance(x, (float, int)):
+        return x
+    if isinstance(x, list):
+        return [_copy(a) for a in x]
+    if isinstance(x, tuple):
+        return type(x)(*(_copy(a) for a in x))
+    return x.copy()
+
+
+def advance(physics, state: LanderState, action: np.ndarray, plans=None) -> tuple[LanderState, StepOutput] | None:
+    """One control period of ``action`` (N, act_dim), valid and clipped, from ``state``; ``plans``: the
+    optimal reference's :class:`~softland.env.planning.PlanTrack`, read only. None where the action
+    holds a NaN or inf (the compiled kernel finds it): ``state`` is then as it was.
+
+    The delay queue takes ``action`` and hands on the command given ``delay_steps`` periods ago; a
+    thruster that sticks when it fails keeps its thrust in a new ``dispersed``, not in ``state``'s."""
+    dispersed, commands = state.dispersed, state.commands
+    if commands is not None and commands.shape[1]:
+        action, commands = disp.delayed(commands, action)
+    if dispersed is not None and np.isnan(dispersed.stuck).any():  # the kernels write a thruster's thrust when it sticks
+        dispersed = dispersed._replace(stuck=dispersed.stuck.copy())
+    out = physics(state.body, state.time, action, state.wind, plans, dispersed)
+    if out is None:
+        return None
+    body, time, *rest = out
+    return LanderState(body, time, state.wind, dispersed, commands), StepOutput(*rest)
