@@ -8,52 +8,53 @@ from __future__ import annotations
 
 import numpy as np
 
-from softland.env.dispersions import Dispersed
 from softland.env.observation import fill_memory, frame_dim
+from softland.env.state import LanderState
 from softland.scenario import ScenarioConfig
 
 
 class ObservationMemory:
-    """The memory of ``num_envs`` landers of ``scenario`` that take ``act_dim`` actions."""
+    """The memory layer of ``scenario``'s landers that take ``act_dim`` actions. What it remembers is
+    in the env's :class:`~softland.env.state.LanderState` (``last_action``, ``frames``); this holds
+    only how to fill and move it on."""
 
-    def __init__(self, scenario: ScenarioConfig, num_envs: int, act_dim: int):
-        o = self.observation = scenario.observation
-        self.scenario = scenario
-        self.last_action = np.zeros((num_envs, act_dim))  # observation.previous_action: the policy's last action, clipped; else zeros
-        self.frames = np.zeros((num_envs, o.history, frame_dim(scenario)), dtype=np.float32) if o.history > 1 else None  # newest first
+    def __init__(self, scenario: ScenarioConfig, act_dim: int):
+        self.scenario, self.observation, self.act_dim = scenario, scenario.observation, act_dim
 
-    def forget(self, idx) -> None:
-        """Landers ``idx`` begin an episode: no previous action."""
-        self.last_action[idx] = 0.0
+    def empty(self, num_envs: int) -> tuple[np.ndarray, np.ndarray | None]:
+        """(last_action, frames) of landers that remember nothing: ``observation.previous_action``'s
+        policy's last action, clipped (else zeros); ``observation.history``'s frames, newest first."""
+        o = self.observation
+        frames = np.zeros((num_envs, o.history, frame_dim(self.scenario)), dtype=np.float32) if o.history > 1 else None
+        return np.zeros((num_envs, self.act_dim)), frames
 
-    def fill(self, frame: np.ndarray, dispersed: Dispersed | None, time: np.ndarray, idx=slice(None)) -> np.ndarray:
-        """``frame``'s memory columns for landers ``idx``."""
-        return fill_memory(frame, self.scenario, self.last_action[idx], dispersed, time, idx)
+    @staticmethod
+    def forget(state: LanderState, idx) -> None:
+        """Landers ``idx`` begin an episode: no previous action (the reset layer, in the env's state)."""
+        state.last_action[idx] = 0.0
 
-    def begin(self, mask: np.ndarray, first: np.ndarray) -> np.ndarray:
+    def fill(self, frame: np.ndarray, state: LanderState, idx=slice(None)) -> np.ndarray:
+        """``frame``'s memory columns for landers ``idx`` of ``state``."""
+        return fill_memory(frame, self.scenario, state.last_action[idx], state.dispersed, state.time, idx)
+
+    @staticmethod
+    def begin(state: LanderState, mask: np.ndarray, first: np.ndarray) -> np.ndarray:
         """The observations of the landers of ``mask`` from their episode's first frame (repeated: a new
-        episode knows nothing before it)."""
-        if self.frames is None:
+        episode knows nothing before it; the reset layer, in the env's state)."""
+        if state.frames is None:
             return first
-        self.frames[mask] = first[:, None, :]
-        return self.frames[mask].reshape(len(first), -1)
+        state.frames[mask] = first[:, None, :]
+        return state.frames[mask].reshape(len(first), -1)
 
-    def after_step(self, frame: np.ndarray, action, dispersed: Dispersed | None, time: np.ndarray) -> np.ndarray:
-        """Every lander's observation after a step from its new frame and the ``action`` (valid by now) that led to it."""
+    def after_step(self, state: LanderState, frame: np.ndarray, action) -> tuple[LanderState, np.ndarray]:
+        """(the state remembering the step, every lander's observation) after a step to ``state`` with
+        its new ``frame`` from the ``action`` (valid by now) that led to it; ``state`` is not changed."""
         o = self.observation
         if o.previous_action:
-            self.last_action = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
+            state = state._replace(last_action=np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0))
         if o.previous_action or o.failure:  # nothing to fill otherwise: keep the step's hot path as it was
-            self.fill(frame, dispersed, time)
-        if self.frames is None:
-            return frame
-        self.frames = np.concatenate([frame[:, None, :], self.frames[:, :-1]], axis=1)
-        return self.frames.reshape(len(frame), -1).copy()
-
-    def state_dict(self) -> dict:
-        return {"last_action": self.last_action.copy(), "history": None if self.frames is None else self.frames.copy()}
-
-    def load_state_dict(self, d: dict) -> None:
-        self.last_action = d["last_action"].copy() if d.get("last_action") is not None else np.zeros_like(self.last_action)
-        if self.frames is not None:
-            self.frames = d["history"].copy()
+            self.fill(frame, state)
+        if state.frames is None:
+            return state, frame
+        state = state._replace(frames=np.concatenate([frame[:, None, :], state.frames[:, :-1]], axis=1))
+        return state, state.frames.reshape(len(frame), -1).copy()

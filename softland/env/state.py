@@ -1,14 +1,15 @@
 """The landers' state as one value, and the step as a function of it.
 
 :class:`LanderState` is everything one control period reads and changes of N landers: the rigid
-body and mass, each lander's clock, its wind, its dispersed parameters and failure, and the
-commands still on their way to the thrusters. It is its own ``state_dict``. :func:`advance` is the
+body and mass, each lander's clock, its wind, its dispersed parameters and failure, the
+commands still on their way to the thrusters, and what its observation remembers. It is its own ``state_dict``. :func:`advance` is the
 step: ``advance(physics, state, action) -> (state, StepOutput)``, the ``physics`` being either
 kernel (:class:`~softland.env.step.NumpyStep` or :class:`~softland.env.kernel.CompiledStep`, which
 hold the landers' nominal parameters). It never changes the state it is given.
 
-Around it, :class:`~softland.env.vector.VectorLanderEnv` composes the layers: the draws and plans
-of each reset, the observation's memory, and the same-step autoreset.
+Around it, :class:`~softland.env.vector.VectorLanderEnv` composes the layers: the observation's
+memory (:class:`~softland.env.memory.ObservationMemory`), and the draws, dispersions and plans of
+each reset with the same-step autoreset, which write the new episodes into the env's state in place.
 """
 
 from __future__ import annotations
@@ -17,8 +18,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from softland.env import dispersions as disp
-from softland.env.dispersions import Dispersed
+from softland.env.dispersions import Dispersed, delayed
 from softland.env.outcome import Ending
 from softland.env.wind import WindParams
 from softland.sim.dynamics import LanderParams
@@ -43,24 +43,30 @@ class LanderState(NamedTuple):
     wind: WindParams | None  # each lander's gusts (None before the first reset)
     dispersed: Dispersed | None  # dispersions: each lander of the current episodes (None without)
     commands: np.ndarray | None  # dispersions.delay_steps: the commands still on their way (N, delay, act_dim)
+    last_action: np.ndarray  # (N, act_dim): the policy's last action, clipped (observation.previous_action; else zeros)
+    frames: np.ndarray | None  # observation.history: the last frames (N, history, frame) float32, newest first
 
     def copy(self) -> LanderState:
-        return LanderState(self.body.copy(order="K"), self.time.copy(), _copy(self.wind), _copy(self.dispersed), _copy(self.commands))
+        return LanderState(self.body.copy(order="K"), *(_copy(x) for x in self[1:]))
 
     def state_dict(self) -> dict:
         """Plain data (what checkpoints hold)."""
         d = self.dispersed
         return {"state": self.body.copy(), "time": self.time.copy(), "wind": None if self.wind is None else [a.copy() for a in self.wind],
-                "dispersed": None if d is None else _copy([d.wet_mass, list(d.params), *d[2:]]), "commands": _copy(self.commands)}
+                "dispersed": None if d is None else _copy([d.wet_mass, list(d.params), *d[2:]]), "commands": _copy(self.commands),
+                "last_action": self.last_action.copy(), "history": _copy(self.frames)}
 
     @classmethod
     def from_state_dict(cls, d: dict) -> LanderState:
+        """The state of ``d`` (a checkpoint from before the previous action was remembered holds no
+        ``last_action``: None here, for the env to fill)."""
         dispersed = None
         if d.get("dispersed") is not None:
             x = _copy(list(d["dispersed"]))
             dispersed = Dispersed(x[0], LanderParams(*x[1]), *x[2:])
         return cls(np.asfortranarray(d["state"]).copy(order="K"), d["time"].copy(),
-                   None if d["wind"] is None else WindParams(*(a.copy() for a in d["wind"])), dispersed, _copy(d.get("commands")))
+                   None if d["wind"] is None else WindParams(*(a.copy() for a in d["wind"])), dispersed, _copy(d.get("commands")),
+                   _copy(d.get("last_action")), _copy(d.get("history")))
 
 
 def _copy(x):
@@ -83,11 +89,11 @@ def advance(physics, state: LanderState, action: np.ndarray, plans=None) -> tupl
     thruster that sticks when it fails keeps its thrust in a new ``dispersed``, not in ``state``'s."""
     dispersed, commands = state.dispersed, state.commands
     if commands is not None and commands.shape[1]:
-        action, commands = disp.delayed(commands, action)
+        action, commands = delayed(commands, action)
     if dispersed is not None and np.isnan(dispersed.stuck).any():  # the kernels write a thruster's thrust when it sticks
         dispersed = dispersed._replace(stuck=dispersed.stuck.copy())
     out = physics(state.body, state.time, action, state.wind, plans, dispersed)
     if out is None:
         return None
     body, time, *rest = out
-    return LanderState(body, time, state.wind, dispersed, commands), StepOutput(*rest)
+    return state._replace(body=body, time=time, dispersed=dispersed, commands=commands), StepOutput(*rest)

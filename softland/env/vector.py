@@ -115,9 +115,10 @@ class VectorLanderEnv:
         self.params = make_params(self.scenario)
         self.obs_dim, self.act_dim = observation_dim(self.scenario), action_dim(self.scenario)
         # columns contiguous, see sim.dynamics
-        self.lander = LanderState(np.zeros((self.num_envs, STATE_DIM), order="F"), np.zeros(self.num_envs), None, None, None)
+        self.memory = ObservationMemory(self.scenario, self.act_dim)  # the previous action, the failure flag, the history
+        self.lander = LanderState(np.zeros((self.num_envs, STATE_DIM), order="F"), np.zeros(self.num_envs), None, None, None,
+                                  *self.memory.empty(self.num_envs))
         self.draws = LanderDraws(self.scenario, self.params, self.num_envs, episode_steps(self.scenario))
-        self.memory = ObservationMemory(self.scenario, self.num_envs, self.act_dim)  # the previous action, the failure flag, the history
         # reference.mode optimal: each lander's plan; plan_memo: plans by their inputs and start, for envs that fly the same landers
         self.plans = PlanTrack(self.scenario, self.num_envs, planner, plan_memo) if self.scenario.reference.mode == "optimal" else None
         self.retired = np.zeros(self.num_envs, dtype=bool)  # landers whose next episodes no longer matter
@@ -167,7 +168,7 @@ class VectorLanderEnv:
             self.draws.seed(seed)
         everyone = np.ones(self.num_envs, dtype=bool)
         self._reset_where(everyone)
-        return self.memory.begin(everyone, self.observe()), {"truth": truth_now(self.state, self.time, everyone, self.dispersed)}
+        return self.memory.begin(self.lander, everyone, self.observe()), {"truth": truth_now(self.state, self.time, everyone, self.dispersed)}
 
     def _reset_where(self, mask: np.ndarray) -> None:
         idx = np.flatnonzero(mask)
@@ -181,7 +182,7 @@ class VectorLanderEnv:
         s[idx, 12] = 0.0
         s[idx, MASS] = self.scenario.lander.wet_mass
         wind = start.wind
-        self.memory.forget(idx)
+        self.memory.forget(self.lander, idx)
         if self.dispersions is not None:
             self._disperse_where(idx)
             s[idx, MASS] = self.dispersed.wet_mass[idx]
@@ -218,21 +219,22 @@ class VectorLanderEnv:
     def state_dict(self) -> dict:
         """Everything needed to continue bit for bit: the landers' state, their generators, plans and memory."""
         return {
-            **self.lander.state_dict(),  # state, time, wind, dispersed, commands
+            **self.lander.state_dict(),  # state, time, wind, dispersed, commands, last_action, history
             **self.draws.state_dict(),  # rngs, dispersion_rngs
             "plan": [a.copy() for a in self.plan] if self.plan is not None else None,
-            **self.memory.state_dict(),  # last_action, history
         }
 
     def load_state_dict(self, d: dict) -> None:
         if d["state"].shape != self.state.shape:
             raise ValueError(f"env state has shape {d['state'].shape}, this env needs {self.state.shape}")
-        self.lander = LanderState.from_state_dict(d)
+        lander = LanderState.from_state_dict(d)
+        last_action, frames = self.memory.empty(self.num_envs)
+        self.lander = lander._replace(last_action=last_action if lander.last_action is None else lander.last_action,
+                                      frames=frames if frames is None else lander.frames)
         self.draws.load_state_dict(d)
         if self.plans is not None:
             self.plans.plan = PlanReference(*(a.copy() for a in d["plan"])) if d.get("plan") is not None else None
             self.plans.forget_announced()  # the next starts told before this state was loaded are not this state's
-        self.memory.load_state_dict(d)
 
     # ------------------------------------------------------------ observation
     def observe(self, idx=slice(None)) -> np.ndarray:
@@ -243,8 +245,7 @@ class VectorLanderEnv:
             d, periods = self.dispersed, control_periods(self.time, self.scenario.sim.dt)[idx]
             s = disp.observed_state(s, d._replace(nav_noise=None if d.nav_noise is None else d.nav_noise[idx]), periods, self.dispersions)
             dry = d.params.dry_mass[idx]
-        return self.memory.fill(observe(s, dcm_earth_to_body(s[:, QUAT]), self.scenario, self.reference(idx), dry)[0], self.dispersed,
-                                self.time, idx)
+        return self.memory.fill(observe(s, dcm_earth_to_body(s[:, QUAT]), self.scenario, self.reference(idx), dry)[0], self.lander, idx)
 
     # ------------------------------------------------------------------- step
     def step(self, action):
@@ -269,7 +270,7 @@ class VectorLanderEnv:
         """The layers after the step: the observation's memory, the step's info, and the autoreset of the
         landers whose episode ended; ``action``: the policy's (valid by now), for the memory."""
         obs, reward, end, terms, mass_rate, thrust = out
-        obs = self.memory.after_step(obs, action, self.dispersed, self.time)
+        self.lander, obs = self.memory.after_step(self.lander, obs, action)
         info = {"reward_terms": terms, "outcome": end.outcome, "mass_rate": mass_rate, "thrust": thrust}
         done = end.terminated | end.truncated
         if done.any():
@@ -281,5 +282,5 @@ class VectorLanderEnv:
     def _autoreset(self, done: np.ndarray, obs: np.ndarray) -> np.ndarray:
         """Same-step autoreset: fresh landers where ``done``, their first observation in ``obs``."""
         self._reset_where(done)
-        obs[done] = self.memory.begin(done, self.observe(done))
+        obs[done] = self.memory.begin(self.lander, done, self.observe(done))
         return obs
