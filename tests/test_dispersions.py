@@ -67,7 +67,7 @@ def test_draws_are_reproducible_and_independent_of_the_batch_size(paper):
     nominal = VectorLanderEnv(3, paper, kernel="numpy")
     nominal.reset(seed=7)
     np.testing.assert_array_equal(small.state[:, :13], nominal.state[:, :13])
-    for a, b in zip(small.wind, nominal.wind):
+    for a, b in zip(small.lander.wind, nominal.lander.wind):
         np.testing.assert_array_equal(a, b)
 
 
@@ -91,8 +91,8 @@ def test_each_key_changes_the_lander_as_documented(paper):
         com = 0.05 * (2 * u[20:23] - 1)
         np.testing.assert_allclose(d.params.torque_matrix[i].T, np.cross(thruster_positions(lander) - com, directions), atol=1e-12)
         np.testing.assert_allclose(d.params.inertia_per_mass[i], env.params.inertia_per_mass * (1 + 0.1 * (2 * u[23:26] - 1)))
-    np.testing.assert_allclose(env.wind.steady, 2.0 * nominal.wind.steady)
-    np.testing.assert_allclose(env.wind.amplitude, 2.0 * nominal.wind.amplitude)
+    np.testing.assert_allclose(env.lander.wind.steady, 2.0 * nominal.lander.wind.steady)
+    np.testing.assert_allclose(env.lander.wind.amplitude, 2.0 * nominal.lander.wind.amplitude)
     # a step: thrust = gain x command, and the mass falls by sum(T) dt / (I_sp g0) of each lander
     m_before = env.state[:, 13].copy()
     _, _, _, _, info = env.step(np.zeros((3, 6)))

@@ -436,11 +436,11 @@ class CompiledStep:
         self.params, self.shared_lander, self.obs_dim = params, lander_arrays(params), obs_dim
         self.no_plan = PlanReference(np.zeros(1), *(np.zeros((1, 2, 3)) for _ in range(3)))
 
-    def __call__(self, state, time, action, wind, plans, dispersed):
+    def __call__(self, state, time, action, wind, plan, dispersed):
         """(state, time, obs, reward, Ending, reward terms by name, mass flow, thrust) after one control
         period (:class:`softland.env.step.NumpyStep`'s arguments and results); None where ``action``
         holds a NaN or inf (the outputs unfinished, nothing else changed)."""
-        plan = plans.plan if plans is not None and plans.plan is not None else self.no_plan
+        plan = self.no_plan if plan is None else plan
         # C-ordered in and out, whatever the env's layout: numba types one lander's (1, 14) state as C
         # and several landers' Fortran-ordered state as F, which would be two compilations of the step
         state, n = np.ascontiguousarray(state), state.shape[0]

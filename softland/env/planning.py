@@ -23,7 +23,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from softland.env.reference import PlanReference, plan_reference
+from softland.env.reference import PlanReference
 from softland.optimal import FuelOptimalDescent, Plan, PlanSettings, flight_plan_problem, plan_inputs
 from softland.scenario import ScenarioConfig
 from softland.workers import end_with_parent
@@ -151,9 +151,10 @@ _worker_problem: tuple[FuelOptimalDescent, float] | None = None  # a worker proc
 
 
 class PlanTrack:
-    """``reference.mode: optimal``: each lander's plan (:attr:`plan`), solved from its initial state
-    when its episode starts, or taken from ``memo`` (plans by their inputs and start, shared by envs
-    that fly the same landers); and the planner told where the next episodes will start."""
+    """``reference.mode: optimal``: the reset layer that gives each lander the plan of its episode
+    (the ``plan`` of the env's :class:`~softland.env.state.LanderState`), solved from its initial
+    state when its episode starts, or taken from ``memo`` (plans by their inputs and start, shared by
+    envs that fly the same landers); and the planner told where the next episodes will start."""
 
     def __init__(self, scenario: ScenarioConfig, num_envs: int, planner: Planner | None = None, memo: dict | None = None):
         self.key = plan_inputs(scenario)  # with the initial state: what a plan depends on
@@ -162,16 +163,17 @@ class PlanTrack:
         self.planner = planner if planner is not None else Planner(scenario)
         self.memo, self.num_envs = memo, num_envs
         self.descent = -self.planner.problem.v_target[2]  # past a plan's end the lander goes on down at this rate
-        self.plan: PlanReference | None = None
         self._announced: dict[int, tuple] = {}  # lander -> the start of its next episode, as told to the planner
 
-    def start(self, idx: np.ndarray, starts: list[PlanStart], retired: np.ndarray, next_starts) -> None:
-        """The plans of the episodes that landers ``idx`` start from ``starts``; ``retired`` landers fly
-        the straight descent instead. ``next_starts(idx)``: where those landers' next episodes will start."""
-        if self.plan is None:
+    def start(self, plan: PlanReference | None, idx: np.ndarray, starts: list[PlanStart], retired: np.ndarray,
+              next_starts) -> PlanReference:
+        """``plan`` (made on first use) with the plans of the episodes that landers ``idx`` start from
+        ``starts`` written in; ``retired`` landers fly the straight descent instead. ``next_starts(idx)``:
+        where those landers' next episodes will start."""
+        if plan is None:
             k = self.planner.problem.nodes + 1
-            self.plan = PlanReference(np.zeros(self.num_envs), *(np.zeros((self.num_envs, k, 3)) for _ in range(3)))
-        self.plan.final_time[idx[retired[idx]]] = 0.0  # the straight descent past a plan's end
+            plan = PlanReference(np.zeros(self.num_envs), *(np.zeros((self.num_envs, k, 3)) for _ in range(3)))
+        plan.final_time[idx[retired[idx]]] = 0.0  # the straight descent past a plan's end
         everyone, flying = idx, ~retired[idx]
         idx, starts = idx[flying], [s for s, f in zip(starts, flying) if f]
         keys = [(self.key, *start.key) for start in starts]  # the memo's key: the plan's inputs and its start
@@ -184,10 +186,10 @@ class PlanTrack:
                 self.memo[keys[j]] = p
         for i, p in zip(idx, plans):
             if p is None:  # no feasible plan: the same
-                self.plan.final_time[i] = 0.0
+                plan.final_time[i] = 0.0
                 continue
-            self.plan.final_time[i] = p.final_time
-            self.plan.position[i], self.plan.velocity[i], self.plan.acceleration[i] = p.position, p.velocity, p.acceleration
+            plan.final_time[i] = p.final_time
+            plan.position[i], plan.velocity[i], plan.acceleration[i] = p.position, p.velocity, p.acceleration
         if self.planner.solves_ahead:
             # what these landers were expected to start from and did not (retired, or rounded otherwise)
             self.planner.forget([self._announced.pop(i) for i in everyone if i in self._announced])
@@ -195,11 +197,7 @@ class PlanTrack:
                      if self.memo is None or self.memo.get((self.key, *start.key)) is None]
             self.planner.expect([start for _, start in ahead])
             self._announced.update((i, start.key) for i, start in ahead)
-
-    def reference(self, time: np.ndarray, idx, gravity: float):
-        """(r_ref, v_plan, u_ref) of landers ``idx`` at their times ``time[idx]``."""
-        plan = PlanReference(*(a[idx] for a in self.plan))
-        return plan_reference(plan, time[idx], self.descent, gravity)
+        return plan
 
     def forget_announced(self) -> None:
         """The next starts told so far are no longer expected (another state was loaded)."""

@@ -2,7 +2,8 @@
 
 :class:`LanderState` is everything one control period reads and changes of N landers: the rigid
 body and mass, each lander's clock, its wind, its dispersed parameters and failure, the
-commands still on their way to the thrusters, and what its observation remembers. It is its own ``state_dict``. :func:`advance` is the
+commands still on their way to the thrusters, what its observation remembers, and the plan it
+tracks on the precision task. It is its own ``state_dict``. :func:`advance` is the
 step: ``advance(physics, state, action) -> (state, StepOutput)``, the ``physics`` being either
 kernel (:class:`~softland.env.step.NumpyStep` or :class:`~softland.env.kernel.CompiledStep`, which
 hold the landers' nominal parameters). It never changes the state it is given.
@@ -20,6 +21,7 @@ import numpy as np
 
 from softland.env.dispersions import Dispersed, delayed
 from softland.env.outcome import Ending
+from softland.env.reference import PlanReference
 from softland.env.wind import WindParams
 from softland.sim.dynamics import LanderParams
 
@@ -45,6 +47,7 @@ class LanderState(NamedTuple):
     commands: np.ndarray | None  # dispersions.delay_steps: the commands still on their way (N, delay, act_dim)
     last_action: np.ndarray  # (N, act_dim): the policy's last action, clipped (observation.previous_action; else zeros)
     frames: np.ndarray | None  # observation.history: the last frames (N, history, frame) float32, newest first
+    plan: PlanReference | None  # reference.mode optimal: each lander's plan for its episode
 
     def copy(self) -> LanderState:
         return LanderState(self.body.copy(order="K"), *(_copy(x) for x in self[1:]))
@@ -54,7 +57,7 @@ class LanderState(NamedTuple):
         d = self.dispersed
         return {"state": self.body.copy(), "time": self.time.copy(), "wind": None if self.wind is None else [a.copy() for a in self.wind],
                 "dispersed": None if d is None else _copy([d.wet_mass, list(d.params), *d[2:]]), "commands": _copy(self.commands),
-                "last_action": self.last_action.copy(), "history": _copy(self.frames)}
+                "last_action": self.last_action.copy(), "history": _copy(self.frames), "plan": None if self.plan is None else list(_copy(self.plan))}
 
     @classmethod
     def from_state_dict(cls, d: dict) -> LanderState:
@@ -66,7 +69,8 @@ class LanderState(NamedTuple):
             dispersed = Dispersed(x[0], LanderParams(*x[1]), *x[2:])
         return cls(np.asfortranarray(d["state"]).copy(order="K"), d["time"].copy(),
                    None if d["wind"] is None else WindParams(*(a.copy() for a in d["wind"])), dispersed, _copy(d.get("commands")),
-                   _copy(d.get("last_action")), _copy(d.get("history")))
+                   _copy(d.get("last_action")), _copy(d.get("history")),
+                   None if d.get("plan") is None else PlanReference(*(a.copy() for a in d["plan"])))
 
 
 def _copy(x):
@@ -80,10 +84,9 @@ def _copy(x):
     return x.copy()
 
 
-def advance(physics, state: LanderState, action: np.ndarray, plans=None) -> tuple[LanderState, StepOutput] | None:
-    """One control period of ``action`` (N, act_dim), valid and clipped, from ``state``; ``plans``: the
-    optimal reference's :class:`~softland.env.planning.PlanTrack`, read only. None where the action
-    holds a NaN or inf (the compiled kernel finds it): ``state`` is then as it was.
+def advance(physics, state: LanderState, action: np.ndarray) -> tuple[LanderState, StepOutput] | None:
+    """One control period of ``action`` (N, act_dim), valid and clipped, from ``state``. None where the
+    action holds a NaN or inf (the compiled kernel finds it): ``state`` is then as it was.
 
     The delay queue takes ``action`` and hands on the command given ``delay_steps`` periods ago; a
     thruster that sticks when it fails keeps its thrust in a new ``dispersed``, not in ``state``'s."""
@@ -92,7 +95,7 @@ def advance(physics, state: LanderState, action: np.ndarray, plans=None) -> tupl
         action, commands = delayed(commands, action)
     if dispersed is not None and np.isnan(dispersed.stuck).any():  # the kernels write a thruster's thrust when it sticks
         dispersed = dispersed._replace(stuck=dispersed.stuck.copy())
-    out = physics(state.body, state.time, action, state.wind, plans, dispersed)
+    out = physics(state.body, state.time, action, state.wind, state.plan, dispersed)
     if out is None:
         return None
     body, time, *rest = out

@@ -11,6 +11,7 @@ import numpy as np
 from softland.env import dispersions as disp
 from softland.env.observation import observe
 from softland.env.outcome import Outcome, classify
+from softland.env.reference import plan_reference
 from softland.env.reward import REWARD_TERMS, reward_terms
 from softland.env.wind import wind_force
 from softland.scenario import ScenarioConfig
@@ -28,13 +29,13 @@ class NumpyStep:
     """The step of ``scenario``'s landers of nominal parameters ``params``, called as
     :class:`~softland.env.kernel.CompiledStep` is."""
 
-    def __init__(self, scenario: ScenarioConfig, params):
-        self.scenario, self.params = scenario, params
+    def __init__(self, scenario: ScenarioConfig, params, descent: float = 0.0):
+        self.scenario, self.params, self.descent = scenario, params, descent  # descent: past a plan's end, straight down at this rate
 
-    def __call__(self, state, time, action, wind, plans, dispersed):
+    def __call__(self, state, time, action, wind, plan, dispersed):
         """(state, time, obs, reward, Ending, reward terms by name, mass flow, thrust) after one control
-        period of the (valid, clipped) ``action``; ``plans``: the optimal reference's
-        :class:`~softland.env.planning.PlanTrack`, or None; ``dispersed``: each lander's dispersions, or None."""
+        period of the (valid, clipped) ``action``; ``plan``: each lander's optimal reference
+        (:class:`~softland.env.reference.PlanReference`), or None; ``dispersed``: each lander's dispersions, or None."""
         cfg = self.scenario
         dt = cfg.sim.dt
         params, thrust = self.params, thrust_from_action(action[:, :6], cfg.lander)
@@ -51,7 +52,7 @@ class NumpyStep:
         ext = wind_force(wind, time) if cfg.wind.enabled else np.zeros((state.shape[0], 3))
         s = rk4_step(state, thrust, ext, params, dt, cfg.sim.substeps, couple)
         time = time + dt
-        ref = None if plans is None or plans.plan is None else plans.reference(time, slice(None), self.params.gravity)
+        ref = None if plan is None else plan_reference(plan, time, self.descent, self.params.gravity)
         dry = None if dispersed is None else params.dry_mass
         obs, cos_euler, v_err = observe(s, dcm_earth_to_body(s[:, QUAT]), cfg, ref, dry)
         if dispersed is not None and dispersed.nav_noise is not None:  # the policy sees the navigation's state;

@@ -23,7 +23,7 @@ from softland.env.memory import ObservationMemory
 from softland.env.observation import frame_dim, observation_dim, observe
 from softland.env.outcome import Ending, episode_steps
 from softland.env.planning import Planner, PlanStart, PlanTrack
-from softland.env.reference import PlanReference
+from softland.env.reference import PlanReference, plan_reference
 from softland.env.state import LanderState, StepOutput, advance
 from softland.env.step import NumpyStep, control_periods
 from softland.env.truth import truth_now
@@ -117,7 +117,7 @@ class VectorLanderEnv:
         # columns contiguous, see sim.dynamics
         self.memory = ObservationMemory(self.scenario, self.act_dim)  # the previous action, the failure flag, the history
         self.lander = LanderState(np.zeros((self.num_envs, STATE_DIM), order="F"), np.zeros(self.num_envs), None, None, None,
-                                  *self.memory.empty(self.num_envs))
+                                  *self.memory.empty(self.num_envs), None)
         self.draws = LanderDraws(self.scenario, self.params, self.num_envs, episode_steps(self.scenario))
         # reference.mode optimal: each lander's plan; plan_memo: plans by their inputs and start, for envs that fly the same landers
         self.plans = PlanTrack(self.scenario, self.num_envs, planner, plan_memo) if self.scenario.reference.mode == "optimal" else None
@@ -125,7 +125,7 @@ class VectorLanderEnv:
         # one control period, one frame of the observation: the NumPy arrays of softland.env.step, or the same arithmetic compiled
         descent = self.plans.descent if self.plans is not None else 0.0
         self._step = (compiled.CompiledStep(self.scenario, self.params, frame_dim(self.scenario), descent)
-                      if self.kernel == "numba" else NumpyStep(self.scenario, self.params))
+                      if self.kernel == "numba" else NumpyStep(self.scenario, self.params, descent))
 
     @property
     def state(self) -> np.ndarray:
@@ -135,10 +135,6 @@ class VectorLanderEnv:
     @property
     def time(self) -> np.ndarray:
         return self.lander.time
-
-    @property
-    def wind(self) -> WindParams | None:
-        return self.lander.wind
 
     @property
     def dispersed(self) -> disp.Dispersed | None:
@@ -153,7 +149,7 @@ class VectorLanderEnv:
     @property
     def plan(self) -> PlanReference | None:
         """reference.mode optimal: each lander's plan."""
-        return None if self.plans is None else self.plans.plan
+        return self.lander.plan
 
     def retire(self, mask: np.ndarray) -> None:
         """Landers whose later episodes nobody records (an evaluation's, from its reset on): their resets
@@ -193,7 +189,9 @@ class VectorLanderEnv:
             full[idx] = part
         self.lander.time[idx] = 0.0
         if self.plans is not None:
-            self.plans.start(idx, [PlanStart(row[POS], row[VEL], float(row[MASS])) for row in s[idx]], self.retired, self.draws.next_starts)
+            plan = self.plans.start(self.lander.plan, idx, [PlanStart(row[POS], row[VEL], float(row[MASS])) for row in s[idx]], self.retired,
+                                    self.draws.next_starts)
+            self.lander = self.lander._replace(plan=plan)
 
     def _disperse_where(self, idx: np.ndarray) -> None:
         """Draw the landers of ``idx`` for their new episodes (softland.env.dispersions); retired
@@ -214,14 +212,14 @@ class VectorLanderEnv:
         :func:`observe` turns v_plan into v_ref (``reference.plan_position_gain``)."""
         if self.plan is None:
             return None
-        return self.plans.reference(self.time, idx, self.params.gravity)
+        plan = PlanReference(*(a[idx] for a in self.plan))
+        return plan_reference(plan, self.time[idx], self.plans.descent, self.params.gravity)
 
     def state_dict(self) -> dict:
         """Everything needed to continue bit for bit: the landers' state, their generators, plans and memory."""
         return {
-            **self.lander.state_dict(),  # state, time, wind, dispersed, commands, last_action, history
+            **self.lander.state_dict(),  # state, time, wind, dispersed, commands, last_action, history, plan
             **self.draws.state_dict(),  # rngs, dispersion_rngs
-            "plan": [a.copy() for a in self.plan] if self.plan is not None else None,
         }
 
     def load_state_dict(self, d: dict) -> None:
@@ -233,7 +231,6 @@ class VectorLanderEnv:
                                       frames=frames if frames is None else lander.frames)
         self.draws.load_state_dict(d)
         if self.plans is not None:
-            self.plans.plan = PlanReference(*(a.copy() for a in d["plan"])) if d.get("plan") is not None else None
             self.plans.forget_announced()  # the next starts told before this state was loaded are not this state's
 
     # ------------------------------------------------------------ observation
@@ -260,7 +257,7 @@ class VectorLanderEnv:
                 checked_action(a, self.num_envs)  # refused, naming the shape
         else:
             a = checked_action(action, self.num_envs, self.act_dim)  # with a delay: a NaN or inf is refused before it joins the queue
-        stepped = advance(self._step, self.lander, a, self.plans)
+        stepped = advance(self._step, self.lander, a)
         if stepped is None:
             checked_action(a, self.num_envs)  # a NaN or inf, named; nothing changed
         self.lander, out = stepped
