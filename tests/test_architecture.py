@@ -61,7 +61,8 @@ def test_the_house_limits_hold():
     assert not over, over
 
 
-ENV_INTERNALS = {"state", "time", "dispersed", "wind", "plans", "plan", "last_action", "draws", "retired", "dispersions"}
+ENV_INTERNALS = {"state", "time", "dispersed", "wind", "plans", "plan", "last_action", "draws", "retired", "dispersions", "memory",
+                 "body", "commands", "frames"}
 
 
 def _env_reads(path: Path) -> list[str]:

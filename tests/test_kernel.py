@@ -79,7 +79,7 @@ def test_one_step_agrees_with_the_numpy_step(name, scenario):
         _edge_states(ref, rng)
         if optimal:  # a plan of 41 nodes per lander, ended for some, absent (0 s) for others
             final_time = np.where(rng.random(n) < 0.1, 0.0, rng.uniform(2.0, 40.0, n))
-            ref.plans.plan = PlanReference(final_time, *(rng.normal(0.0, 50.0, (n, 41, 3)) for _ in range(3)))
+            ref.lander = ref.lander._replace(plan=PlanReference(final_time, *(rng.normal(0.0, 50.0, (n, 41, 3)) for _ in range(3))))
         fast.load_state_dict(ref.state_dict())
         action = rng.uniform(-1.3, 1.3, (n, 6))  # clipped by both
         a, b = ref.step(action), fast.step(action)

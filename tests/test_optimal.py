@@ -225,7 +225,7 @@ def test_a_plan_memo_gives_the_same_plans_without_solving_again(monkeypatch):
     second = VectorLanderEnv(2, scenario, plan_memo=memo)
     monkeypatch.setattr(second.planner.problem, "solve_free_time", lambda *a, **k: pytest.fail("solved again"))
     second.reset(seed=5)
-    for a, b in zip(first.plan, second.plan):
+    for a, b in zip(first.lander.plan, second.lander.plan):
         np.testing.assert_array_equal(a, b)
 
 
@@ -248,11 +248,11 @@ def test_a_plan_memo_serves_every_campaign_that_keeps_the_initial_state(monkeypa
         with monkeypatch.context() as m:
             m.setattr(env.planner.problem, "solve_free_time", lambda *a, **k: pytest.fail("solved again"))
             env.reset(seed=5)
-        for a, b in zip(nominal.plan, env.plan):
+        for a, b in zip(nominal.lander.plan, env.lander.plan):
             np.testing.assert_array_equal(a, b)
     heavier = VectorLanderEnv(2, dataclasses.replace(scenario, dispersions=DispersionConfig(wet_mass_pct=5.0)), plan_memo=memo)
     heavier.reset(seed=5)
-    assert len(memo) == 4 and not np.array_equal(heavier.plan.position, nominal.plan.position)
+    assert len(memo) == 4 and not np.array_equal(heavier.lander.plan.position, nominal.lander.plan.position)
     tighter = VectorLanderEnv(2, dataclasses.replace(scenario, reference=dataclasses.replace(scenario.reference, plan_thrust_margin=(0.12, 0.3))),
                               plan_memo=memo)
     tighter.reset(seed=5)
@@ -273,7 +273,7 @@ def test_a_plan_cache_on_disk_serves_another_process_the_same_plans(monkeypatch,
     second = VectorLanderEnv(2, scenario, plan_memo=PlanCache(tmp_path))
     monkeypatch.setattr(second.planner.problem, "solve_free_time", lambda *a, **k: pytest.fail("solved again"))
     second.reset(seed=5)
-    for a, b in zip(first.plan, second.plan):
+    for a, b in zip(first.lander.plan, second.lander.plan):
         np.testing.assert_array_equal(a, b)
     good = json.loads(files[0].read_text())
     not_a_plan = json.dumps({**good, "result": {**good["result"], "t": "soon"}}).encode()
@@ -283,7 +283,7 @@ def test_a_plan_cache_on_disk_serves_another_process_the_same_plans(monkeypatch,
         third = VectorLanderEnv(2, scenario, plan_memo=PlanCache(tmp_path))
         with pytest.warns(UserWarning, match="ignoring"):
             third.reset(seed=5)
-        for a, b in zip(first.plan, third.plan):
+        for a, b in zip(first.lander.plan, third.lander.plan):
             np.testing.assert_array_equal(a, b)
 
 

@@ -46,7 +46,7 @@ def _fly(planner, steps: int, scenario=PRECISION, memo=None):
     for a in actions:
         _, _, terminated, truncated, _ = env.step(a)
         episodes += int((terminated | truncated).sum())
-        plans.append([x.copy() for x in env.plan])
+        plans.append([x.copy() for x in env.lander.plan])
     return plans, episodes
 
 

@@ -139,7 +139,7 @@ def test_a_plan_cache_file_of_the_wrong_content_is_solved_again(tmp_path, paper,
     precision = load_scenario(ROOT / "experiments" / "scenarios" / "precision.yaml")
     env = VectorLanderEnv(2, precision, plan_memo=PlanCache(tmp_path), kernel="numpy")
     env.reset(seed=4)
-    good = env.plan.position.copy()
+    good = env.lander.plan.position.copy()
     files = sorted(tmp_path.glob("*.json"))
     assert len(files) == 2
     records = [json.loads(f.read_text()) for f in files]
@@ -157,7 +157,7 @@ def test_a_plan_cache_file_of_the_wrong_content_is_solved_again(tmp_path, paper,
         warnings.simplefilter("always")
         again.reset(seed=4)
     assert sum("implausible" in str(w.message) for w in caught) == 2
-    np.testing.assert_allclose(again.plan.position, good, atol=1e-6)
+    np.testing.assert_allclose(again.lander.plan.position, good, atol=1e-6)
 
 
 def test_a_robustness_cell_of_another_campaign_is_flown_again(tmp_path, capsys):

@@ -22,6 +22,8 @@ def _leaves(x):
         return []
     if isinstance(x, (np.ndarray, float, int)):
         return [np.asarray(x)]
+    if isinstance(x, dict):
+        return _leaves(list(x.values()))
     return [a for item in x for a in _leaves(item)]
 
 
@@ -85,3 +87,32 @@ def test_a_refused_action_changes_nothing(paper):
     with pytest.raises(ValueError, match="lander 1, thruster 3"):
         env.step(action)
     _assert_same(env.lander, kept)
+
+
+@pytest.mark.parametrize("kernel", KERNELS)
+def test_a_copied_state_is_the_same_step_after_the_env_has_reset_landers(paper, kernel):
+    """The reset layer writes new episodes into the arrays a step leaves alone (wind, dispersions):
+    a state kept past a reset is copied, and its step is then the same."""
+    env = VectorLanderEnv(3, _campaign(paper), kernel=kernel)
+    env.reset(seed=5)
+    env.lander.body[0, 2] = 0.01  # lander 0 is at the ground: its next step ends its episode and draws a new lander
+    kept, action = env.lander.copy(), np.full((3, 6), -0.9)
+    first = advance(env._step, kept, action)
+    _, _, terminated, truncated, _ = env.step(action)
+    assert (terminated | truncated)[0]
+    _assert_same(first, advance(env._step, kept, action))
+
+
+def test_a_state_of_another_observation_or_reference_is_refused(paper):
+    history = dataclasses.replace(paper, observation=dataclasses.replace(paper.observation, history=3))
+    plain, framed = VectorLanderEnv(2, paper, kernel="numpy"), VectorLanderEnv(2, history, kernel="numpy")
+    plain.reset(seed=1)
+    framed.reset(seed=1)
+    with pytest.raises(ValueError, match="lacks an observation history, which this env needs"):
+        framed.load_state_dict(plain.state_dict())
+    with pytest.raises(ValueError, match="has an observation history, which this env does not keep"):
+        plain.load_state_dict(framed.state_dict())
+    d = plain.state_dict()
+    d["plan"] = [np.zeros(2), *(np.zeros((2, 41, 3)) for _ in range(3))]
+    with pytest.raises(ValueError, match="holds plans, and this env flies no optimal reference"):
+        plain.load_state_dict(d)

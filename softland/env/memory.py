@@ -2,7 +2,8 @@
 previous action and the failure flag (the memory columns, :func:`softland.env.observation.fill_memory`),
 and the last frames (``observation.history``: the observation now, then the ones before it, newest
 first, so that a policy without memory of its own can tell what its dispersions do from how its
-lander answers; issue 34, item 4). The step computes one frame; this keeps the rest."""
+lander answers; issue 34, item 4). The step computes one frame; this layer fills its memory columns
+and moves the frames on, which the env's :class:`~softland.env.state.LanderState` holds."""
 
 from __future__ import annotations
 
@@ -48,7 +49,8 @@ class ObservationMemory:
 
     def after_step(self, state: LanderState, frame: np.ndarray, action) -> tuple[LanderState, np.ndarray]:
         """(the state remembering the step, every lander's observation) after a step to ``state`` with
-        its new ``frame`` from the ``action`` (valid by now) that led to it; ``state`` is not changed."""
+        its new ``frame`` from the ``action`` (valid by now) that led to it. ``state`` is not changed;
+        ``frame``'s memory columns are filled in place (without a history it is the observation)."""
         o = self.observation
         if o.previous_action:
             state = state._replace(last_action=np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0))

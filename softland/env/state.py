@@ -6,11 +6,15 @@ commands still on their way to the thrusters, what its observation remembers, an
 tracks on the precision task. It is its own ``state_dict``. :func:`advance` is the
 step: ``advance(physics, state, action) -> (state, StepOutput)``, the ``physics`` being either
 kernel (:class:`~softland.env.step.NumpyStep` or :class:`~softland.env.kernel.CompiledStep`, which
-hold the landers' nominal parameters). It never changes the state it is given.
+hold the landers' nominal parameters). It never writes into the state it is given: the body, clocks
+and delay queue it returns are new arrays, and a thruster that sticks keeps its thrust in a new
+``dispersed.stuck``.
 
 Around it, :class:`~softland.env.vector.VectorLanderEnv` composes the layers: the observation's
 memory (:class:`~softland.env.memory.ObservationMemory`), and the draws, dispersions and plans of
 each reset with the same-step autoreset, which write the new episodes into the env's state in place.
+The arrays a step does not change (the wind, the plans, the drawn dispersions and their noise tables,
+N x T each) are shared between a state and the next, so a state kept past a reset is ``copy()``'d.
 """
 
 from __future__ import annotations
@@ -40,12 +44,13 @@ class StepOutput(NamedTuple):
 class LanderState(NamedTuple):
     """N landers at one instant."""
 
-    body: np.ndarray  # (N, 14): position, velocity, quaternion, rates, mass (softland.sim.dynamics), columns contiguous
+    body: np.ndarray  # (N, 14): position, velocity, quaternion, rates, mass (softland.sim.dynamics); the NumPy step keeps columns contiguous
     time: np.ndarray  # (N,) s since each lander's episode began
     wind: WindParams | None  # each lander's gusts (None before the first reset)
     dispersed: Dispersed | None  # dispersions: each lander of the current episodes (None without)
     commands: np.ndarray | None  # dispersions.delay_steps: the commands still on their way (N, delay, act_dim)
-    last_action: np.ndarray  # (N, act_dim): the policy's last action, clipped (observation.previous_action; else zeros)
+    last_action: np.ndarray | None  # (N, act_dim): the policy's last action, clipped (observation.previous_action;
+    # else zeros); None only from a checkpoint that predates it
     frames: np.ndarray | None  # observation.history: the last frames (N, history, frame) float32, newest first
     plan: PlanReference | None  # reference.mode optimal: each lander's plan for its episode
 
@@ -85,8 +90,9 @@ def _copy(x):
 
 
 def advance(physics, state: LanderState, action: np.ndarray) -> tuple[LanderState, StepOutput] | None:
-    """One control period of ``action`` (N, act_dim), valid and clipped, from ``state``. None where the
-    action holds a NaN or inf (the compiled kernel finds it): ``state`` is then as it was.
+    """One control period of ``action`` (N, act_dim) from ``state``: clipped to [-1, 1] and checked for
+    NaN and inf by the caller, except that the compiled kernel checks a step without a delay queue
+    itself and gives None for a NaN or inf (``state`` is then as it was).
 
     The delay queue takes ``action`` and hands on the command given ``delay_steps`` periods ago; a
     thruster that sticks when it fails keeps its thrust in a new ``dispersed``, not in ``state``'s."""

@@ -29,7 +29,7 @@ class NumpyStep:
     """The step of ``scenario``'s landers of nominal parameters ``params``, called as
     :class:`~softland.env.kernel.CompiledStep` is."""
 
-    def __init__(self, scenario: ScenarioConfig, params, descent: float = 0.0):
+    def __init__(self, scenario: ScenarioConfig, params, descent: float):
         self.scenario, self.params, self.descent = scenario, params, descent  # descent: past a plan's end, straight down at this rate
 
     def __call__(self, state, time, action, wind, plan, dispersed):

@@ -146,11 +146,6 @@ class VectorLanderEnv:
         """reference.mode optimal: what solves the plans (a PlanPool solves the next ones ahead)."""
         return None if self.plans is None else self.plans.planner
 
-    @property
-    def plan(self) -> PlanReference | None:
-        """reference.mode optimal: each lander's plan."""
-        return self.lander.plan
-
     def retire(self, mask: np.ndarray) -> None:
         """Landers whose later episodes nobody records (an evaluation's, from its reset on): their resets
         skip the optimal reference's solve and fly the straight descent instead, and keep their
@@ -210,9 +205,9 @@ class VectorLanderEnv:
     def reference(self, idx=slice(None)):
         """(r_ref, v_plan, u_ref) of an optimal reference for landers ``idx`` now; None for the other modes.
         :func:`observe` turns v_plan into v_ref (``reference.plan_position_gain``)."""
-        if self.plan is None:
+        if self.lander.plan is None:
             return None
-        plan = PlanReference(*(a[idx] for a in self.plan))
+        plan = PlanReference(*(a[idx] for a in self.lander.plan))
         return plan_reference(plan, self.time[idx], self.plans.descent, self.params.gravity)
 
     def state_dict(self) -> dict:
@@ -227,8 +222,12 @@ class VectorLanderEnv:
             raise ValueError(f"env state has shape {d['state'].shape}, this env needs {self.state.shape}")
         lander = LanderState.from_state_dict(d)
         last_action, frames = self.memory.empty(self.num_envs)
-        self.lander = lander._replace(last_action=last_action if lander.last_action is None else lander.last_action,
-                                      frames=frames if frames is None else lander.frames)
+        if (frames is None) != (lander.frames is None):
+            raise ValueError(f"env state {'has' if frames is None else 'lacks'} an observation history, which this env "
+                             f"{'does not keep' if frames is None else 'needs'}")
+        if self.plans is None and lander.plan is not None:
+            raise ValueError("env state holds plans, and this env flies no optimal reference")
+        self.lander = lander._replace(last_action=last_action if lander.last_action is None else lander.last_action)
         self.draws.load_state_dict(d)
         if self.plans is not None:
             self.plans.forget_announced()  # the next starts told before this state was loaded are not this state's
