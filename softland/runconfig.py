@@ -179,4 +179,4 @@ def with_resolved_kernel(cfg: RunConfig) -> RunConfig:
     run records in its config.yaml, and what its resume must run again to stay bit-exact."""
     from softland.env.vector import resolve_kernel, with_kernel
 
-    return cfg if cfg.env is None else replace(cfg, env=with_kernel(cfg.env, resolve_kernel(cfg.env.sim.kernel, cfg.env.lander.rcs.enabled)))
+    return cfg if cfg.env is None else replace(cfg, env=with_kernel(cfg.env, resolve_kernel(cfg.env.sim.kernel)))

@@ -358,8 +358,6 @@ class ScenarioConfig:
         check(not self.observation.plan or self.reference.mode == "optimal", "observation.plan", "needs reference.mode: optimal")
         check(not (self.observation.previous_action and lander.rcs.enabled), "observation.previous_action",
               "holds the six main thrusters' actions: it does not combine with lander.rcs yet")
-        check(not (lander.rcs.enabled and self.sim.kernel == "numba"), "sim.kernel",
-              "numba does not model lander.rcs yet: set sim.kernel: numpy (or auto, which picks it for an RCS lander)")
         check(self.reference.mode != "optimal" or all(importlib.util.find_spec(m) for m in ("cvxpy", "clarabel")), "reference.mode",
               "optimal needs the optimal extra: pip install 'softland-rl[optimal]' (cvxpy, clarabel)")
         check(self.reward.position == 0 or self.reference.mode == "optimal", "reward.position", "needs reference.mode: optimal")

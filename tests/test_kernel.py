@@ -10,7 +10,7 @@ from softland.env import kernel as compiled
 from softland.env.outcome import Outcome
 from softland.env.reference import PlanReference
 from softland.env.vector import VectorLanderEnv
-from softland.scenario import EngineOutConfig, LimitsConfig, ObservationConfig, ReferenceConfig, load_dispersions, load_scenario
+from softland.scenario import EngineOutConfig, LimitsConfig, ObservationConfig, RcsConfig, ReferenceConfig, load_dispersions, load_scenario
 from softland.sim.rotation import quat_from_euler
 
 pytestmark = pytest.mark.skipif(not compiled.AVAILABLE, reason="needs the fast extra (numba)")
@@ -31,6 +31,9 @@ def _variants():
     campaign = load_dispersions("experiments/dispersions/nominal.yaml")
     stuck = EngineOutConfig(probability=0.7, time=(0.0, 50.0), mode="stuck")
     yield "dispersed-stuck-delay", dataclasses.replace(paper, dispersions=dataclasses.replace(campaign, engine_out=stuck, delay_steps=1))
+    # the yaw RCS (lander.rcs) on a dispersed lander: the couple, its flow from the same tank, the fuel limit on both
+    yield "rcs-dispersed", dataclasses.replace(paper, lander=dataclasses.replace(paper.lander, rcs=RcsConfig(yaw_torque_nm=400.0)),
+                                               dispersions=dataclasses.replace(campaign, engine_out=stuck))
     yield "dispersed-off-extras", dataclasses.replace(
         paper, dispersions=dataclasses.replace(campaign, engine_out=dataclasses.replace(stuck, mode="off")),
         observation=ObservationConfig(position=True, mass=True))
@@ -81,7 +84,7 @@ def test_one_step_agrees_with_the_numpy_step(name, scenario):
             final_time = np.where(rng.random(n) < 0.1, 0.0, rng.uniform(2.0, 40.0, n))
             ref.lander = ref.lander._replace(plan=PlanReference(final_time, *(rng.normal(0.0, 50.0, (n, 41, 3)) for _ in range(3))))
         fast.load_state_dict(ref.state_dict())
-        action = rng.uniform(-1.3, 1.3, (n, 6))  # clipped by both
+        action = rng.uniform(-1.3, 1.3, (n, ref.act_dim))  # clipped by both
         a, b = ref.step(action), fast.step(action)
         np.testing.assert_array_equal(a[2], b[2])
         np.testing.assert_array_equal(a[3], b[3])

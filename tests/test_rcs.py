@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from softland.config import ConfigError
+from softland.env import kernel as compiled
 from softland.env.vector import VectorLanderEnv
 from softland.scenario import InitialConfig, RcsConfig, load_scenario
 from softland.sim.dynamics import MASS, fuel_limited_thrust, make_params
@@ -18,13 +19,14 @@ def _rcs(paper, **rcs):
     return dataclasses.replace(paper, lander=lander, initial=dataclasses.replace(InitialConfig(), rate=0.0))  # p = q = r = 0
 
 
-def test_the_couple_spins_the_lander_up_and_burns_its_own_propellant_by_hand(paper):
+@pytest.mark.parametrize("kernel", ["numpy", "numba"] if compiled.AVAILABLE else ["numpy"])
+def test_the_couple_spins_the_lander_up_and_burns_its_own_propellant_by_hand(paper, kernel):
     """Mid thrust on the six (no roll, pitch or yaw torque on the nominal lander, Eq. 3) and half the
     couple: dr/dt = tau / (k_z m(t)) with m(t) = m0 - mdot t, so r(dt) = tau ln(m0 / m(dt)) / (k_z mdot);
     mdot = 6 T / (I_sp g0) + |tau| / (arm I_sp,rcs g0)."""
     scenario = _rcs(paper, isp=200.0, arm=1.2)
-    env = VectorLanderEnv(3, scenario)
-    assert env.kernel == "numpy" and env.act_dim == 7
+    env = VectorLanderEnv(3, scenario, kernel=kernel)
+    assert env.act_dim == 7
     truth = env.reset(seed=4)[1]["truth"]
     m0 = truth.state[:, MASS].copy()
     action = np.zeros((3, 7))
@@ -56,11 +58,6 @@ def test_what_an_rcs_lander_refuses_in_one_line(paper):
     env.reset(seed=0)
     with pytest.raises(ValueError, match=r"action must have shape \(2, 7\), got \(2, 6\)"):
         env.step(np.zeros((2, 6)))
-    with pytest.raises(ConfigError, match="numba does not model lander.rcs"):
-        VectorLanderEnv(2, scenario, kernel="numba")
-    sim = dataclasses.replace(scenario.sim, kernel="numba")
-    with pytest.raises(ConfigError, match="sim.kernel: numba does not model lander.rcs"):
-        dataclasses.replace(scenario, sim=sim)
     observation = dataclasses.replace(scenario.observation, previous_action=True)
     with pytest.raises(ConfigError, match="observation.previous_action"):
         dataclasses.replace(scenario, observation=observation)

@@ -43,13 +43,14 @@ _SLOTS = (("DT", 1), ("SUBSTEPS", 1), ("GRAVITY", 1), ("FUEL", 1), ("TMIN", 1), 
           ("PLAN_DESCENT", 1), ("PLAN_GAIN", 1), ("OBS_POS", 1), ("POS_SCALE", 1), ("OBS_MASS", 1), ("OBS_PLAN", 1), ("PLAN_SCALE", 1),
           ("TD_SPEED", 1), ("COS_TD_ATT", 1), ("TD_RATE", 1), ("COS_TD_YAW", 1), ("COS_CRASH", 1), ("T_FINAL", 1),
           ("TIMEOUT_FAIL", 1), ("REWARD", len(REWARD_TERMS)), ("NOISE_PCT", 1), ("STUCK", 1), ("NAV", 4),
+          ("RCS_TORQUE", 1), ("RCS_FLOW", 1),
           # values of other modules: the compiled loop reads them here, not as globals frozen into numba's cache
           ("TRIG_SWITCH", 1), ("GIMBAL_LOCK", 1), ("OUTCOME", 6))
 _offsets = np.cumsum([0] + [w for _, w in _SLOTS])
 (C_DT, C_SUBSTEPS, C_GRAVITY, C_FUEL, C_TMIN, C_TMAX, C_WIND, C_REF_MODE, C_KV1, C_KV2, C_H1, C_R1, C_R2,
  C_VCONST, C_PLAN_DESCENT, C_PLAN_GAIN, C_OBS_POS, C_POS_SCALE, C_OBS_MASS, C_OBS_PLAN, C_PLAN_SCALE, C_TD_SPEED, C_COS_TD_ATT, C_TD_RATE,
- C_COS_TD_YAW, C_COS_CRASH, C_T_FINAL, C_TIMEOUT_FAIL, C_REWARD, C_NOISE_PCT, C_STUCK, C_NAV, C_TRIG_SWITCH, C_GIMBAL_LOCK,
- C_OUTCOME) = (int(o) for o in _offsets[:-1])
+ C_COS_TD_YAW, C_COS_CRASH, C_T_FINAL, C_TIMEOUT_FAIL, C_REWARD, C_NOISE_PCT, C_STUCK, C_NAV, C_RCS_TORQUE, C_RCS_FLOW,
+ C_TRIG_SWITCH, C_GIMBAL_LOCK, C_OUTCOME) = (int(o) for o in _offsets[:-1])
 N_CONSTANTS = int(_offsets[-1])
 
 
@@ -75,6 +76,8 @@ def kernel_constants(scenario: ScenarioConfig, params, plan_descent: float = 0.0
     c[C_NOISE_PCT], c[C_STUCK] = d.thrust_noise_pct, d.engine_out.mode == "stuck"
     n = d.nav_noise
     c[C_NAV : C_NAV + 4] = n.position_m, n.velocity_mps, np.deg2rad(n.attitude_deg), np.deg2rad(n.rate_dps)
+    rcs = lander.rcs  # softland.sim.thrusters.rcs_couple: torque = a * yaw_torque_nm, flow = |torque| / (arm I_sp g0)
+    c[C_RCS_TORQUE], c[C_RCS_FLOW] = rcs.yaw_torque_nm, 1.0 / (rcs.arm * rcs.isp * lander.g0) if rcs.enabled else 0.0
     c[C_TRIG_SWITCH], c[C_GIMBAL_LOCK] = TRIG_SWITCH_COS, GIMBAL_LOCK_COS
     c[C_OUTCOME : C_OUTCOME + 6] = [int(o) for o in _ENDINGS]
     return c
@@ -264,21 +267,26 @@ def _thrust(action, i, p, t, c, gain, failed_thruster, fail_time, stuck, thrust_
             thrust[i, jf] = 0.0
 
 
-def _fuel_limit(x, i, dt, exhaust, dry, thrust):
-    """softland.sim.dynamics.fuel_limited_thrust on thrust[i]: (exhausted, the mass flow)."""
-    burn = 0.0
-    for j in range(6):
-        burn += thrust[i, j] * (dt / exhaust)
+def _fuel_limit(x, i, dt, exhaust, dry, thrust, rcs_flow):
+    """softland.sim.dynamics.fuel_limited_thrust on thrust[i], the RCS's ``rcs_flow`` drawing from the
+    same tank: (exhausted, the main thrusters' mass flow, the scale the RCS takes too)."""
+    k = dt / exhaust
+    burn = thrust[i, 0] * k
+    for j in range(1, 6):
+        burn = burn + thrust[i, j] * k
+    burn = burn + rcs_flow * dt
     fuel_left = max(x[13] - dry, 0.0)
     exhausted = burn > fuel_left
+    scale = 1.0
     if exhausted:
         scale = fuel_left / max(burn, 1e-300)
         for j in range(6):
             thrust[i, j] *= scale
-    mdot = 0.0
-    for j in range(6):
-        mdot += thrust[i, j] * (1.0 / exhaust)
-    return exhausted, mdot
+    k = 1.0 / exhaust
+    mdot = thrust[i, 0] * k
+    for j in range(1, 6):
+        mdot = mdot + thrust[i, j] * k
+    return exhausted, mdot, scale
 
 
 def _loads(i, p, t, c, force_m, torque_m, thrust, steady, amplitude, omega, phase, fb, mb, ext):
@@ -383,11 +391,11 @@ def _step(state, time, action, steady, amplitude, omega, phase, c, plan_time, pl
     where c's NOISE_PCT / NAV are non-zero. flags[:, 0:4]: landed (Eq. 30), failed (charged eta),
     terminated, truncated. Returns -1, or the flat index of the first NaN/inf in ``action``
     (the outputs are then unfinished, ``stuck`` untouched)."""
-    n_env = state.shape[0]
+    n_env, n_act = state.shape[0], action.shape[1]  # 7 actions: the six thrusters, then the RCS's yaw couple
     for i in range(n_env):
-        for j in range(6):
+        for j in range(n_act):
             if not math.isfinite(action[i, j]):
-                return i * 6 + j
+                return i * n_act + j
     dt, substeps = c[C_DT], int(c[C_SUBSTEPS])
     noisy_thrust = c[C_NOISE_PCT] != 0.0
     noisy_nav = c[C_NAV] != 0.0 or c[C_NAV + 1] != 0.0 or c[C_NAV + 2] != 0.0 or c[C_NAV + 3] != 0.0
@@ -404,8 +412,13 @@ def _step(state, time, action, steady, amplitude, omega, phase, c, plan_time, pl
             x[j] = state[i, j]
         t = time[i]
         _thrust(action, i, p, t, c, gain, failed_thruster, fail_time, stuck, thrust_noise, noisy_thrust, thrust)
-        exhausted, mdot = _fuel_limit(x, i, dt, exhaust, dry, thrust)
+        rcs_torque = min(max(action[i, 6], -1.0), 1.0) * c[C_RCS_TORQUE] if n_act > 6 else 0.0
+        exhausted, mdot, scale = _fuel_limit(x, i, dt, exhaust, dry, thrust, abs(rcs_torque) * c[C_RCS_FLOW])
         _loads(i, p, t, c, force_m, torque_m, thrust, steady, amplitude, omega, phase, fb, mb, ext)
+        if n_act > 6:  # the RCS's couple about the body z axis, scaled with the thrust where the fuel runs out
+            rcs_torque = rcs_torque * scale
+            mb[2] += rcs_torque
+            mdot = mdot + abs(rcs_torque) * c[C_RCS_FLOW]
         _rk4(x, fb, mb, mdot, ext, c[C_GRAVITY], kx, ky, kz, dt / substeps, substeps, k1, k2, k3, k4, y)
         t = t + dt
         for j in range(14):

@@ -33,16 +33,13 @@ from softland.sim.dynamics import MASS, POS, QUAT, STATE_DIM, VEL, make_params
 from softland.sim.rotation import dcm_earth_to_body
 
 
-def resolve_kernel(kernel: str, rcs: bool = False) -> str:
-    """The step kernel that ``sim.kernel`` names: "auto" is numba where installed, else NumPy; NumPy for
-    a lander with an RCS (``rcs``), which only the NumPy step models."""
+def resolve_kernel(kernel: str) -> str:
+    """The step kernel that ``sim.kernel`` names: "auto" is numba where installed, else NumPy."""
     if kernel not in ("auto", "numpy", "numba"):
         raise ConfigError("sim.kernel", f"must be 'auto', 'numpy' or 'numba', got {kernel!r}")
-    if kernel == "numba" and rcs:
-        raise ConfigError("sim.kernel", "numba does not model lander.rcs yet: set sim.kernel: numpy (or auto)")
     if kernel == "numba" and not compiled.AVAILABLE:
         raise ConfigError("sim.kernel", "numba needs numba: pip install 'softland-rl[fast]', or set sim.kernel: numpy")
-    return ("numba" if compiled.AVAILABLE and not rcs else "numpy") if kernel == "auto" else kernel
+    return ("numba" if compiled.AVAILABLE else "numpy") if kernel == "auto" else kernel
 
 
 def with_kernel(scenario: ScenarioConfig, kernel: str) -> ScenarioConfig:
@@ -108,7 +105,7 @@ class VectorLanderEnv:
         if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
         scenario = scenario if scenario is not None else load_scenario()
-        self.kernel = resolve_kernel(scenario.sim.kernel if kernel is None else kernel, scenario.lander.rcs.enabled)
+        self.kernel = resolve_kernel(scenario.sim.kernel if kernel is None else kernel)
         self.scenario = with_kernel(scenario, self.kernel)
         self.dispersions = self.scenario.dispersions if self.scenario.dispersions.active else None
         self.num_envs = int(num_envs)
@@ -252,13 +249,13 @@ class VectorLanderEnv:
         delay = self.dispersed is not None and self.lander.commands.shape[1]
         if self.kernel == "numba" and not delay:  # the compiled step clips the action and finds a NaN or inf in it itself
             a = np.asarray(action, dtype=np.float64)
-            if a.shape != (self.num_envs, ACT_DIM):
-                checked_action(a, self.num_envs)  # refused, naming the shape
+            if a.shape != (self.num_envs, self.act_dim):
+                checked_action(a, self.num_envs, self.act_dim)  # refused, naming the shape
         else:
             a = checked_action(action, self.num_envs, self.act_dim)  # with a delay: a NaN or inf is refused before it joins the queue
         stepped = advance(self._step, self.lander, a)
         if stepped is None:
-            checked_action(a, self.num_envs)  # a NaN or inf, named; nothing changed
+            checked_action(a, self.num_envs, self.act_dim)  # a NaN or inf, named; nothing changed
         self.lander, out = stepped
         return self._finish(out, action)
 
