@@ -248,23 +248,6 @@ def test_exploration_uses_the_agents_own_generator():
     assert np.abs(a.act(obs, deterministic=True)).max() <= 1.0
 
 
-@pytest.mark.parametrize("make", [lambda **k: DDPG(3, 2, DDPGConfig(hidden=(8,), **k), seed=1),
-                                  lambda **k: TD3(3, 2, TD3Config(hidden=(8,), **k), seed=1)], ids=["ddpg", "td3"])
-def test_each_lander_explores_with_its_own_sigma_when_they_are_spread(make):
-    """exploration_noise_max: lander 0 at sigma, the last at sigma_max, geometric between; 0 keeps one sigma."""
-    from softland.agents.base import lander_noise_scales
-    from softland.config import ConfigError
-
-    agent, obs = make(exploration_noise=0.01, exploration_noise_max=0.04), torch.zeros(3, 3)
-    mean = agent.actor(obs).detach()
-    with torch.no_grad():
-        noise = torch.stack([agent.explore(obs) - mean for _ in range(4000)])  # (draws, landers, actions)
-    np.testing.assert_allclose(noise.std(dim=(0, 2)).numpy(), [0.01, 0.02, 0.04], rtol=0.05)
-    assert lander_noise_scales(0.01, 0.0, 3) == 0.01 and lander_noise_scales(0.01, 0.04, 1) == 0.01
-    with pytest.raises(ConfigError, match="exploration_noise_max: 0 .* or above exploration_noise"):
-        make(exploration_noise=0.1, exploration_noise_max=0.05)
-
-
 @pytest.mark.parametrize("algo", ["ddpg", "td3", "sac"])
 def test_each_algorithm_learns_the_double_integrator(algo, tmp_path):
     from double_integrator import DoubleIntegrator, mean_return

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -55,25 +54,9 @@ class OffPolicyConfig:
         check_bounds(self, hidden=(1, 8192), actor_lr=(0.0, 1.0), critic_lr=(0.0, 1.0), batch_size=(1, 65536))
 
 
-def gaussian_exploration(action: torch.Tensor, sigma, generator: torch.Generator) -> torch.Tensor:
-    """a + sigma * eps, eps ~ N(0, I), clipped to [-1, 1] (DDPG's sigma, TD3's sigma1); ``sigma`` a
-    number, or one per row (N, 1)."""
+def gaussian_exploration(action: torch.Tensor, sigma: float, generator: torch.Generator) -> torch.Tensor:
+    """a + sigma * eps, eps ~ N(0, I), clipped to [-1, 1] (DDPG's sigma, TD3's sigma1)."""
     return (action + sigma * torch.randn(action.shape, generator=generator).to(action.device)).clamp(-1.0, 1.0)
-
-
-def lander_noise_scales(sigma: float, sigma_max: float, n: int):
-    """Each of ``n`` landers' exploration sigma: all ``sigma`` unless ``sigma_max`` is above it, then
-    spread geometrically from ``sigma`` (lander 0) to ``sigma_max`` (lander n - 1), as a (n, 1) tensor.
-    FastTD3 (Seo et al. 2025) draws a scale per env: some landers explore near the policy while
-    others search wide. Fixed by the lander's index, they need no state of their own to resume."""
-    if sigma_max <= sigma or n == 1:
-        return sigma
-    return torch.logspace(math.log10(sigma), math.log10(sigma_max), n, dtype=torch.float32)[:, None]
-
-
-def check_noise_spread(sigma: float, sigma_max: float) -> None:
-    check(sigma_max == 0.0 or (sigma > 0.0 and sigma_max > sigma), "exploration_noise_max",
-          f"0 (every lander at exploration_noise), or above exploration_noise ({sigma}), which must then be > 0; got {sigma_max}")
 
 
 def adam(params, lr: float) -> torch.optim.Adam:

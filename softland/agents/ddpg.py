@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import torch
 
-from softland.agents.base import Batch, OffPolicyConfig, bootstrap_discount, check_noise_spread, optimize
+from softland.agents.base import Batch, OffPolicyConfig, bootstrap_discount, optimize
 from softland.agents.deterministic import DeterministicAgent
 from softland.agents.networks import polyak_update
 from softland.config import check, check_bounds
@@ -23,13 +23,11 @@ class DDPGConfig(OffPolicyConfig):
     critic_lr: float = 5e-4  # Table 2 (actor_lr 1e-3 is the shared default)
     polyak: float = 0.998  # rho, Table 2
     exploration_noise: float = 0.02  # sigma, Table 2
-    exploration_noise_max: float = 0.0  # > sigma: the landers' sigmas spread from sigma to this (lander_noise_scales)
 
     def __post_init__(self):
         super().__post_init__()
         check(self.exploration_noise >= 0, "exploration_noise", "must be >= 0")
-        check_noise_spread(self.exploration_noise, self.exploration_noise_max)
-        check_bounds(self, exploration_noise=(0.0, 10.0), exploration_noise_max=(0.0, 10.0))
+        check_bounds(self, exploration_noise=(0.0, 10.0))
 
 
 class DDPG(DeterministicAgent):

@@ -8,7 +8,7 @@ import copy
 
 import torch
 
-from softland.agents.base import Agent, OffPolicyConfig, adam, frozen, gaussian_exploration, lander_noise_scales
+from softland.agents.base import Agent, OffPolicyConfig, adam, frozen, gaussian_exploration
 from softland.agents.networks import Critics, DeterministicActor
 
 
@@ -31,8 +31,7 @@ class DeterministicAgent(Agent):
         self.critic_opt = adam(self.critic.parameters(), cfg.critic_lr)
 
     def explore(self, obs: torch.Tensor) -> torch.Tensor:
-        sigma = lander_noise_scales(self.cfg.exploration_noise, self.cfg.exploration_noise_max, obs.shape[0])
-        return gaussian_exploration(self.actor(obs), sigma, self.generator)
+        return gaussian_exploration(self.actor(obs), self.cfg.exploration_noise, self.generator)
 
     def compute_loss_pi(self, obs: torch.Tensor) -> torch.Tensor:
         """-Q_1(s, mu(s)); the critics are frozen so no gradient reaches them."""

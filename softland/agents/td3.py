@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import torch
 
-from softland.agents.base import Batch, OffPolicyConfig, bootstrap_discount, check_noise_spread, optimize
+from softland.agents.base import Batch, OffPolicyConfig, bootstrap_discount, optimize
 from softland.agents.deterministic import DeterministicAgent
 from softland.agents.networks import polyak_update
 from softland.config import check, check_bounds
@@ -22,7 +22,6 @@ from softland.config import check, check_bounds
 class TD3Config(OffPolicyConfig):
     # Table 3: actor_lr = critic_lr = 1e-3 and rho = 0.995 are the shared defaults
     exploration_noise: float = 0.02  # sigma1, Table 3
-    exploration_noise_max: float = 0.0  # > sigma1: the landers' sigma1s spread from sigma1 to this (lander_noise_scales)
     policy_noise: float = 0.02  # sigma2, Table 3
     noise_clip: float = 0.02  # c, Table 3
     policy_delay: int = 2  # the TD3 authors' value; unstated in the paper
@@ -33,9 +32,7 @@ class TD3Config(OffPolicyConfig):
         check(self.policy_noise >= 0, "policy_noise", "must be >= 0")
         check(self.noise_clip >= 0, "noise_clip", "must be >= 0")
         check(self.policy_delay >= 1, "policy_delay", "must be >= 1")
-        check_noise_spread(self.exploration_noise, self.exploration_noise_max)
-        check_bounds(self, exploration_noise=(0.0, 10.0), exploration_noise_max=(0.0, 10.0),
-                     policy_noise=(0.0, 10.0), noise_clip=(0.0, 10.0), policy_delay=(1, 1000))
+        check_bounds(self, exploration_noise=(0.0, 10.0), policy_noise=(0.0, 10.0), noise_clip=(0.0, 10.0), policy_delay=(1, 1000))
 
 
 class TD3(DeterministicAgent):
