@@ -105,4 +105,5 @@ def advance(physics, state: LanderState, action: np.ndarray) -> tuple[LanderStat
     if out is None:
         return None
     body, time, *rest = out
-    return state._replace(body=body, time=time, dispersed=dispersed, commands=commands), StepOutput(*rest)
+    # built whole rather than by _replace, which costs a single lander's step several microseconds
+    return LanderState(body, time, state.wind, dispersed, commands, state.last_action, state.frames, state.plan), StepOutput(*rest)

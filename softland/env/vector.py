@@ -246,14 +246,15 @@ class VectorLanderEnv:
         reward (Eqs. 30-36), then same-step autoreset of the landers whose episode ended."""
         if self.draws.rngs is None:
             raise RuntimeError("call reset() before step()")
-        delay = self.dispersed is not None and self.lander.commands.shape[1]
+        lander = self.lander
+        delay = lander.dispersed is not None and lander.commands.shape[1]
         if self.kernel == "numba" and not delay:  # the compiled step clips the action and finds a NaN or inf in it itself
             a = np.asarray(action, dtype=np.float64)
             if a.shape != (self.num_envs, self.act_dim):
                 checked_action(a, self.num_envs, self.act_dim)  # refused, naming the shape
         else:
             a = checked_action(action, self.num_envs, self.act_dim)  # with a delay: a NaN or inf is refused before it joins the queue
-        stepped = advance(self._step, self.lander, a)
+        stepped = advance(self._step, lander, a)
         if stepped is None:
             checked_action(a, self.num_envs, self.act_dim)  # a NaN or inf, named; nothing changed
         self.lander, out = stepped
@@ -267,9 +268,11 @@ class VectorLanderEnv:
         info = {"reward_terms": terms, "outcome": end.outcome, "mass_rate": mass_rate, "thrust": thrust}
         done = end.terminated | end.truncated
         if done.any():
-            info.update(ended(self.state, self.time, end, self.scenario.lander.wet_mass if self.dispersed is None else self.dispersed.wet_mass, obs))
+            d = self.lander.dispersed
+            info.update(ended(self.lander.body, self.lander.time, end, self.scenario.lander.wet_mass if d is None else d.wet_mass, obs))
             obs = self._autoreset(done, obs)
-        info["truth"] = truth_now(self.state, self.time, done, self.dispersed)
+        lander = self.lander
+        info["truth"] = truth_now(lander.body, lander.time, done, lander.dispersed)
         return obs, reward, end.terminated, end.truncated, info
 
     def _autoreset(self, done: np.ndarray, obs: np.ndarray) -> np.ndarray:
