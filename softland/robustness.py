@@ -31,7 +31,7 @@ import numpy as np
 from softland.analysis.engine_out import balanced_thrust_range, vertical_landing_possible
 from softland.analysis.misalignment import least_touchdown_yaw_rate
 from softland.checkpoint import KeyedRecords, sha256_of
-from softland.config import EXPERIMENTS_DIR, shipped_names, to_dict
+from softland.config import EXPERIMENTS_DIR, check, shipped_names, to_dict
 from softland.control.recovery import RecoveryGains, recovering
 from softland.env.outcome import OUTCOME_NAMES, Outcome
 from softland.evaluate import CONTROLLERS, plan_cache, run_episodes
@@ -58,6 +58,7 @@ def columns(campaign: DispersionConfig) -> dict[str, DispersionConfig]:
     0-45 s; once as the row flies it, once handed to the recovery guidance when the thruster goes
     out), the whole campaign without engine-out, then with one and two more control periods of
     actuation delay, and the shipped harsher campaign :data:`HARSH` whole."""
+    check(not campaign.drawn_delay, "delay_steps", f"a robustness campaign flies one delay, got the range {list(campaign.delay_range)}")
     none = DispersionConfig()
     out = {"nominal": none}
     for key in SCALARS:

@@ -316,7 +316,9 @@ class DispersionConfig:
     inertia_pct: float = 0.0  # each principal inertia uniform within +-this %
     engine_out: EngineOutConfig = field(default_factory=EngineOutConfig)
     nav_noise: NavNoiseConfig = field(default_factory=NavNoiseConfig)
-    delay_steps: int = 0  # commands take effect this many control periods late (the queue starts at a = 0)
+    # commands take effect this many control periods late (the queue starts at a = 0); [lo, hi]: each
+    # lander's delay for its episode drawn uniformly from lo..hi (domain randomisation, issue 34)
+    delay_steps: int | tuple[int, int] = 0
     wind_scale: float = 1.0  # multiplies every wind amplitude
 
     def __post_init__(self):
@@ -325,13 +327,29 @@ class DispersionConfig:
         check(0.0 <= self.thrust_noise_pct <= 50.0, "thrust_noise_pct", f"must be in [0, 50] %, got {self.thrust_noise_pct}")
         check(0.0 <= self.misalignment_deg <= 10.0, "misalignment_deg", f"must be in [0, 10] degrees, got {self.misalignment_deg}")
         check(0.0 <= self.com_offset_m <= 1.0, "com_offset_m", f"must be in [0, 1] m, got {self.com_offset_m}")
-        check(0 <= self.delay_steps <= 50, "delay_steps", f"must be in [0, 50] control periods, got {self.delay_steps}")
+        lo, hi = self.delay_range
+        if lo == hi and not isinstance(self.delay_steps, int):  # [k, k] is the fixed delay k, and compares equal to it
+            object.__setattr__(self, "delay_steps", lo)
+        check(0 <= lo and hi <= 50, "delay_steps", f"must be in [0, 50] control periods, got {self.delay_steps}")
+        check(lo <= hi, "delay_steps", f"a range is [lowest, highest], got [{lo}, {hi}]")
         check(0.0 <= self.wind_scale <= 100.0, "wind_scale", f"must be in [0, 100], got {self.wind_scale}")
 
     @property
     def active(self) -> bool:
         """False for the nominal lander (every key at its default)."""
         return self != DispersionConfig()
+
+    @property
+    def delay_range(self) -> tuple[int, int]:
+        """(lowest, highest) delay in control periods; equal for a fixed delay."""
+        d = self.delay_steps
+        return (d, d) if isinstance(d, int) else d
+
+    @property
+    def drawn_delay(self) -> bool:
+        """Each lander draws its delay (``delay_steps`` a range, not one value)."""
+        lo, hi = self.delay_range
+        return lo < hi
 
 
 @dataclass(frozen=True)

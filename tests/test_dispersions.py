@@ -184,10 +184,52 @@ def test_commands_take_effect_delay_steps_late(paper):
     np.testing.assert_allclose(given, [1980.0, 1980.0, 1080.0, 1080.0 + 360.0, 1080.0 + 720.0])
 
 
-def test_a_dispersed_env_resumes_exactly_through_a_checkpoint(paper):
+def test_each_lander_draws_its_delay_and_gets_the_command_of_that_many_periods_ago(paper):
+    env = _env(paper, 48, delay_steps=[0, 2])
+    delay = env.dispersed.delay.copy()  # the reset layer writes new episodes in place
+    assert set(delay.tolist()) == {0, 1, 2}
+    actions = np.random.default_rng(0).uniform(-1, 1, (6, 48, 6))
+    lander, flying = env.scenario.lander, np.ones(48, dtype=bool)
+    for k in range(6):
+        _, _, terminated, truncated, info = env.step(actions[k])
+        sent = np.stack([actions[k - d, i] if k >= d else np.zeros(6) for i, d in enumerate(delay)])  # the queue starts at a = 0
+        thrust = lander.t_min + (sent + 1.0) / 2.0 * (lander.t_max - lander.t_min)
+        np.testing.assert_allclose(info["thrust"][flying], thrust[flying])
+        flying &= ~(terminated | truncated)  # a new episode draws its delay anew
+    assert flying.sum() > 40
+    again = _env(paper, 48, delay_steps=[0, 2])
+    np.testing.assert_array_equal(again.dispersed.delay, delay)
+
+
+def test_a_drawn_delay_leaves_the_other_draws_as_they_were(paper):
+    cfg = dict(load_dispersions(NOMINAL).__dict__)
+    fixed, drawn = _env(paper, 5, **{**cfg, "delay_steps": 2}), _env(paper, 5, **{**cfg, "delay_steps": [0, 2]})
+    assert fixed.dispersed.delay is None
+    for a, b in zip(fixed.dispersed[:-1], drawn.dispersed[:-1]):
+        for x, y in zip(*(v if isinstance(v, tuple) else (v,) for v in (a, b))):
+            np.testing.assert_array_equal(x, y)
+    assert DispersionConfig(delay_steps=[1, 1]) == DispersionConfig(delay_steps=1)
+    with pytest.raises(ConfigError, match=r"delay_steps: a range is \[lowest, highest\], got \[2, 1\]"):
+        from_dict(DispersionConfig, {"delay_steps": [2, 1]})
+    with pytest.raises(ConfigError, match=r"delay_steps: must be in \[0, 50\]"):
+        from_dict(DispersionConfig, {"delay_steps": [0, 51]})
+
+
+def test_a_drawn_delay_is_refused_where_one_delay_is_flown(paper):
+    from softland.control.observer import ObserverController
+    from softland.robustness import columns
+
+    with pytest.raises(ConfigError, match=r"delay_steps: a robustness campaign flies one delay"):
+        columns(DispersionConfig(delay_steps=[0, 2]))
+    with pytest.raises(ConfigError, match=r"dispersions.delay_steps: the observer pairs its rates with one known delay"):
+        ObserverController(_env(paper, 2, delay_steps=[0, 2]))
+
+
+@pytest.mark.parametrize("delay", [1, [0, 2]])
+def test_a_dispersed_env_resumes_exactly_through_a_checkpoint(paper, delay):
     cfg = dict(load_dispersions(NOMINAL).__dict__)
     cfg["engine_out"] = EngineOutConfig(probability=0.5, time=(0.0, 5.0), mode="stuck")
-    cfg["delay_steps"] = 1
+    cfg["delay_steps"] = delay
     a = _env(paper, 4, **cfg)
     rng = np.random.default_rng(3)
     actions = rng.uniform(-1, 1, (60, 4, 6))

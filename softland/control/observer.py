@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from softland.config import ConfigError
 from softland.control.attitude import ThrustVectorControl
 from softland.control.privileged import Privileged
 from softland.env.truth import Truth
@@ -86,7 +87,10 @@ class ObserverController(Privileged):
         self.gains = k = gains or ObserverGains()
         lander, self.gravity, self.dt = env.scenario.lander, env.params.gravity, env.scenario.sim.dt
         self.lander = lander
-        delay = env.scenario.dispersions.delay_steps if env.scenario.dispersions.active else 0
+        campaign = env.scenario.dispersions
+        if campaign.drawn_delay:
+            raise ConfigError("dispersions.delay_steps", f"the observer pairs its rates with one known delay; got the range {list(campaign.delay_range)}")
+        delay = campaign.delay_steps if campaign.active else 0
         self.bandwidth = min(k.attitude_bandwidth, k.delay_phase / (delay * self.dt)) if delay else k.attitude_bandwidth
         self.attitude = ThrustVectorControl(env, self.bandwidth, k.attitude_damping)
         most = 6.0 * lander.t_max * np.cos(np.deg2rad(lander.cant_deg)) / lander.wet_mass - self.gravity

@@ -32,15 +32,18 @@ class Dispersed(NamedTuple):
     stuck: np.ndarray  # (N,) N: a stuck thruster's held thrust, NaN until it fails
     thrust_noise: np.ndarray | None  # (N, T, 6) standard normals, float32
     nav_noise: np.ndarray | None  # (N, T + 1, 12) standard normals, float32
+    delay: np.ndarray | None = None  # (N,) int: each lander's actuation delay, where the campaign draws it
 
 
-def draw(rng: np.random.Generator, cfg: DispersionConfig, steps: int) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
-    """One lander's draws for one episode: (uniforms (29,), thrust noise, nav noise)."""
+def draw(rng: np.random.Generator, cfg: DispersionConfig, steps: int) -> tuple:
+    """One lander's draws for one episode: (uniforms (29,), thrust noise, nav noise, delay). The delay
+    is None unless the campaign draws it, and is drawn last, so that a fixed delay's campaigns draw as before."""
     u = rng.random(UNIFORMS)
     thrust = rng.standard_normal((steps, 6), dtype=np.float32) if cfg.thrust_noise_pct > 0 else None
     n = cfg.nav_noise
     nav = rng.standard_normal((steps + 1, 12), dtype=np.float32) if (n.position_m or n.velocity_mps or n.attitude_deg or n.rate_dps) else None
-    return u, thrust, nav
+    delay = int(rng.integers(cfg.delay_range[0], cfg.delay_range[1] + 1)) if cfg.drawn_delay else None
+    return u, thrust, nav, delay
 
 
 def _tilted(d: np.ndarray, angle: np.ndarray, azimuth: np.ndarray) -> np.ndarray:
@@ -83,7 +86,7 @@ def refresh(batch: Dispersed | None, idx: np.ndarray, draws: list[tuple], cfg: D
     new = dispersed(np.stack([d[0] for d in draws]), cfg, scenario, nominal)
     if batch is None:
         whole = dispersed(np.full((num_envs, UNIFORMS), 0.5), cfg, scenario, nominal)
-        noise = [np.zeros((num_envs, *a.shape), dtype=np.float32) if a is not None else None for a in draws[0][1:]]
+        noise = [np.zeros((num_envs, *a.shape), dtype=np.float32) if a is not None else None for a in draws[0][1:3]]
         batch = whole._replace(thrust_noise=noise[0], nav_noise=noise[1])
     for full, part in zip((batch.wet_mass, *batch.params[:3], batch.params.exhaust_velocity, batch.params.dry_mass, batch.gain, batch.failed,
                            batch.fail_time, batch.stuck),
@@ -93,13 +96,21 @@ def refresh(batch: Dispersed | None, idx: np.ndarray, draws: list[tuple], cfg: D
     for k, full in ((1, batch.thrust_noise), (2, batch.nav_noise)):
         if full is not None:
             full[idx] = np.stack([dr[k] for dr in draws])
+    if cfg.drawn_delay:
+        if batch.delay is None:
+            batch = batch._replace(delay=np.full(num_envs, cfg.delay_range[1], dtype=np.int64))
+        batch.delay[idx] = [dr[3] for dr in draws]
     return batch
 
 
-def delayed(commands: np.ndarray, action: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def delayed(commands: np.ndarray, action: np.ndarray, delay: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """``delay_steps``: (the command given that many control periods ago, which takes effect now; the
-    queue ``commands`` (N, delay, 6) with ``action`` joined)."""
-    return commands[:, 0].copy(), np.concatenate([commands[:, 1:], action[:, None]], axis=1)
+    queue ``commands`` (N, D, 6) with ``action`` joined). ``delay`` (N,) in 0..D: each lander's own
+    delay, where the campaign draws it; without, every lander's is D."""
+    if delay is None:
+        return commands[:, 0].copy(), np.concatenate([commands[:, 1:], action[:, None]], axis=1)
+    sent = np.concatenate([commands, action[:, None]], axis=1)  # oldest first: [D - d] was sent d periods ago
+    return sent[np.arange(len(delay)), commands.shape[1] - delay], sent[:, 1:]
 
 
 def thruster_out(d: Dispersed, time: np.ndarray) -> np.ndarray:

@@ -98,7 +98,7 @@ def advance(physics, state: LanderState, action: np.ndarray) -> tuple[LanderStat
     thruster that sticks when it fails keeps its thrust in a new ``dispersed``, not in ``state``'s."""
     dispersed, commands = state.dispersed, state.commands
     if commands is not None and commands.shape[1]:
-        action, commands = delayed(commands, action)
+        action, commands = delayed(commands, action, dispersed.delay)
     if dispersed is not None and np.isnan(dispersed.stuck).any():  # the kernels write a thruster's thrust when it sticks
         dispersed = dispersed._replace(stuck=dispersed.stuck.copy())
     out = physics(state.body, state.time, action, state.wind, state.plan, dispersed)

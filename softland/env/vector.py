@@ -194,7 +194,7 @@ class VectorLanderEnv:
             if idx.size == 0:
                 return
         else:
-            commands = np.zeros((self.num_envs, self.dispersions.delay_steps, self.act_dim))
+            commands = np.zeros((self.num_envs, self.dispersions.delay_range[1], self.act_dim))
         dispersed = disp.refresh(self.dispersed, idx, self.draws.dispersions(idx), self.dispersions, self.scenario, self.params, self.num_envs)
         commands[idx] = 0.0
         self.lander = self.lander._replace(dispersed=dispersed, commands=commands)
