@@ -8,7 +8,7 @@ import pytest
 import torch
 
 from softland.agents import DDPG, SAC, TD3, Batch, DDPGConfig, SACConfig, TD3Config
-from softland.agents.networks import Critics, GaussianActor, polyak_update
+from softland.agents.networks import GaussianActor, polyak_update
 from softland.buffers import ReplayBuffer
 
 OBS, ACT, HID = 3, 2, (4,)
@@ -145,32 +145,6 @@ def test_sac_autotune_moves_alpha_the_right_way(target_entropy, direction):
     for _ in range(5):
         agent.update(_batch())
     assert (agent.alpha - a0) * direction > 0
-
-
-def test_layer_norm_critic_by_hand():
-    """Linear -> LayerNorm (per member, gain and bias) -> ReLU, written out in numpy; the linear
-    layers start as without it, and a critic without it keeps its parameters' names."""
-    plain = Critics(OBS, ACT, (6, 5), n=2, generator=torch.Generator().manual_seed(3))
-    normed = Critics(OBS, ACT, (6, 5), n=2, generator=torch.Generator().manual_seed(3), layer_norm=True)
-    assert all("norm" not in k for k in plain.state_dict())
-    for a, b in zip(plain.net.weights, normed.net.weights):
-        torch.testing.assert_close(a, b)
-    with torch.no_grad():  # gains and biases away from 1 and 0, so the test sees them
-        for p in [*normed.net.norm_gains, *normed.net.norm_biases]:
-            p.uniform_(-2.0, 2.0, generator=torch.Generator().manual_seed(p.numel()))
-    obs, act = np.random.default_rng(0).normal(size=(7, OBS)), np.random.default_rng(1).uniform(-1, 1, (7, ACT))
-    q = normed(torch.as_tensor(obs, dtype=torch.float32), torch.as_tensor(act, dtype=torch.float32)).detach().numpy()
-    net = normed.net
-    for member in range(2):
-        x = np.concatenate([obs, act], 1)
-        for i, (w, b) in enumerate(zip(net.weights, net.biases)):
-            x = x @ w.detach().numpy()[member] + b.detach().numpy()[member, 0]
-            if i < len(net.weights) - 1:
-                x = (x - x.mean(1, keepdims=True)) / np.sqrt(x.var(1, keepdims=True) + 1e-5)
-                x = x * net.norm_gains[i].detach().numpy()[member, 0] + net.norm_biases[i].detach().numpy()[member, 0]
-                x = np.maximum(x, 0.0)
-        np.testing.assert_allclose(q[member], x[:, 0], rtol=1e-4, atol=1e-5)
-    assert not np.allclose(q, plain(torch.as_tensor(obs, dtype=torch.float32), torch.as_tensor(act, dtype=torch.float32)).detach().numpy())
 
 
 def test_polyak_matches_formula():

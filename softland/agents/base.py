@@ -42,7 +42,6 @@ class OffPolicyConfig:
     polyak: float = 0.995
     gamma: float = 0.99
     batch_size: int = 256
-    critic_layer_norm: bool = False  # LayerNorm in the critics' hidden layers (not in the paper)
 
     def __post_init__(self):
         check(len(self.hidden) > 0 and all(h > 0 for h in self.hidden), "hidden", "need positive layer sizes")

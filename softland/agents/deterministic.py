@@ -24,7 +24,7 @@ class DeterministicAgent(Agent):
         self.cfg = cfg
         init = torch.Generator().manual_seed(seed + 1)  # actor first, then the critics; on the CPU, so every device starts alike
         self.actor = self.actor_network(obs_dim, act_dim, cfg, init).to(self.device)
-        self.critic = Critics(obs_dim, act_dim, cfg.hidden, n=self.n_critics, generator=init, layer_norm=cfg.critic_layer_norm).to(self.device)
+        self.critic = Critics(obs_dim, act_dim, cfg.hidden, n=self.n_critics, generator=init).to(self.device)
         self.actor_targ = copy.deepcopy(self.actor).requires_grad_(False)
         self.critic_targ = copy.deepcopy(self.critic).requires_grad_(False)
         self.actor_opt = adam(self.actor.parameters(), cfg.actor_lr)

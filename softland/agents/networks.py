@@ -12,21 +12,15 @@ import math
 
 import torch
 from torch import nn
-from torch.nn import functional as F
 
 
 class MLPEnsemble(nn.Module):
     """``n`` independent MLPs ``sizes[0] -> ... -> sizes[-1]`` with ReLU between layers.
 
-    With ``layer_norm`` each hidden layer is Linear -> LayerNorm (a gain and bias per member,
-    starting at 1 and 0) -> ReLU, which bounds the features a critic's bootstrap can grow on
-    (Ball et al. 2023; FastTD3's critics). It draws nothing from ``generator``, so the linear
-    layers start as they would without it.
-
     forward(x): x (B, in) is fed to every member, x (n, B, in) member-wise; returns (n, B, out).
     """
 
-    def __init__(self, n: int, sizes: tuple[int, ...], generator: torch.Generator | None = None, layer_norm: bool = False):
+    def __init__(self, n: int, sizes: tuple[int, ...], generator: torch.Generator | None = None):
         super().__init__()
         self.n = n
         self.weights = nn.ParameterList()
@@ -37,12 +31,6 @@ class MLPEnsemble(nn.Module):
             b = torch.empty(n, 1, fan_out).uniform_(-bound, bound, generator=generator)
             self.weights.append(nn.Parameter(w))
             self.biases.append(nn.Parameter(b))
-        self.norm_gains = nn.ParameterList()
-        self.norm_biases = nn.ParameterList()
-        if layer_norm:
-            for width in sizes[1:-1]:
-                self.norm_gains.append(nn.Parameter(torch.ones(n, 1, width)))
-                self.norm_biases.append(nn.Parameter(torch.zeros(n, 1, width)))
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         if x.dim() == 2:
@@ -51,8 +39,6 @@ class MLPEnsemble(nn.Module):
         for i, (w, b) in enumerate(zip(self.weights, self.biases)):
             x = torch.baddbmm(b, x, w)
             if i < last:
-                if self.norm_gains:
-                    x = torch.addcmul(self.norm_biases[i], F.layer_norm(x, x.shape[-1:]), self.norm_gains[i])
                 x = torch.relu(x)
         return x
 
@@ -60,9 +46,9 @@ class MLPEnsemble(nn.Module):
 class Critics(nn.Module):
     """``n`` Q networks Q_j(s, a) (Fig. 4a): [obs, action] -> 3 x 200 ReLU -> 1. Returns (n, B)."""
 
-    def __init__(self, obs_dim: int, act_dim: int, hidden: tuple[int, ...], n: int, generator=None, layer_norm: bool = False):
+    def __init__(self, obs_dim: int, act_dim: int, hidden: tuple[int, ...], n: int, generator=None):
         super().__init__()
-        self.net = MLPEnsemble(n, (obs_dim + act_dim, *hidden, 1), generator, layer_norm)
+        self.net = MLPEnsemble(n, (obs_dim + act_dim, *hidden, 1), generator)
 
     def forward(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
         return self.net(torch.cat([obs, act], dim=-1)).squeeze(-1)

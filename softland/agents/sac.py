@@ -49,7 +49,7 @@ class SAC(Agent):
         self.cfg = cfg
         init = torch.Generator().manual_seed(seed + 1)  # on the CPU: every device starts alike
         self.actor = self.actor_network(obs_dim, act_dim, cfg, init).to(self.device)
-        self.critic = Critics(obs_dim, act_dim, cfg.hidden, n=2, generator=init, layer_norm=cfg.critic_layer_norm).to(self.device)  # Q1, Q2
+        self.critic = Critics(obs_dim, act_dim, cfg.hidden, n=2, generator=init).to(self.device)  # Q1, Q2
         self.critic_targ = copy.deepcopy(self.critic).requires_grad_(False)
         self.actor_opt = adam(self.actor.parameters(), cfg.actor_lr)
         self.critic_opt = adam(self.critic.parameters(), cfg.critic_lr)
