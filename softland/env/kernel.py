@@ -447,6 +447,7 @@ class CompiledStep:
     def __init__(self, scenario: ScenarioConfig, params, obs_dim: int, plan_descent: float = 0.0):
         self.constants = kernel_constants(scenario, params, plan_descent)
         self.params, self.shared_lander, self.obs_dim = params, lander_arrays(params), obs_dim
+        self.writes_stuck = scenario.dispersions.engine_out.mode == "stuck"  # a failed thruster's held thrust
         self.no_plan = PlanReference(np.zeros(1), *(np.zeros((1, 2, 3)) for _ in range(3)))
 
     def __call__(self, state, time, action, wind, plan, dispersed):

@@ -99,7 +99,7 @@ def advance(physics, state: LanderState, action: np.ndarray) -> tuple[LanderStat
     dispersed, commands = state.dispersed, state.commands
     if commands is not None and commands.shape[1]:
         action, commands = delayed(commands, action, dispersed.delay)
-    if dispersed is not None and np.isnan(dispersed.stuck).any():  # the kernels write a thruster's thrust when it sticks
+    if dispersed is not None and physics.writes_stuck and np.isnan(dispersed.stuck).any():  # the kernels write a thruster's thrust when it sticks
         dispersed = dispersed._replace(stuck=dispersed.stuck.copy())
     out = physics(state.body, state.time, action, state.wind, state.plan, dispersed)
     if out is None:

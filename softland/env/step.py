@@ -31,6 +31,7 @@ class NumpyStep:
 
     def __init__(self, scenario: ScenarioConfig, params, descent: float):
         self.scenario, self.params, self.descent = scenario, params, descent  # descent: past a plan's end, straight down at this rate
+        self.writes_stuck = scenario.dispersions.engine_out.mode == "stuck"  # a failed thruster's held thrust
 
     def __call__(self, state, time, action, wind, plan, dispersed):
         """(state, time, obs, reward, Ending, reward terms by name, mass flow, thrust) after one control
