@@ -1,5 +1,5 @@
-# The training campaign of the adaptive trials (issue 34, item 4): nominal.yaml widened as the issue
-# asks, misalignment to 1 deg, the noise 1.5x, and each lander's actuation delay drawn from 0-2
+# The training campaign of the adaptive trials (domain randomisation wider than the evaluation campaign):
+# nominal.yaml with misalignment to 1 deg, the noise 1.5x, and each lander's actuation delay drawn from 0-2
 # control periods per episode; every other key at nominal.yaml's level, engine-out off.
 wet_mass_pct: 5.0
 isp_pct: 3.0
