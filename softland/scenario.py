@@ -374,8 +374,6 @@ class ScenarioConfig:
         check(dry > 0, "dispersions.wet_mass_pct", f"the lightest dispersed lander ({dry + lander.fuel_mass:.6g} kg) would not hold "
               f"its {lander.fuel_mass:g} kg of fuel")
         check(not self.observation.plan or self.reference.mode == "optimal", "observation.plan", "needs reference.mode: optimal")
-        check(not (self.observation.previous_action and lander.rcs.enabled), "observation.previous_action",
-              "holds the six main thrusters' actions: it does not combine with lander.rcs yet")
         check(self.reference.mode != "optimal" or all(importlib.util.find_spec(m) for m in ("cvxpy", "clarabel")), "reference.mode",
               "optimal needs the optimal extra: pip install 'softland-rl[optimal]' (cvxpy, clarabel)")
         check(self.reward.position == 0 or self.reference.mode == "optimal", "reward.position", "needs reference.mode: optimal")

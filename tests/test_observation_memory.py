@@ -49,6 +49,23 @@ def test_the_previous_action_is_observed_clipped_and_zero_after_a_reset(paper, k
 
 
 @pytest.mark.parametrize("kernel", KERNELS)
+def test_with_an_rcs_the_previous_action_holds_its_couple_too(paper, kernel):
+    from softland.scenario import RcsConfig
+
+    sc = _scenario(paper)
+    sc = dataclasses.replace(sc, lander=dataclasses.replace(sc.lander, rcs=RcsConfig(yaw_torque_nm=400.0, isp=220.0, arm=1.5)))
+    assert observation_dim(sc) == OBS_DIM + 7 + 6
+    env = VectorLanderEnv(2, sc, kernel=kernel)
+    obs, _ = env.reset(seed=5)
+    assert obs.shape == (2, OBS_DIM + 13) and (obs[:, OBS_DIM:] == 0.0).all()
+    action = np.array([[0.2, -0.4, 0.6, -0.8, 1.0, 0.0, 3.0], [0.1, 0.1, 0.1, 0.1, 0.1, 0.1, -0.5]])
+    obs, _, terminated, truncated, _ = env.step(action)
+    assert not (terminated | truncated).any()
+    np.testing.assert_array_equal(obs[:, OBS_DIM : OBS_DIM + 7], np.clip(action, -1, 1).astype(np.float32))
+    assert (obs[:, OBS_DIM + 7 :] == 0.0).all()  # the failure flag follows: no thruster is out
+
+
+@pytest.mark.parametrize("kernel", KERNELS)
 def test_the_failure_flag_names_the_thruster_from_the_period_it_gives_no_thrust(paper, kernel):
     env = VectorLanderEnv(6, _scenario(paper, engine_out=EngineOutConfig(probability=1.0, time=(0.1, 0.7))), kernel=kernel)
     obs, _ = env.reset(seed=11)

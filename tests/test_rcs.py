@@ -58,9 +58,6 @@ def test_what_an_rcs_lander_refuses_in_one_line(paper):
     env.reset(seed=0)
     with pytest.raises(ValueError, match=r"action must have shape \(2, 7\), got \(2, 6\)"):
         env.step(np.zeros((2, 6)))
-    observation = dataclasses.replace(scenario.observation, previous_action=True)
-    with pytest.raises(ConfigError, match="observation.previous_action"):
-        dataclasses.replace(scenario, observation=observation)
     from softland.config import from_dict
     from softland.scenario import ScenarioConfig
 

@@ -15,18 +15,25 @@ from softland.sim.rotation import euler_trig_from_dcm
 OBS_DIM = 16  # Eq. (38); scenario.observation can append position, fuel, the plan and the memory (observation_dim)
 
 
-# the optional blocks after Eq. (38), in their order, and their widths (``observation.<name>``)
+# the optional blocks after Eq. (38), in their order, and their widths (``observation.<name>``); the
+# previous action has one more column where the lander has an RCS (its seventh action)
 OBSERVATION_BLOCKS = (("position", 3), ("mass", 1), ("plan", 6), ("previous_action", 6), ("failure", 6))
+
+
+def _widths(scenario: ScenarioConfig) -> list[tuple[str, int]]:
+    """The optional blocks ``scenario``'s observation has, in their order, with their widths."""
+    rcs = int(scenario.lander.rcs.enabled)
+    return [(name, width + rcs * (name == "previous_action")) for name, width in OBSERVATION_BLOCKS if getattr(scenario.observation, name)]
 
 
 def observation_blocks(scenario: ScenarioConfig) -> tuple[str, ...]:
     """The optional blocks ``scenario``'s observation has, in their order."""
-    return tuple(name for name, _ in OBSERVATION_BLOCKS if getattr(scenario.observation, name))
+    return tuple(name for name, _ in _widths(scenario))
 
 
 def frame_dim(scenario: ScenarioConfig) -> int:
     """Length of one frame of ``scenario``'s observation: Eq. (38) plus the configured extras."""
-    return OBS_DIM + sum(width for name, width in OBSERVATION_BLOCKS if getattr(scenario.observation, name))
+    return OBS_DIM + sum(width for _, width in _widths(scenario))
 
 
 def observation_dim(scenario: ScenarioConfig) -> int:
@@ -37,7 +44,7 @@ def observation_dim(scenario: ScenarioConfig) -> int:
 def memory_start(scenario: ScenarioConfig) -> int:
     """The first column of the extras the env fills from its own memory (previous action, failure
     flag: the last blocks of the table), after those :func:`observe` computes from the state."""
-    memory = sum(width for name, width in OBSERVATION_BLOCKS if name in ("previous_action", "failure") and getattr(scenario.observation, name))
+    memory = sum(width for name, width in _widths(scenario) if name in ("previous_action", "failure"))
     return frame_dim(scenario) - memory
 
 
@@ -96,12 +103,12 @@ def fill_memory(obs: np.ndarray, scenario: ScenarioConfig, last_action: np.ndarr
     (dispersions' engine_out). The flag is exact, like the baseline's knowledge: ``off``, before the
     first period that starts at or after the failure time (the first without thrust); ``stuck``, one
     period later, once the thrust it holds is set, so that a policy cannot choose it."""
-    o, col, width = scenario.observation, memory_start(scenario), 6
+    o, col = scenario.observation, memory_start(scenario)
     if o.previous_action:
-        obs[:, col : col + width] = last_action
-        col += width
+        obs[:, col : col + last_action.shape[1]] = last_action  # the six thrusters' and, with an RCS, its couple's
+        col += last_action.shape[1]
     if o.failure:
-        obs[:, col : col + width] = 0.0
+        obs[:, col : col + 6] = 0.0
         if dispersed is not None:
             late = scenario.sim.dt if scenario.dispersions.engine_out.mode == "stuck" else 0.0
             rows = np.flatnonzero(thruster_out(dispersed, time - late)[idx])
