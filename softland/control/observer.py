@@ -89,7 +89,8 @@ class ObserverController(Privileged):
         self.lander = lander
         campaign = env.scenario.dispersions
         if campaign.drawn_delay:
-            raise ConfigError("dispersions.delay_steps", f"the observer pairs its rates with one known delay; got the range {list(campaign.delay_range)}")
+            raise ConfigError("dispersions.delay_steps",
+                              f"the observer pairs its rates with one known delay; got the range {list(campaign.delay_range)}")
         delay = campaign.delay_steps if campaign.active else 0
         self.bandwidth = min(k.attitude_bandwidth, k.delay_phase / (delay * self.dt)) if delay else k.attitude_bandwidth
         self.attitude = ThrustVectorControl(env, self.bandwidth, k.attitude_damping)
