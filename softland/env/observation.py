@@ -15,15 +15,23 @@ from softland.sim.rotation import euler_trig_from_dcm
 OBS_DIM = 16  # Eq. (38); scenario.observation can append position, fuel, the plan and the memory (observation_dim)
 
 
+ACT_DIM = 6  # the main thrusters' actions (Eq. 39); an RCS adds one (action_dim)
+
+
+def action_dim(scenario: ScenarioConfig) -> int:
+    """Actions a step of ``scenario``'s landers takes: the six thrusters, then the RCS's yaw couple where it has one."""
+    return ACT_DIM + int(scenario.lander.rcs.enabled)
+
+
 # the optional blocks after Eq. (38), in their order, and their widths (``observation.<name>``); the
-# previous action has one more column where the lander has an RCS (its seventh action)
-OBSERVATION_BLOCKS = (("position", 3), ("mass", 1), ("plan", 6), ("previous_action", 6), ("failure", 6))
+# previous action is as wide as the action (:func:`action_dim`)
+OBSERVATION_BLOCKS = (("position", 3), ("mass", 1), ("plan", 6), ("previous_action", None), ("failure", 6))
 
 
 def _widths(scenario: ScenarioConfig) -> list[tuple[str, int]]:
     """The optional blocks ``scenario``'s observation has, in their order, with their widths."""
-    rcs = int(scenario.lander.rcs.enabled)
-    return [(name, width + rcs * (name == "previous_action")) for name, width in OBSERVATION_BLOCKS if getattr(scenario.observation, name)]
+    return [(name, action_dim(scenario) if width is None else width) for name, width in OBSERVATION_BLOCKS
+            if getattr(scenario.observation, name)]
 
 
 def observation_blocks(scenario: ScenarioConfig) -> tuple[str, ...]:

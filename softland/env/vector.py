@@ -20,7 +20,7 @@ from softland.env import dispersions as disp
 from softland.env import kernel as compiled
 from softland.env.draws import LanderDraws
 from softland.env.memory import ObservationMemory
-from softland.env.observation import frame_dim, observation_dim, observe
+from softland.env.observation import ACT_DIM, action_dim, frame_dim, observation_dim, observe
 from softland.env.outcome import Ending, episode_steps
 from softland.env.planning import Planner, PlanStart, PlanTrack
 from softland.env.reference import PlanReference, plan_reference
@@ -45,14 +45,6 @@ def resolve_kernel(kernel: str) -> str:
 def with_kernel(scenario: ScenarioConfig, kernel: str) -> ScenarioConfig:
     """``scenario`` with ``sim.kernel`` set to the kernel that runs it (what records name)."""
     return scenario if scenario.sim.kernel == kernel else dataclasses.replace(scenario, sim=dataclasses.replace(scenario.sim, kernel=kernel))
-
-
-ACT_DIM = 6  # the main thrusters' actions (Eq. 39); an RCS adds one (action_dim)
-
-
-def action_dim(scenario: ScenarioConfig) -> int:
-    """Actions a step of ``scenario``'s landers takes: the six thrusters, then the RCS's yaw couple where it has one."""
-    return ACT_DIM + int(scenario.lander.rcs.enabled)
 
 
 def checked_action(action, num_envs: int, act_dim: int = ACT_DIM) -> np.ndarray:
