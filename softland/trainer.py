@@ -145,8 +145,6 @@ class Trainer:
         if self.step < tc.warmup_steps:
             return
         self.update_credit += self.num_envs * tc.updates_per_step
-        if not self.agent.observation_scale_fitted():  # the first update: the warm-up's observations fix it
-            self.agent.fit_observation_scale(self.buffer.obs[: len(self.buffer)])
         metrics = None
         while self.update_credit >= 1.0:
             metrics = self.agent.update(self.buffer.sample(self.cfg.agent.batch_size).to(self._batch_device))

@@ -1,7 +1,6 @@
 """Unit tests of DDPG, TD3 and SAC (Eqs. 14-17, 25-29), the buffer and Polyak averaging."""
 
 import copy
-import dataclasses
 import math
 
 import numpy as np
@@ -317,26 +316,3 @@ def test_log_std_clamp_bounds_sigma():
     _, log_std = actor.distribution(torch.randn(4, OBS))
     assert log_std.max().item() == pytest.approx(0.5)
     assert math.isfinite(actor.sample(torch.randn(4, OBS))[1].sum().item())
-
-
-@pytest.mark.parametrize("algo, cls", [("ddpg", DDPG), ("sac", SAC)])
-def test_observation_scale_feeds_every_network_the_standardised_observation(algo, cls):
-    """agent.scale_observation: once fitted, actor, critics and targets see (s - mean) / std of the
-    fitting observations, column by column; a constant column passes as it is. Before, the identity."""
-    cfg = (DDPGConfig if algo == "ddpg" else SACConfig)(hidden=HID, scale_observation=True)
-    agent = cls(OBS, ACT, cfg, seed=3)
-    plain = cls(OBS, ACT, dataclasses.replace(cfg, scale_observation=False), seed=3)  # the same weights, no scale
-    b = _batch()
-    assert not agent.observation_scale_fitted() and plain.observation_scale_fitted()
-    assert torch.equal(agent.actor(b.obs), plain.actor(b.obs))
-    rng = np.random.default_rng(0)
-    fit = np.column_stack([rng.normal(5.0, 0.02, 400), rng.normal(-3.0, 40.0, 400), np.full(400, 7.0)]).astype(np.float32)
-    agent.fit_observation_scale(fit)
-    assert agent.observation_scale_fitted()
-    mean, std = fit.astype(np.float64).mean(0), fit.astype(np.float64).std(0)
-    std[2] = 1.0
-    standard = torch.as_tensor((b.obs.numpy() - mean) / std, dtype=torch.float32)
-    torch.testing.assert_close(agent.actor(b.obs), plain.actor(standard), rtol=1e-5, atol=1e-5)
-    torch.testing.assert_close(agent.critic(b.obs, b.act), plain.critic(standard, b.act), rtol=1e-5, atol=1e-5)
-    torch.testing.assert_close(agent.critic_targ(b.obs, b.act), plain.critic_targ(standard, b.act), rtol=1e-5, atol=1e-5)
-    assert "scale.mean" in agent.actor.state_dict() and "scale.mean" not in plain.actor.state_dict()

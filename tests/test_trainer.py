@@ -374,34 +374,3 @@ def test_tensorboard_has_stable_baselines3_tags_the_lander_extras_and_the_config
     Trainer(short, tmp_path / "short", progress=False).run()  # shorter than log_every: logged once, at its end
     events = EventAccumulator(str(tmp_path / "short" / "tb")).Reload()
     assert [e.step for e in events.Scalars("time/fps")] == [350] and [e.step for e in events.Scalars("train/actor_loss")] == [350]
-
-
-def test_observation_scale_is_fitted_on_the_warm_up_and_travels_with_resume_and_policy(tmp_path):
-    """agent.scale_observation: fixed at the first update from exactly the warm-up's observations,
-    never refitted, bit-exact through a resume, and carried by the policy file."""
-    def cfg(steps):
-        c = _cfg("ddpg", steps, warmup_steps=150)
-        return dataclasses.replace(c, agent=dataclasses.replace(c.agent, scale_observation=True))
-
-    before = Trainer(cfg(149), tmp_path / "before", progress=False)
-    before.run()
-    assert not before.agent.observation_scale_fitted()
-    at = Trainer(cfg(150), tmp_path / "at", progress=False)
-    at.run()  # the first update, at the warm-up's last step
-    scale = at.agent.actor.scale
-    assert at.agent.observation_scale_fitted() and len(at.buffer) == 150
-    torch.testing.assert_close(scale.mean, torch.as_tensor(at.buffer.obs[:150].astype(np.float64).mean(0), dtype=torch.float32))
-    for name in ("critic", "actor_targ", "critic_targ"):
-        torch.testing.assert_close(getattr(at.agent, name).scale.inv_std, scale.inv_std)
-    straight = Trainer(cfg(400), tmp_path / "straight", progress=False)
-    straight.run()
-    assert torch.equal(straight.agent.actor.scale.mean, scale.mean)  # never refitted
-    Trainer(cfg(250), tmp_path / "split", progress=False).run()
-    second = Trainer(cfg(400), tmp_path / "split", resume=True, progress=False)
-    second.run()
-    for a, b in zip(_params(straight), _params(second)):
-        assert torch.equal(a, b)
-    assert torch.equal(second.agent.critic_targ.scale.inv_std, straight.agent.critic_targ.scale.inv_std)
-    policy = load_policy(tmp_path / "straight" / "policy.pt")
-    obs = straight.buffer.obs[:64]
-    np.testing.assert_array_equal(policy(obs), straight.act_deterministic(obs))

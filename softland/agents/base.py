@@ -10,7 +10,6 @@ import numpy as np
 import torch
 from torch import nn
 
-from softland.agents.networks import ObservationScale
 from softland.config import check, check_bounds
 
 
@@ -43,9 +42,6 @@ class OffPolicyConfig:
     polyak: float = 0.995
     gamma: float = 0.99
     batch_size: int = 256
-    # every network's input (s - mean) / std, fixed from the warm-up's observations (FastTD3 normalises
-    # its observations); off in the paper, whose networks take Eq. (38) as it is
-    scale_observation: bool = False
 
     def __post_init__(self):
         check(len(self.hidden) > 0 and all(h > 0 for h in self.hidden), "hidden", "need positive layer sizes")
@@ -136,21 +132,6 @@ class Agent(ABC):
     @abstractmethod
     def update(self, batch: Batch) -> dict[str, torch.Tensor]:
         """One update on a batch; returns detached scalar metrics."""
-
-    def observation_scale_fitted(self) -> bool:
-        """Whether the networks' observation scale is fixed (always, for networks without one)."""
-        return all(bool(s.fitted) for s in self._observation_scales())
-
-    def fit_observation_scale(self, obs: np.ndarray) -> None:
-        """Fix every network's observation scale (targets included) to the mean and standard deviation
-        of ``obs`` (N, obs_dim); a column that does not vary is passed as it is."""
-        mean, std = obs.mean(axis=0, dtype=np.float64), obs.std(axis=0, dtype=np.float64)
-        std = np.where(std > 1e-6, std, 1.0)
-        for s in self._observation_scales():
-            s.fit(torch.as_tensor(mean, dtype=torch.float32), torch.as_tensor(std, dtype=torch.float32))
-
-    def _observation_scales(self) -> list[ObservationScale]:
-        return [s for m in self.modules().values() for s in m.modules() if isinstance(s, ObservationScale)]
 
     def modules(self) -> dict[str, nn.Module]:
         return {k: v for k, v in vars(self).items() if isinstance(v, nn.Module)}

@@ -17,14 +17,14 @@ class DeterministicAgent(Agent):
 
     @staticmethod
     def actor_network(obs_dim: int, act_dim: int, cfg: OffPolicyConfig, generator=None) -> DeterministicActor:
-        return DeterministicActor(obs_dim, act_dim, cfg.hidden, generator, cfg.scale_observation)
+        return DeterministicActor(obs_dim, act_dim, cfg.hidden, generator)
 
     def __init__(self, obs_dim: int, act_dim: int, cfg: OffPolicyConfig, seed: int = 0, device: str | torch.device = "cpu"):
         super().__init__(seed, device)
         self.cfg = cfg
         init = torch.Generator().manual_seed(seed + 1)  # actor first, then the critics; on the CPU, so every device starts alike
         self.actor = self.actor_network(obs_dim, act_dim, cfg, init).to(self.device)
-        self.critic = Critics(obs_dim, act_dim, cfg.hidden, n=self.n_critics, generator=init, scale_observation=cfg.scale_observation).to(self.device)
+        self.critic = Critics(obs_dim, act_dim, cfg.hidden, n=self.n_critics, generator=init).to(self.device)
         self.actor_targ = copy.deepcopy(self.actor).requires_grad_(False)
         self.critic_targ = copy.deepcopy(self.critic).requires_grad_(False)
         self.actor_opt = adam(self.actor.parameters(), cfg.actor_lr)

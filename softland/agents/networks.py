@@ -43,52 +43,26 @@ class MLPEnsemble(nn.Module):
         return x
 
 
-class ObservationScale(nn.Module):
-    """(s - mean) / std per observation column, fixed once from the warm-up's observations
-    (:meth:`fit`); identity until then. Its numbers are buffers, so a policy file carries them."""
-
-    def __init__(self, obs_dim: int):
-        super().__init__()
-        self.register_buffer("mean", torch.zeros(obs_dim))
-        self.register_buffer("inv_std", torch.ones(obs_dim))
-        self.register_buffer("fitted", torch.zeros((), dtype=torch.bool))
-
-    @torch.no_grad()
-    def fit(self, mean: torch.Tensor, std: torch.Tensor) -> None:
-        self.mean.copy_(mean)
-        self.inv_std.copy_(1.0 / std)
-        self.fitted.fill_(True)
-
-    def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        return (obs - self.mean) * self.inv_std
-
-
-def observation_scale(obs_dim: int, enabled: bool) -> nn.Module:
-    return ObservationScale(obs_dim) if enabled else nn.Identity()
-
-
 class Critics(nn.Module):
     """``n`` Q networks Q_j(s, a) (Fig. 4a): [obs, action] -> 3 x 200 ReLU -> 1. Returns (n, B)."""
 
-    def __init__(self, obs_dim: int, act_dim: int, hidden: tuple[int, ...], n: int, generator=None, scale_observation: bool = False):
+    def __init__(self, obs_dim: int, act_dim: int, hidden: tuple[int, ...], n: int, generator=None):
         super().__init__()
-        self.scale = observation_scale(obs_dim, scale_observation)
         self.net = MLPEnsemble(n, (obs_dim + act_dim, *hidden, 1), generator)
 
     def forward(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
-        return self.net(torch.cat([self.scale(obs), act], dim=-1)).squeeze(-1)
+        return self.net(torch.cat([obs, act], dim=-1)).squeeze(-1)
 
 
 class DeterministicActor(nn.Module):
     """mu(s) (Fig. 4b): obs -> 3 x 200 ReLU -> tanh, in [-1, 1]."""
 
-    def __init__(self, obs_dim: int, act_dim: int, hidden: tuple[int, ...], generator=None, scale_observation: bool = False):
+    def __init__(self, obs_dim: int, act_dim: int, hidden: tuple[int, ...], generator=None):
         super().__init__()
-        self.scale = observation_scale(obs_dim, scale_observation)
         self.net = MLPEnsemble(1, (obs_dim, *hidden, act_dim), generator)
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        return torch.tanh(self.net(self.scale(obs))[0])
+        return torch.tanh(self.net(obs)[0])
 
 
 LOG_SQRT_2PI = 0.5 * math.log(2.0 * math.pi)
@@ -111,10 +85,8 @@ class GaussianActor(nn.Module):
         log_std_max: float,
         shared_trunk: bool = False,
         generator=None,
-        scale_observation: bool = False,
     ):
         super().__init__()
-        self.scale = observation_scale(obs_dim, scale_observation)
         self.log_std_min, self.log_std_max = log_std_min, log_std_max
         if shared_trunk:
             self.trunk = MLPEnsemble(1, (obs_dim, *hidden), generator)
@@ -124,8 +96,7 @@ class GaussianActor(nn.Module):
             self.heads = MLPEnsemble(2, (obs_dim, *hidden, act_dim), generator)
 
     def distribution(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        x = self.scale(obs)
-        x = x if self.trunk is None else torch.relu(self.trunk(x)[0])
+        x = obs if self.trunk is None else torch.relu(self.trunk(obs)[0])
         mu, log_std = self.heads(x)
         return mu, log_std.clamp(self.log_std_min, self.log_std_max)
 

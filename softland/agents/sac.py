@@ -42,14 +42,14 @@ class SAC(Agent):
 
     @staticmethod
     def actor_network(obs_dim: int, act_dim: int, cfg: SACConfig, generator=None) -> GaussianActor:
-        return GaussianActor(obs_dim, act_dim, cfg.hidden, cfg.log_std_min, cfg.log_std_max, generator=generator, scale_observation=cfg.scale_observation)
+        return GaussianActor(obs_dim, act_dim, cfg.hidden, cfg.log_std_min, cfg.log_std_max, generator=generator)
 
     def __init__(self, obs_dim: int, act_dim: int, cfg: SACConfig, seed: int = 0, device: str | torch.device = "cpu"):
         super().__init__(seed, device)
         self.cfg = cfg
         init = torch.Generator().manual_seed(seed + 1)  # on the CPU: every device starts alike
         self.actor = self.actor_network(obs_dim, act_dim, cfg, init).to(self.device)
-        self.critic = Critics(obs_dim, act_dim, cfg.hidden, n=2, generator=init, scale_observation=cfg.scale_observation).to(self.device)  # Q1, Q2
+        self.critic = Critics(obs_dim, act_dim, cfg.hidden, n=2, generator=init).to(self.device)  # Q1, Q2
         self.critic_targ = copy.deepcopy(self.critic).requires_grad_(False)
         self.actor_opt = adam(self.actor.parameters(), cfg.actor_lr)
         self.critic_opt = adam(self.critic.parameters(), cfg.critic_lr)
