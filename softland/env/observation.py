@@ -24,8 +24,8 @@ def action_dim(scenario: ScenarioConfig) -> int:
 
 
 # the optional blocks after Eq. (38), in their order, and their widths (``observation.<name>``); the
-# previous action is as wide as the action (:func:`action_dim`)
-OBSERVATION_BLOCKS = (("position", 3), ("mass", 1), ("plan", 6), ("previous_action", None), ("failure", 6))
+# previous action is as wide as the action (:func:`action_dim`), the failure flag one column per main thruster
+OBSERVATION_BLOCKS = (("position", 3), ("mass", 1), ("plan", 6), ("previous_action", None), ("failure", ACT_DIM))
 
 
 def _widths(scenario: ScenarioConfig) -> list[tuple[str, int]]:
@@ -116,7 +116,7 @@ def fill_memory(obs: np.ndarray, scenario: ScenarioConfig, last_action: np.ndarr
         obs[:, col : col + last_action.shape[1]] = last_action  # the six thrusters' and, with an RCS, its couple's
         col += last_action.shape[1]
     if o.failure:
-        obs[:, col : col + 6] = 0.0
+        obs[:, col : col + ACT_DIM] = 0.0
         if dispersed is not None:
             late = scenario.sim.dt if scenario.dispersions.engine_out.mode == "stuck" else 0.0
             rows = np.flatnonzero(thruster_out(dispersed, time - late)[idx])
