@@ -7,12 +7,15 @@
 # (experiments/trials/ddpg-precision-fast-b.yaml) at 88% of 100 (seed 0); one per 2
 # (experiments/trials/ddpg-precision-fast-c.yaml) at 58% of 100 (seed 0, stopped at 70k env steps); one
 # per 4 for 150k env steps (experiments/trials/ddpg-precision-fast-d.yaml) levelled off at 76-89%.
+# Of the configurations tried since on the same schedule (docs/experiments-log.md: nine by hand, ten by
+# a sweep), a faster target (rho 0.995, experiments/trials/ddpg-precision-fast-e.yaml) landed 261 of
+# 300 validation landers over seeds 0-2 against 252 for rho 0.998, ahead on every seed; the row uses it.
 algo: ddpg
 agent:
   hidden: [200, 200, 200]   # Fig. 4
   actor_lr: 3.0e-4          # Table 2: 1e-3
   critic_lr: 3.0e-4         # Table 2: 5e-4
-  polyak: 0.998             # rho, Table 2
+  polyak: 0.995             # rho: Table 2 gives 0.998; 0.995 validated better on every seed
   exploration_noise: 0.1    # sigma, Table 2: 0.02
   gamma: 0.99
   batch_size: 512
