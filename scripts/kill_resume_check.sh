@@ -1,24 +1,24 @@
 #!/usr/bin/env bash
 # kill -9 in the middle of a run, resume it, and compare its final checkpoint with the same run's uninterrupted:
 # the agent (networks, targets, optimisers), the replay buffer, the env (states, generators) and the loop's
-# counters must be identical. Checkpoints every 10,000 env steps; the kill comes DELAY seconds after the run's
-# progress.json first reports KILL_AFTER steps or more.
+# counters must be identical. Checkpoints every EVERY env steps (default 10,000); the kill comes DELAY seconds
+# after the run's progress.json first reports KILL_AFTER steps or more.
 # Usage, from the repository root: bash scripts/kill_resume_check.sh [CONFIG STEPS KILL_AFTER DELAY]
-#   (default: experiments/sac-budget.yaml 30000 20000 10; OUT=runs/killcheck)
+#   (default: experiments/sac-budget.yaml 30000 20000 10; OUT=runs/killcheck, EVERY=10000)
 set -euo pipefail
 CONFIG=${1:-experiments/sac-budget.yaml}; STEPS=${2:-30000}; KILL=${3:-20000}; DELAY=${4:-10}
-OUT=${OUT:-runs/killcheck}
+OUT=${OUT:-runs/killcheck}; EVERY=${EVERY:-10000}
 if [ -e "$OUT" ]; then echo "error: $OUT exists: remove it or give another OUT=" >&2; exit 2; fi
 mkdir -p "$OUT"
 PY=.venv/bin/python
-ARGS=(--config "$CONFIG" --steps "$STEPS" --set train.checkpoint_every=10000 --no-progress)
+ARGS=(--config "$CONFIG" --steps "$STEPS" --set train.checkpoint_every="$EVERY" --no-progress)
 $PY -m softland.train "${ARGS[@]}" --run-dir "$OUT/whole" > "$OUT/whole.log" 2>&1
 $PY -m softland.train "${ARGS[@]}" --run-dir "$OUT/killed" > "$OUT/killed.log" 2>&1 &
 PID=$!
 until [ -f "$OUT/killed/progress.json" ] && $PY -c "import json,sys; sys.exit(json.load(open('$OUT/killed/progress.json'))['step'] < $KILL)" 2>/dev/null; do sleep 1; done
 sleep "$DELAY"  # progress.json is written every log_every steps: kill between two of them
 kill -9 $PID; wait $PID 2>/dev/null || true
-echo "killed after step $($PY -c "import json; print(json.load(open('$OUT/killed/progress.json'))['step'])") (the last progress.json), with checkpoints every 10,000"
+echo "killed after step $($PY -c "import json; print(json.load(open('$OUT/killed/progress.json'))['step'])") (the last progress.json), with checkpoints every $EVERY"
 $PY -m softland.train --resume "$OUT/killed" --no-progress > "$OUT/resumed.log" 2>&1
 head -1 "$OUT/resumed.log"  # "resuming ... from step K of STEPS": the kill came before the end
 $PY - "$OUT" <<'PYEOF'
