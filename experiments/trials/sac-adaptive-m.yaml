@@ -2,6 +2,8 @@
 # scratch on the nominal RCS lander, as f; trained on under the delay after (sac-adaptive-n.yaml), to separate the
 # longer memory from k's start under the delay.
 #   python -m softland.train --config experiments/trials/sac-adaptive-m.yaml --seed 0 --run-dir runs/aside/sac-adaptive-m-seed0
+# Result (seed 0, 630 s): 0% of the validation landers at every check to 100k; 0/100 of the validation landers of
+# seed 31337 (96 attitude crashes). f, three frames: 54/100.
 algo: sac
 agent:
   hidden: [200, 200, 200]

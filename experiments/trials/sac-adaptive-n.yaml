@@ -1,6 +1,7 @@
 # Adaptive trial n (issue 34, item 4): sac-adaptive-m's run (six frames) trained on with every command one control
 # period late and nothing else dispersed, as h is f's: h with six frames.
 #   python -m softland.train --config experiments/trials/sac-adaptive-n.yaml --seed 0 --run-dir runs/aside/sac-adaptive-n-seed0
+# Not run to its end: stopped at its start, because its start (m) lands none of the nominal landers.
 algo: sac
 agent:
   hidden: [200, 200, 200]
