@@ -528,7 +528,7 @@ def fuel_against_bound(data: dict, bounds: dict):
     """Each soft landing's propellant against its lander's bound, one colour per row, with fuel = bound."""
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6.5, 5))
+    fig, ax = plt.subplots(figsize=(8.8, 5))
     lo, hi, right = np.inf, 0.0, 0.0
     colours = row_colours(data)
     for name, arrays in data.items():
@@ -544,7 +544,8 @@ def fuel_against_bound(data: dict, bounds: dict):
         ax.plot([lo, hi], [lo, hi], "k--", lw=1, label="fuel = bound")
         ax.set_xlim(lo - 2, right + 2)
     ax.set(xlabel="convex fuel bound (kg)", ylabel="fuel used (kg)")
-    ax.legend(fontsize=7, ncol=2)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))  # beside the axes: inside, it hid the 140-160 kg landings
+    fig.subplots_adjust(left=0.09, right=0.76)
     return fig
 
 
