@@ -37,16 +37,16 @@ def _median_rate(fn, count: int, repeats: int) -> float:
 
 
 def bench_sim(sizes=(1, 64, 1024, 4096), steps_per_env: int = 20000, repeats: int = 5, dispersions: Path | None = None) -> list[dict]:
-    """env-steps/s of VectorLanderEnv for each N, with the NumPy step and, where numba is installed,
-    the compiled one (softland.env.kernel), in the same run; with ``dispersions`` (a campaign file)
-    both again under that campaign."""
+    """env-steps/s of VectorLanderEnv for each N, with the step (softland.env.kernel) interpreted and,
+    where numba is installed, compiled, in the same run; with ``dispersions`` (a campaign file) both
+    again under that campaign."""
     import dataclasses
 
     from softland.env import kernel as compiled
     from softland.env.vector import VectorLanderEnv
     from softland.scenario import load_dispersions, load_scenario
 
-    kernels = ("numpy", "numba") if compiled.AVAILABLE else ("numpy",)
+    kernels = ("python", "numba") if compiled.AVAILABLE else ("python",)
     cases = [(k, None) for k in kernels]
     if dispersions is not None:
         dispersed = dataclasses.replace(load_scenario(), dispersions=load_dispersions(dispersions))

@@ -15,7 +15,7 @@ import numpy as np
 from softland import optimal, plotting
 from softland.checkpoint import write_bytes_atomic, write_json
 from softland.config import from_dict, to_dict
-from softland.env import draws, kernel, observation, step, vector
+from softland.env import draws, kernel, observation, vector
 from softland.env import outcome as ending
 from softland.env.outcome import OUTCOME_NAMES, Outcome
 from softland.plotting import row_colours
@@ -315,7 +315,7 @@ def _figures(groups: dict, data: dict, records: Path, out: Path, bounds: dict, s
         "landers": [study.eval_episodes, study.eval_seed], "matplotlib": matplotlib.__version__,
         # the code that draws them, and what the optimum figure solves from (the paper's landers)
         "code": {m.__name__: sha256_of(m.__file__) for m in (sys.modules[__name__], plotting, optimal, evaluate,
-                                                             vector, draws, step, kernel, observation, ending)},
+                                                             vector, draws, kernel, observation, ending)},
         "paper_scenario": to_dict(load_scenario()),
     }
 

@@ -128,7 +128,7 @@ def yaw_landable(scenario: ScenarioConfig, landers: int) -> np.ndarray:
     programme per lander and flight, ~20 s per 1000 landers). A lander with no soft flight at all cannot."""
     from softland.env.vector import VectorLanderEnv
 
-    truth = VectorLanderEnv(landers, scenario, kernel=KERNEL).reset(seed=SEED)[1]["truth"]
+    truth = VectorLanderEnv(landers, scenario).reset(seed=SEED)[1]["truth"]
     d, s, lander = truth.dispersed, truth.state, scenario.lander
     up = 2  # the vertical component of the position, velocity and rate blocks
     rate = least_touchdown_yaw_rate(d.params.force_matrix, d.params.torque_matrix, d.gain * lander.t_min, d.gain * lander.t_max,
@@ -168,7 +168,6 @@ def classical_gains(row: str) -> dict | None:
 
 
 CELL_VERSION = 1  # of the cell records (KeyedRecords): bump when what a cell holds or how it is flown changes
-KERNEL = "numpy"  # the reference kernel flies every cell, whatever is installed (docs/reproducibility.md)
 
 
 def cell_inputs(row: str, column: str, dispersions: DispersionConfig, landers: int, policies_dir: Path,
@@ -177,7 +176,9 @@ def cell_inputs(row: str, column: str, dispersions: DispersionConfig, landers: i
     a classical row's scenario and gains), the column's campaign as data, the landers (count and seed),
     the kernel, and the recovery gains an engine-out cell flies."""
     files = [] if row in CLASSICAL else sorted(policies_dir.glob(f"{row}_seed*.pt"))
-    inputs = {"row": row, "column": column, "landers": landers, "seed": SEED, "kernel": KERNEL, "dispersions": to_dict(dispersions),
+    from softland.env.vector import resolve_kernel
+
+    inputs = {"row": row, "column": column, "landers": landers, "seed": SEED, "kernel": resolve_kernel("auto"), "dispersions": to_dict(dispersions),
               "policies": {f.name: sha256_of(f) for f in files},
               "scenario": to_dict(row_policies(row, policies_dir)[0][2] or baseline_scenario) if row in CLASSICAL else None,
               "recovery": to_dict(RecoveryGains()) if dispersions.engine_out.probability > 0 else None}
@@ -198,7 +199,7 @@ def fly_cell(row: str, column: str, dispersions: DispersionConfig, landers: int,
         scenario = dataclasses.replace(scenario or baseline_scenario, dispersions=dispersions)
         if recovery:
             make_policy = recovering(make_policy)
-        results = run_episodes(scenario, make_policy, landers, SEED, plan_memo=plan_memo, kernel=KERNEL)
+        results = run_episodes(scenario, make_policy, landers, SEED, plan_memo=plan_memo, kernel="auto")
         outcome.append(results["outcome"])
         fail_time.append(results.get("fail_time", np.full(landers, np.nan)))
         if "failure_state" in results:  # a failure drawn after touchdown never happened: no state recorded
@@ -209,7 +210,8 @@ def fly_cell(row: str, column: str, dispersions: DispersionConfig, landers: int,
     cell = {"row": row, "column": column, "landers": landers, "fliers": len(fail_time), "episodes": int(outcome.size),
             "success_rate": landed / outcome.size, "success_ci95": list(wilson_interval(landed, outcome.size)),
             "outcomes": {name: int((outcome == o).sum()) for o, name in OUTCOME_NAMES.items()},
-            "dispersions": to_dict(dispersions), "kernel": KERNEL, "outcome": "".join(map(str, outcome.tolist()))}  # one Outcome digit per landing
+            "dispersions": to_dict(dispersions), "kernel": results["kernel"],
+            "outcome": "".join(map(str, outcome.tolist()))}  # one Outcome digit per landing
     if dispersions.engine_out.probability > 0:
         cell["fail_time"] = np.round(np.concatenate(fail_time), 2).tolist()
         cell["in_flight"] = "".join("1" if f else "0" for f in np.concatenate(in_flight))  # did the failure happen before touchdown

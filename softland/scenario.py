@@ -117,9 +117,9 @@ class SimConfig:
     t_final: float = 50.0  # Tf: episode time limit
     # reaching Tf: "truncate" (time limit, values bootstrap) or "fail" (a failed landing, terminated and charged eta)
     timeout: Literal["truncate", "fail"] = "truncate"
-    # how a step is computed: "numpy" (the reference), "numba" (compiled, the fast extra; equal to
-    # rounding, docs/reproducibility.md) or "auto" (numba where installed); every record names the one that ran
-    kernel: Literal["auto", "numba", "numpy"] = "auto"
+    # how the step (softland.env.kernel) runs: "numba" (compiled, the fast extra), "python" (interpreted;
+    # equal to rounding, docs/reproducibility.md) or "auto" (numba where installed); every record names the one that ran
+    kernel: Literal["auto", "numba", "python"] = "auto"
 
     def __post_init__(self):
         check(self.dt > 0, "dt", f"must be > 0, got {self.dt}")

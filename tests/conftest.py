@@ -28,7 +28,7 @@ def pytest_configure(config):
     _seed_the_cache(config)
     from softland.env import kernel
 
-    if kernel.step_kernel is not None:
+    if kernel.AVAILABLE:
         import numpy as np
 
         from softland.env.vector import VectorLanderEnv
@@ -38,7 +38,7 @@ def pytest_configure(config):
         for scenario in (nominal, dataclasses.replace(nominal, dispersions=load_dispersions("nominal"))):
             env = VectorLanderEnv(2, scenario, kernel="numba")
             env.reset(seed=0)
-            env.step(np.zeros((2, 6), dtype=np.float32))  # one signature: kernel.CompiledStep passes C-ordered arrays
+            env.step(np.zeros((2, 6), dtype=np.float32))  # one signature: kernel.KernelStep passes C-ordered arrays
 
 
 SHIPPED_CACHE = Path(__file__).parent / "data" / "cache"  # the plans and fuel bounds the suite flies

@@ -18,7 +18,7 @@ NOMINAL = "experiments/dispersions/nominal.yaml"
 
 
 def _env(paper, n=4, seed=7, **keys):
-    env = VectorLanderEnv(n, dataclasses.replace(paper, dispersions=DispersionConfig(**keys)), kernel="numpy")
+    env = VectorLanderEnv(n, dataclasses.replace(paper, dispersions=DispersionConfig(**keys)), kernel="python")
     env.reset(seed=seed)
     return env
 
@@ -64,7 +64,7 @@ def test_draws_are_reproducible_and_independent_of_the_batch_size(paper):
     np.testing.assert_allclose(small.state, big.state[:3], rtol=1e-12, atol=1e-12)
     np.testing.assert_array_equal(small.state, again.state)
     # the nominal draws (initial state, wind) do not move when dispersions are switched on
-    nominal = VectorLanderEnv(3, paper, kernel="numpy")
+    nominal = VectorLanderEnv(3, paper, kernel="python")
     nominal.reset(seed=7)
     np.testing.assert_array_equal(small.state[:, :13], nominal.state[:, :13])
     for a, b in zip(small.lander.wind, nominal.lander.wind):
@@ -76,7 +76,7 @@ def test_each_key_changes_the_lander_as_documented(paper):
     env = _env(paper, 3, seed, wet_mass_pct=5.0, isp_pct=3.0, thrust_bias_pct=3.0, misalignment_deg=0.5, com_offset_m=0.05, inertia_pct=10.0,
                wind_scale=2.0)
     d = env.dispersed
-    nominal = VectorLanderEnv(3, paper, kernel="numpy")
+    nominal = VectorLanderEnv(3, paper, kernel="python")
     nominal.reset(seed=seed)
     for i in range(3):
         u, _ = _draws(seed, i)
@@ -122,7 +122,7 @@ def test_thrust_noise_multiplies_each_command(paper):
 
 def test_navigation_noise_reaches_the_observation_only(paper):
     noisy = _env(paper, 5, nav_noise=NavNoiseConfig(position_m=1.0, velocity_mps=0.1, attitude_deg=0.5, rate_dps=0.2))
-    clean = VectorLanderEnv(5, paper, kernel="numpy")
+    clean = VectorLanderEnv(5, paper, kernel="python")
     obs_clean, _ = clean.reset(seed=7)
     obs_noisy = noisy.observe()
     assert np.abs(obs_noisy - obs_clean).max() > 1e-3  # velocity, attitude and rates are observed
@@ -235,7 +235,7 @@ def test_a_dispersed_env_resumes_exactly_through_a_checkpoint(paper, delay):
     actions = rng.uniform(-1, 1, (60, 4, 6))
     for k in range(20):
         a.step(actions[k])
-    b = VectorLanderEnv(4, a.scenario, kernel="numpy")
+    b = VectorLanderEnv(4, a.scenario, kernel="python")
     b.load_state_dict(decode(encode(a.state_dict())))
     for k in range(20, 60):
         oa, ra, *_ = a.step(actions[k])

@@ -223,7 +223,7 @@ def test_every_reset_and_step_hands_out_the_truth_behind_its_observation(paper):
 
     failing = dataclasses.replace(paper, sim=dataclasses.replace(paper.sim, t_final=1.0),
                                   dispersions=DispersionConfig(engine_out=EngineOutConfig(probability=1.0, time=(0.3, 0.5))))
-    env = VectorLanderEnv(3, failing, kernel="numpy")
+    env = VectorLanderEnv(3, failing, kernel="python")
     obs, info = env.reset(seed=5)
     truth = info["truth"]
     assert truth.episode_start.all() and not truth.thruster_out.any() and (truth.time == 0).all()

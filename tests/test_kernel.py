@@ -1,10 +1,11 @@
-"""The compiled step (softland.env.kernel) against its reference, the NumPy step."""
+"""The step (softland.env.kernel), compiled and interpreted, against its NumPy oracle (tests/oracle.py)."""
 
 import dataclasses
 import typing
 
 import numpy as np
 import pytest
+from oracle import oracle_env
 
 from softland.env import kernel as compiled
 from softland.env.outcome import Outcome
@@ -13,7 +14,7 @@ from softland.env.vector import VectorLanderEnv
 from softland.scenario import EngineOutConfig, LimitsConfig, ObservationConfig, RcsConfig, ReferenceConfig, load_dispersions, load_scenario
 from softland.sim.rotation import quat_from_euler
 
-pytestmark = pytest.mark.skipif(not compiled.AVAILABLE, reason="needs the fast extra (numba)")
+KERNELS = ["python"] + (["numba"] if compiled.AVAILABLE else [])
 
 
 def test_the_reference_modes_are_the_configs():
@@ -67,10 +68,11 @@ def _edge_states(env: VectorLanderEnv, rng: np.random.Generator) -> None:
     env.time[rng.random(n) < 0.2] = env.scenario.sim.t_final - env.scenario.sim.dt  # time out in this step
 
 
+@pytest.mark.parametrize("kernel", KERNELS)
 @pytest.mark.parametrize("name,scenario", list(_variants()), ids=lambda v: v if isinstance(v, str) else "")
-def test_one_step_agrees_with_the_numpy_step(name, scenario):
+def test_one_step_agrees_with_the_numpy_oracle(name, scenario, kernel):
     n = 200
-    ref, fast = VectorLanderEnv(n, scenario, kernel="numpy"), VectorLanderEnv(n, scenario, kernel="numba")
+    ref, fast = oracle_env(n, scenario, kernel=kernel), VectorLanderEnv(n, scenario, kernel=kernel)
     optimal = scenario.reference.mode == "optimal"
     if optimal:  # no solves: the plans below are made up, and the resets fly the straight descent
         ref.retire(np.ones(n, dtype=bool))
@@ -102,12 +104,11 @@ def test_one_step_agrees_with_the_numpy_step(name, scenario):
     assert seen == expected, f"{name}: the edge states reached only {sorted(seen)}"
 
 
-def test_a_landing_flown_by_the_baseline_agrees_with_the_numpy_step(paper):
+def test_a_landing_flown_by_the_baseline_agrees_with_the_numpy_oracle(paper):
     from softland.control.baseline import BaselineController
 
     results = []
-    for kernel in ("numpy", "numba"):
-        env = VectorLanderEnv(16, paper, kernel=kernel)
+    for env in [oracle_env(16, paper)] + [VectorLanderEnv(16, paper, kernel=k) for k in KERNELS]:
         policy = BaselineController(env)
         obs, info = env.reset(seed=2021)
         done, final = np.zeros(16, dtype=bool), {}
@@ -119,15 +120,17 @@ def test_a_landing_flown_by_the_baseline_agrees_with_the_numpy_step(paper):
             final.setdefault("outcome", np.zeros(16, dtype=int))[new] = info["outcome"][new] if new.any() else 0
             done |= new
         results.append(final)
-    a, b = results
-    np.testing.assert_array_equal(a["outcome"], b["outcome"])
+    a = results[0]
     assert (a["outcome"] == Outcome.LANDED).sum() >= 14
-    for k in ("landing_error", "fuel_used", "flight_time"):
-        np.testing.assert_allclose(b[k], a[k], rtol=1e-6, atol=1e-6, err_msg=k)
+    for b in results[1:]:
+        np.testing.assert_array_equal(a["outcome"], b["outcome"])
+        for k in ("landing_error", "fuel_used", "flight_time"):
+            np.testing.assert_allclose(b[k], a[k], rtol=1e-6, atol=1e-6, err_msg=k)
 
 
-def test_bad_actions_are_refused_by_name_and_change_nothing(paper):
-    env = VectorLanderEnv(3, paper, kernel="numba")
+@pytest.mark.parametrize("kernel", KERNELS)
+def test_bad_actions_are_refused_by_name_and_change_nothing(paper, kernel):
+    env = VectorLanderEnv(3, paper, kernel=kernel)
     env.reset(seed=0)
     before = env.state_dict()
     action = np.zeros((3, 6))
@@ -144,6 +147,8 @@ def test_numba_kernel_is_refused_without_numba(monkeypatch, paper):
     monkeypatch.setattr(compiled, "AVAILABLE", False)
     with pytest.raises(ValueError, match=r"pip install 'softland-rl\[fast\]'"):
         VectorLanderEnv(1, paper, kernel="numba")
-    assert VectorLanderEnv(1, paper).kernel == "numpy"
+    assert VectorLanderEnv(1, paper).kernel == "python"
     with pytest.raises(ValueError, match="sim.kernel: must be"):
         VectorLanderEnv(1, paper, kernel="c")
+    with pytest.raises(ValueError, match="the NumPy step is the tests' oracle now"):
+        VectorLanderEnv(1, paper, kernel="numpy")

@@ -13,7 +13,7 @@ from softland.env.observation import OBS_DIM, observation_bound, observation_dim
 from softland.env.vector import VectorLanderEnv
 from softland.scenario import DispersionConfig, EngineOutConfig, ObservationConfig
 
-KERNELS = ["numpy", "numba"] if compiled.AVAILABLE else ["numpy"]
+KERNELS = ["python", "numba"] if compiled.AVAILABLE else ["python"]
 
 
 def _scenario(paper, **dispersions):
@@ -85,12 +85,12 @@ def test_the_failure_flag_names_the_thruster_from_the_period_it_gives_no_thrust(
 
 def test_the_memory_resumes_exactly_through_a_checkpoint(paper):
     sc = _scenario(paper, engine_out=EngineOutConfig(probability=1.0, time=(0.0, 1.0)))
-    a = VectorLanderEnv(4, sc, kernel="numpy")
+    a = VectorLanderEnv(4, sc, kernel="python")
     a.reset(seed=2)
     actions = np.random.default_rng(1).uniform(-0.3, 0.3, (8, 4, 6))
     for k in range(4):
         a.step(actions[k])
-    b = VectorLanderEnv(4, sc, kernel="numpy")
+    b = VectorLanderEnv(4, sc, kernel="python")
     b.load_state_dict(decode(encode(a.state_dict())))
     np.testing.assert_array_equal(a.observe(), b.observe())
     for k in range(4, 8):
@@ -98,7 +98,7 @@ def test_the_memory_resumes_exactly_through_a_checkpoint(paper):
 
 
 def test_a_stuck_thruster_is_flagged_once_the_thrust_it_holds_is_set(paper):
-    env = VectorLanderEnv(6, _scenario(paper, engine_out=EngineOutConfig(probability=1.0, time=(0.1, 0.5), mode="stuck")), kernel="numpy")
+    env = VectorLanderEnv(6, _scenario(paper, engine_out=EngineOutConfig(probability=1.0, time=(0.1, 0.5), mode="stuck")), kernel="python")
     obs, _ = env.reset(seed=11)
     d, rows, dt = env.dispersed, np.arange(6), paper.sim.dt
     for k in range(4):
@@ -175,11 +175,11 @@ def test_the_history_holds_the_last_frames_newest_first_and_a_new_episode_repeat
 
 def test_the_history_resumes_exactly_through_a_checkpoint(paper):
     sc = _history(paper, 4, failure=True)
-    a, actions = VectorLanderEnv(3, sc, kernel="numpy"), np.random.default_rng(1).uniform(-1, 1, size=(6, 3, 6))
+    a, actions = VectorLanderEnv(3, sc, kernel="python"), np.random.default_rng(1).uniform(-1, 1, size=(6, 3, 6))
     a.reset(seed=9)
     for k in range(3):
         a.step(actions[k])
-    b = VectorLanderEnv(3, sc, kernel="numpy")
+    b = VectorLanderEnv(3, sc, kernel="python")
     b.load_state_dict(decode(encode(a.state_dict())))
     for k in range(3, 6):
         np.testing.assert_array_equal(a.step(actions[k])[0], b.step(actions[k])[0])

@@ -37,7 +37,7 @@ def test_the_observer_finds_a_constant_torque_at_its_first_order_rate(paper):
 
 def _landed(dispersions, landers, gains=None):
     scenario = dataclasses.replace(VectorLanderEnv(1).scenario, dispersions=dispersions)
-    res = run_episodes(scenario, lambda env: ObserverController(env, gains), landers, 31337, kernel="numpy")
+    res = run_episodes(scenario, lambda env: ObserverController(env, gains), landers, 31337)
     return int((res["outcome"] == Outcome.LANDED).sum()), res
 
 
@@ -57,7 +57,7 @@ def test_the_observer_pairs_each_periods_motion_with_the_command_that_acted_in_i
     stays near zero (a few hundredths of a N m) while its commands change from period to period; paired
     with the command sent one period later, it would read ~100-230 N m."""
     scenario = dataclasses.replace(paper, dispersions=DispersionConfig(delay_steps=delay))
-    env = VectorLanderEnv(4, scenario, kernel="numpy")
+    env = VectorLanderEnv(4, scenario, kernel="python")
     controller = ObserverController(env)
     obs, info = env.reset(seed=5)
     worst, moved = 0.0, 0.0

@@ -320,8 +320,9 @@ def test_the_plan_position_gain_turns_v_ref_back_towards_the_plan_horizontally()
     kept; the observation's dv_b (Eq. 37) and the velocity reward see that v_ref."""
     import dataclasses
 
+    from oracle import plan_reference
+
     from softland.config import ConfigError, from_dict
-    from softland.env.observation import observe
     from softland.scenario import SCENARIO_DIR, ReferenceConfig, ScenarioConfig
     from softland.sim.rotation import dcm_earth_to_body
 
@@ -332,15 +333,19 @@ def test_the_plan_position_gain_turns_v_ref_back_towards_the_plan_horizontally()
     with pytest.raises(ConfigError, match="plan_position_gain.*needs reference.mode: optimal"):
         from_dict(ScenarioConfig, {"reference": {"plan_position_gain": 0.2}})
     field = dataclasses.replace(base, reference=dataclasses.replace(base.reference, plan_position_gain=0.5))
-    env = VectorLanderEnv(3, field, kernel="numpy")
+    env = VectorLanderEnv(3, field)
     env.reset(seed=2)
     env.state[:, 0:3] += [[4.0, -2.0, 7.0], [0.0, 0.0, 0.0], [-1.0, 3.0, -5.0]]  # off the plan
-    r_ref, v_ref, _ = env.reference()
+    r_ref, v_plan, _ = plan_reference(env.lander.plan, env.time, env.plans.descent, env.params.gravity)
     c_eb = dcm_earth_to_body(env.state[:, 6:10])
-    _, _, v_err = observe(env.state, c_eb, field, env.reference())
-    want = v_ref.copy()
+
+    def v_err(e):  # v - v_ref, from the step's dv_b = C_e^b (v - v_ref)
+        return np.einsum("nji,nj->ni", c_eb, e.observe()[:, 0:3].astype(np.float64))
+
+    want = v_plan.copy()
     want[:, 0:2] -= 0.5 * (env.state[:, 0:2] - r_ref[:, 0:2])
-    np.testing.assert_allclose(v_err, env.state[:, 3:6] - want, atol=1e-12)
-    _, _, plain = observe(env.state, c_eb, base, env.reference())
-    np.testing.assert_allclose(plain, env.state[:, 3:6] - v_ref, atol=1e-12)
+    np.testing.assert_allclose(v_err(env), env.state[:, 3:6] - want, atol=1e-4)
+    plain = VectorLanderEnv(3, base)
+    plain.load_state_dict(env.state_dict())
+    np.testing.assert_allclose(v_err(plain), env.state[:, 3:6] - v_plan, atol=1e-4)
     assert ReferenceConfig().plan_position_gain == 0.0

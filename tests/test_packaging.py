@@ -37,7 +37,7 @@ def test_a_wheel_in_a_fresh_venv_trains_the_default_config_from_another_director
     card = subprocess.run([str(py), "-m", "softland.zoo", "sac-tuned_seed0"], cwd=elsewhere, capture_output=True, text=True)
     assert card.returncode == 0 and "97/100 landed" in card.stdout, card.stderr  # the cards ship inside the wheel
     run = subprocess.run([str(py), "-m", "softland.train", "--algo", "sac", "--steps", "300", "--run-dir", "run", "--no-progress",
-                          "--set", "env.sim.kernel=numpy"],  # the numba step would be compiled first (12 s)
+                          "--set", "env.sim.kernel=python"],  # the numba step would be compiled first (12 s)
                          cwd=elsewhere, capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stderr
     assert (elsewhere / "run" / "policy.pt").exists()

@@ -19,7 +19,7 @@ def _rcs(paper, **rcs):
     return dataclasses.replace(paper, lander=lander, initial=dataclasses.replace(InitialConfig(), rate=0.0))  # p = q = r = 0
 
 
-@pytest.mark.parametrize("kernel", ["numpy", "numba"] if compiled.AVAILABLE else ["numpy"])
+@pytest.mark.parametrize("kernel", ["python", "numba"] if compiled.AVAILABLE else ["python"])
 def test_the_couple_spins_the_lander_up_and_burns_its_own_propellant_by_hand(paper, kernel):
     """Mid thrust on the six (no roll, pitch or yaw torque on the nominal lander, Eq. 3) and half the
     couple: dr/dt = tau / (k_z m(t)) with m(t) = m0 - mdot t, so r(dt) = tau ln(m0 / m(dt)) / (k_z mdot);

@@ -108,11 +108,11 @@ def test_run_episodes_records_the_state_the_thruster_goes_out_in(paper):
     """The state at the start of the first control period without the thruster's thrust (the
     period before still had it); NaN where the failure came after touchdown."""
     scenario = failing(paper, (30.0, 50.0))
-    results = run_episodes(scenario, recovering(BaselineController), 8, 3, kernel="numpy")
+    results = run_episodes(scenario, recovering(BaselineController), 8, 3, kernel="python")
     went_out = ~np.isnan(results["failure_state"][:, 0])
     assert went_out.any() and not went_out.all()  # some landed before their failure time
     np.testing.assert_array_equal(went_out, results["fail_time"] <= results["flight_time"] - scenario.sim.dt + 1e-9)
-    env = VectorLanderEnv(8, scenario, kernel="numpy")
+    env = VectorLanderEnv(8, scenario, kernel="python")
     obs, info = env.reset(seed=3)
     policy, rows, j = recovering(BaselineController)(env), np.arange(8), info["truth"].dispersed.failed.copy()
     before, checked, done = np.zeros(8), np.zeros(8, dtype=bool), np.zeros(8, dtype=bool)

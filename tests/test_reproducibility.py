@@ -13,7 +13,7 @@ from softland.env import kernel as compiled
 from softland.env.vector import VectorLanderEnv, resolve_kernel
 from softland.scenario import load_dispersions
 
-KERNELS = ["numpy"] + (["numba"] if compiled.AVAILABLE else [])
+KERNELS = ["python"] + (["numba"] if compiled.AVAILABLE else [])
 ROOT = __import__("pathlib").Path(__file__).resolve().parents[1]
 
 
@@ -42,7 +42,7 @@ def test_a_landers_flight_does_not_depend_on_its_batch_size(paper, kernel, dispe
 
 @pytest.mark.skipif(not compiled.AVAILABLE, reason="needs numba")
 def test_one_step_agrees_across_kernels_to_rounding(paper):
-    envs = [VectorLanderEnv(16, paper, kernel=k) for k in ("numpy", "numba")]
+    envs = [VectorLanderEnv(16, paper, kernel=k) for k in ("python", "numba")]
     rng = np.random.default_rng(1)
     for e in envs:
         e.reset(seed=2)
@@ -60,8 +60,8 @@ def test_the_kernel_is_a_config_value_and_the_env_says_which_ran(paper):
     from softland.config import ConfigError, from_dict
     from softland.scenario import ScenarioConfig
 
-    env = VectorLanderEnv(2, dataclasses.replace(paper, sim=dataclasses.replace(paper.sim, kernel="numpy")))
-    assert env.kernel == "numpy" and env.scenario.sim.kernel == "numpy"
+    env = VectorLanderEnv(2, dataclasses.replace(paper, sim=dataclasses.replace(paper.sim, kernel="python")))
+    assert env.kernel == "python" and env.scenario.sim.kernel == "python"
     auto = VectorLanderEnv(2, paper)
     assert auto.kernel == auto.scenario.sim.kernel == resolve_kernel("auto") != "auto"
     with pytest.raises(ConfigError, match="sim.kernel"):
@@ -79,9 +79,9 @@ def test_evaluations_and_run_configs_record_the_kernel(tmp_path):
     assert json.loads(out.read_text())["kernel"] == resolve_kernel("auto")
     cfg = from_mapping({"algo": "sac", "agent": {"hidden": [8], "batch_size": 8},
                         "train": {"total_steps": 20, "warmup_steps": 10, "eval_every": 0, "checkpoint_every": 0},
-                        "env": {"sim": {"kernel": "numpy"}}})
+                        "env": {"sim": {"kernel": "python"}}})
     Trainer(cfg, tmp_path / "run", progress=False).run()
-    assert read_yaml(tmp_path / "run" / "config.yaml")["env"]["sim"]["kernel"] == "numpy"
+    assert read_yaml(tmp_path / "run" / "config.yaml")["env"]["sim"]["kernel"] == "python"
 
 
 # ----------------------------------------------------------------------------- caches
@@ -137,7 +137,7 @@ def test_a_plan_cache_file_of_the_wrong_content_is_solved_again(tmp_path, paper,
     from softland.scenario import load_scenario
 
     precision = load_scenario(ROOT / "experiments" / "scenarios" / "precision.yaml")
-    env = VectorLanderEnv(2, precision, plan_memo=PlanCache(tmp_path), kernel="numpy")
+    env = VectorLanderEnv(2, precision, plan_memo=PlanCache(tmp_path), kernel="python")
     env.reset(seed=4)
     good = env.lander.plan.position.copy()
     files = sorted(tmp_path.glob("*.json"))
@@ -152,7 +152,7 @@ def test_a_plan_cache_file_of_the_wrong_content_is_solved_again(tmp_path, paper,
         else:
             p["t"] = p["t"][::-1].copy()
         f.write_text(json.dumps({**record, "result": {k: v.tolist() for k, v in p.items()}}))
-    again = VectorLanderEnv(2, precision, plan_memo=PlanCache(tmp_path), kernel="numpy")
+    again = VectorLanderEnv(2, precision, plan_memo=PlanCache(tmp_path), kernel="python")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         again.reset(seed=4)
@@ -177,7 +177,7 @@ def test_a_robustness_cell_of_another_campaign_is_flown_again(tmp_path, capsys):
     flown = capsys.readouterr().out
     assert "baseline       wet_mass_pct" in flown and "together" in flown  # the cells the campaign changed are flown again
     cell = json.loads((tmp_path / "robustness" / "baseline__together__3.json").read_text())
-    assert cell["result"]["dispersions"]["wet_mass_pct"] == 9.0 and cell["result"]["kernel"] == "numpy"
+    assert cell["result"]["dispersions"]["wet_mass_pct"] == 9.0 and cell["result"]["kernel"] == resolve_kernel("auto")
 
 
 def test_a_record_made_before_a_scenario_key_existed_answers_while_the_key_keeps_its_default(tmp_path):

@@ -13,7 +13,7 @@ from softland.env.state import LanderState, advance
 from softland.env.vector import VectorLanderEnv
 from softland.scenario import DispersionConfig, EngineOutConfig, NavNoiseConfig
 
-KERNELS = ["numpy", "numba"] if compiled.AVAILABLE else ["numpy"]
+KERNELS = ["python", "numba"] if compiled.AVAILABLE else ["python"]
 
 
 def _leaves(x):
@@ -64,14 +64,14 @@ def test_a_step_leaves_the_state_it_is_given_as_it_was_and_repeats_exactly(paper
 
 
 def test_the_state_is_its_own_state_dict_and_the_env_goes_on_from_it_exactly(paper):
-    env = VectorLanderEnv(4, _campaign(paper), kernel="numpy")
+    env = VectorLanderEnv(4, _campaign(paper), kernel="python")
     env.reset(seed=9)
     actions = np.random.default_rng(4).uniform(-1.0, 1.0, (6, 4, 6))
     for k in range(3):
         env.step(actions[k])
     state = LanderState.from_state_dict(decode(encode(env.lander.state_dict())))
     _assert_same(state, env.lander)
-    again = VectorLanderEnv(4, _campaign(paper), kernel="numpy")
+    again = VectorLanderEnv(4, _campaign(paper), kernel="python")
     again.load_state_dict(decode(encode(env.state_dict())))
     for k in range(3, 6):
         np.testing.assert_array_equal(env.step(actions[k])[0], again.step(actions[k])[0])
@@ -105,7 +105,7 @@ def test_a_copied_state_is_the_same_step_after_the_env_has_reset_landers(paper, 
 
 def test_a_state_of_another_observation_or_reference_is_refused(paper):
     history = dataclasses.replace(paper, observation=dataclasses.replace(paper.observation, history=3))
-    plain, framed = VectorLanderEnv(2, paper, kernel="numpy"), VectorLanderEnv(2, history, kernel="numpy")
+    plain, framed = VectorLanderEnv(2, paper, kernel="python"), VectorLanderEnv(2, history, kernel="python")
     plain.reset(seed=1)
     framed.reset(seed=1)
     with pytest.raises(ValueError, match="lacks an observation history, which this env needs"):

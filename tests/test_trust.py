@@ -96,7 +96,7 @@ def test_a_study_evaluating_one_or_two_landers_reports(tmp_path, capsys):
         assert experiments.main([str(path), "--no-progress"]) == 0
         assert (tmp_path / str(n) / "results" / "report.md").exists()
         record = json.loads((tmp_path / str(n) / "results" / "trials" / "baseline-seed0" / "result.json").read_text())["result"]
-        assert record["table5"]["kernel"] in ("numpy", "numba")  # what flew the landings
+        assert record["table5"]["kernel"] in ("python", "numba")  # what flew the landings
         assert experiments.main([str(path), "--report-only", "--no-progress"]) == 0
 
 

@@ -15,7 +15,6 @@ import numpy as np
 
 from softland.scenario import DispersionConfig, ScenarioConfig
 from softland.sim.dynamics import LanderParams
-from softland.sim.rotation import quat_multiply
 from softland.sim.thrusters import thruster_directions, thruster_positions
 
 UNIFORMS = 29  # wet mass 1, I_sp 1, gains 6, misalignment 6 + 6, centre of mass 3, inertia 3, engine-out 3
@@ -116,44 +115,3 @@ def delayed(commands: np.ndarray, action: np.ndarray, delay: np.ndarray | None =
 def thruster_out(d: Dispersed, time: np.ndarray) -> np.ndarray:
     """(N,) bool: the lander's failed thruster is out in the control period starting at ``time`` (N,)."""
     return (d.failed >= 0) & (time >= d.fail_time)
-
-
-def actual_thrust(commanded: np.ndarray, d: Dispersed, step: np.ndarray, time: np.ndarray, cfg: DispersionConfig) -> np.ndarray:
-    """What the thrusters give (N, 6) for commands (N, 6) in the episode's control period ``step`` (N,)
-    starting at ``time`` (N,): gain x command x (1 + noise); a failed thruster 0 N or, stuck, the
-    thrust it gave when it failed (updates ``d.stuck``)."""
-    thrust = commanded * d.gain
-    if d.thrust_noise is not None:
-        k = np.minimum(step, d.thrust_noise.shape[1] - 1)
-        thrust = thrust * (1.0 + cfg.thrust_noise_pct / 100.0 * d.thrust_noise[np.arange(len(k)), k].astype(np.float64))
-    np.maximum(thrust, 0.0, out=thrust)
-    down = np.flatnonzero(thruster_out(d, time))
-    if down.size:
-        j = d.failed[down]
-        if cfg.engine_out.mode == "off":
-            thrust[down, j] = 0.0
-        else:
-            new = np.isnan(d.stuck[down])
-            d.stuck[down[new]] = thrust[down[new], j[new]]
-            thrust[down, j] = d.stuck[down]
-    return thrust
-
-
-def observed_state(s: np.ndarray, d: Dispersed, step: np.ndarray, cfg: DispersionConfig) -> np.ndarray:
-    """The state the navigation reports (N, 14): the true one plus this control period's noise on
-    position, velocity, attitude (a small body-frame rotation) and rates; mass is exact."""
-    if d.nav_noise is None:
-        return s
-    n = cfg.nav_noise
-    k = np.minimum(step, d.nav_noise.shape[1] - 1)
-    e = d.nav_noise[np.arange(len(k)), k].astype(np.float64)
-    out = s.copy()
-    out[:, 0:3] += n.position_m * e[:, 0:3]
-    out[:, 3:6] += n.velocity_mps * e[:, 3:6]
-    half = 0.5 * np.deg2rad(n.attitude_deg) * e[:, 6:9]
-    angle = np.linalg.norm(half, axis=1, keepdims=True)
-    dq = np.concatenate([np.cos(angle), np.sinc(angle / np.pi) * half], axis=1)  # exp of the rotation vector
-    q = quat_multiply(s[:, 6:10], dq)
-    out[:, 6:10] = q / np.linalg.norm(q, axis=1, keepdims=True)
-    out[:, 10:13] += np.deg2rad(n.rate_dps) * e[:, 9:12]
-    return out

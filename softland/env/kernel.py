@@ -1,15 +1,14 @@
-"""The whole of one :meth:`VectorLanderEnv.step` as one compiled loop over landers (numba, the
-``fast`` extra): Eq. (39) and the fuel limit, the wind, RK4 on Eqs. (4)-(9), the reference,
-Eq. (38), Eqs. (30) and (33) and the reward terms.
+"""The env's step, written once: Eq. (39) and the fuel limit, the wind, RK4 on Eqs. (4)-(9), the
+reference, Eq. (38) (of the true state and of the state the navigation reports), Eqs. (30) and (33)
+and the reward terms, as one loop over landers.
 
-The NumPy functions of :mod:`softland.sim.dynamics`, :mod:`softland.env.reference`,
-:mod:`softland.env.reward` and :func:`softland.env.observation.observe`, :func:`softland.env.outcome.classify` are the
-reference: ``tests/test_kernel.py`` steps both from the same states, over every scenario
-option, and requires them to agree to rounding. This loop does per lander what they do per
-column; it exists because one lander through the NumPy path is ~350 small array calls
-(docs/benchmarks.md, "One Gymnasium env").
-
-Without numba, :data:`AVAILABLE` is False and the env steps with the NumPy path.
+numba (the ``fast`` extra) compiles the loop (``sim.kernel: numba``); without it the same functions
+run in the interpreter (``sim.kernel: python``): about five times slower at one lander, and
+tens of times slower at a thousand (docs/benchmarks.md, "One step, written once"). The two
+agree to rounding (docs/reproducibility.md). The array functions of :mod:`softland.sim` are the
+physics' other writing, for the controllers and the planner, and ``tests/oracle.py`` composes them
+into the step's NumPy oracle: ``tests/test_kernel.py`` steps both from the same states, over every
+scenario option, and requires them to agree to rounding.
 """
 
 from __future__ import annotations
@@ -29,7 +28,7 @@ try:
 except ImportError:  # the fast extra is optional
     numba = None
 
-AVAILABLE = numba is not None
+AVAILABLE = numba is not None  # the loop compiled; else interpreted
 
 # which way each episode ended, as _ending names it: the code of each in the constants' OUTCOME slots
 _RUNNING, _LANDED, _HARD_LANDING, _ATTITUDE_CRASH, _OUT_OF_FUEL, _TIMEOUT = range(6)
@@ -164,7 +163,8 @@ def _dcm(x, cm):
 
 
 def _reference(x, t, i, c, plan_time, plan_r, plan_v, plan_u, r_ref, v_ref, u_ref):
-    """softland.env.reference: Eq. (31), the constant field, or lander i's plan at time t."""
+    """v_ref of Eq. (31) or of the constant field; or (r_ref, v_ref, u_ref) of lander i's plan at time t,
+    linear between its nodes, and past its end straight down at the plan's descent rate, thrust balancing gravity."""
     mode = c[C_REF_MODE]
     if mode == 1.0:
         for j in range(3):
@@ -194,7 +194,7 @@ def _reference(x, t, i, c, plan_time, plan_r, plan_v, plan_u, r_ref, v_ref, u_re
 
 
 def _observation(x, t, i, c, plan_time, plan_r, plan_v, plan_u, dry, obs, r_ref, v_ref, u_ref, v_err, cm, sin, cos):
-    """Eq. (38) of state x into obs[i] (softland.env.observation.observe); leaves the reference, C_e^b,
+    """Eq. (38) of state x into obs[i] (the oracle's observe); leaves the reference, C_e^b,
     the Euler sines and cosines and v - v_ref of x in the work arrays."""
     _reference(x, t, i, c, plan_time, plan_r, plan_v, plan_u, r_ref, v_ref, u_ref)
     if c[C_REF_MODE] == 2.0 and c[C_PLAN_GAIN] != 0.0:  # reference.plan_position_gain: the field about the plan
@@ -226,7 +226,8 @@ def _observation(x, t, i, c, plan_time, plan_r, plan_v, plan_u, dry, obs, r_ref,
 
 
 def _navigation(x, e, c, out):
-    """softland.env.dispersions.observed_state of one lander, noise row e (12,)."""
+    """The state the navigation reports of one lander x into out: noise row e (12,) on position, velocity,
+    attitude (a small body-frame rotation, the exponential of the rotation vector) and rates; mass exact."""
     for j in range(14):
         out[j] = x[j]
     for j in range(3):
@@ -247,7 +248,7 @@ def _navigation(x, e, c, out):
 
 
 def _thrust(action, i, p, t, c, gain, failed_thruster, fail_time, stuck, thrust_noise, noisy, thrust):
-    """Lander i's thrusts into thrust[i]: Eq. (39), as given (softland.env.dispersions.actual_thrust)."""
+    """Lander i's thrusts into thrust[i]: Eq. (39), as given (the oracle's actual_thrust)."""
     for j in range(6):
         a = min(max(action[i, j], -1.0), 1.0)
         thrust[i, j] = (0.5 * (c[C_TMAX] - c[C_TMIN]) * a + 0.5 * (c[C_TMAX] + c[C_TMIN])) * gain[p, j]
@@ -290,7 +291,7 @@ def _fuel_limit(x, i, dt, exhaust, dry, thrust, rcs_flow):
 
 
 def _loads(i, p, t, c, force_m, torque_m, thrust, steady, amplitude, omega, phase, fb, mb, ext):
-    """The body force and torque of thrust[i], and the wind of softland.env.wind.wind_force at the
+    """The body force and torque of thrust[i], and the wind of the oracle's wind_force at the
     period's start (float32 sine, as there)."""
     for d in range(3):
         fb[d] = 0.0
@@ -328,7 +329,7 @@ def _rk4(x, fb, mb, mdot, ext, grav, kx, ky, kz, h, substeps, k1, k2, k3, k4, y)
 
 
 def _ending(x, t, cos, exhausted, c):
-    """Eqs. (30) and (33) (softland.env.outcome.classify): (which ending, as _RUNNING..., soft, failed,
+    """Eqs. (30) and (33) (the oracle's classify): (which ending, as _RUNNING..., soft, failed,
     terminated, truncated, touched down, speed)."""
     touchdown = x[2] < 0.0
     sp = math.sqrt(x[3] * x[3] + x[4] * x[4] + x[5] * x[5])
@@ -440,9 +441,31 @@ def _step(state, time, action, steady, amplitude, omega, phase, c, plan_time, pl
     return -1
 
 
-class CompiledStep:
+def _observe(state, time, rows, c, plan_time, plan_r, plan_v, plan_u, lander, nav_noise, obs):
+    """Eq. (38) into obs[i] for each lander i of ``rows``, of the state its navigation reports at its
+    time (a reset's first observation; the step's own comes out of :func:`_step`)."""
+    dt = c[C_DT]
+    noisy_nav = c[C_NAV] != 0.0 or c[C_NAV + 1] != 0.0 or c[C_NAV + 2] != 0.0 or c[C_NAV + 3] != 0.0
+    x, xo = np.empty(14), np.empty(14)
+    r_ref, v_ref, u_ref, v_err = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3)
+    cm, sin, cos = np.empty((3, 3)), np.empty(3), np.empty(3)
+    for i in rows:
+        p = i if lander.shape[0] > 1 else 0
+        for j in range(14):
+            x[j] = state[i, j]
+        t = time[i]
+        if noisy_nav:
+            k = min(int(round(t / dt)), nav_noise.shape[1] - 1)
+            _navigation(x, nav_noise[i, k], c, xo)
+            for j in range(14):
+                x[j] = xo[j]
+        _observation(x, t, i, c, plan_time, plan_r, plan_v, plan_u, lander[p, 4], obs, r_ref, v_ref, u_ref, v_err, cm, sin, cos)
+
+
+class KernelStep:
     """:meth:`softland.env.vector.VectorLanderEnv.step`'s arithmetic for a scenario, in one call of
-    :data:`step_kernel` that also clips the action and finds NaN/inf in it."""
+    :data:`step_kernel` that also clips the action and finds NaN/inf in it; :meth:`observe` gives a
+    reset's first observation through the same functions."""
 
     def __init__(self, scenario: ScenarioConfig, params, obs_dim: int, plan_descent: float = 0.0):
         self.constants = kernel_constants(scenario, params, plan_descent)
@@ -452,8 +475,10 @@ class CompiledStep:
 
     def __call__(self, state, time, action, wind, plan, dispersed):
         """(state, time, obs, reward, Ending, reward terms by name, mass flow, thrust) after one control
-        period (:class:`softland.env.step.NumpyStep`'s arguments and results); None where ``action``
-        holds a NaN or inf (the outputs unfinished, nothing else changed)."""
+        period of ``action`` from ``state`` (N, 14) at ``time`` (N,), with each lander's ``wind``
+        (:class:`~softland.env.wind.WindParams`), ``plan`` (:class:`~softland.env.reference.PlanReference`,
+        or None) and ``dispersed`` (:class:`~softland.env.dispersions.Dispersed`, or None); None where
+        ``action`` holds a NaN or inf (the outputs unfinished, nothing else changed)."""
         plan = self.no_plan if plan is None else plan
         # C-ordered in and out, whatever the env's layout: numba types one lander's (1, 14) state as C
         # and several landers' Fortran-ordered state as F, which would be two compilations of the step
@@ -469,13 +494,24 @@ class CompiledStep:
         end = Ending(outcome, flags[:, 0], flags[:, 1], flags[:, 2], flags[:, 3], speed)
         return new_state, new_time, obs, reward, end, dict(zip(REWARD_TERMS, terms.T)), mass_rate, thrust
 
+    def observe(self, state, time, rows, plan, dispersed) -> np.ndarray:
+        """Eq. (38) (N', frame) float32 of landers ``rows`` (N',) of ``state`` at ``time``, as their
+        navigation reports it; the memory columns zero (the memory layer fills them)."""
+        plan = self.no_plan if plan is None else plan
+        state = np.ascontiguousarray(state)
+        lander = self.shared_lander if dispersed is None else lander_arrays(self.params, dispersed)
+        obs = np.zeros((state.shape[0], self.obs_dim), dtype=np.float32)
+        observe_kernel(state, time, np.asarray(rows, dtype=np.int64), self.constants, *plan, lander[2], lander[8], obs)
+        return obs[rows]
+
 
 if AVAILABLE:
-    # error_model numpy: a division by zero gives inf/nan as in the NumPy step, with no check per division
+    # error_model numpy: a division by zero gives inf/nan as in the interpreter's NumPy floats, with no check per division
     _inline = {"inline": "always", "error_model": "numpy"}
     for _name in ("_derivative", "_unit", "_euler_trig", "_dcm", "_reference", "_observation", "_navigation", "_thrust", "_fuel_limit",
                   "_loads", "_rk4", "_ending", "_reward"):
         globals()[_name] = numba.njit(cache=True, **_inline)(globals()[_name])
     step_kernel = numba.njit(cache=True, error_model="numpy")(_step)
+    observe_kernel = numba.njit(cache=True, error_model="numpy")(_observe)
 else:
-    step_kernel = None
+    step_kernel, observe_kernel = _step, _observe

@@ -7,10 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from softland.env.dispersions import Dispersed, thruster_out
-from softland.env.reference import reference_velocity
 from softland.scenario import ScenarioConfig
-from softland.sim.dynamics import MASS, POS, QUAT, RATE, VEL
-from softland.sim.rotation import euler_trig_from_dcm
 
 OBS_DIM = 16  # Eq. (38); scenario.observation can append position, fuel, the plan and the memory (observation_dim)
 
@@ -67,41 +64,6 @@ def observation_bound(scenario: ScenarioConfig) -> np.ndarray:
         bound[OBS_DIM + 3 * o.position] = 1.0
     bound[memory_start(scenario):] = 1.0
     return np.tile(bound, o.history)
-
-
-def observe(s: np.ndarray, c_eb: np.ndarray, scenario: ScenarioConfig, ref=None, dry_mass=None):
-    """Eq. (38) for states ``s`` (N, 14) with C_e^b ``c_eb``, and what the rest of the step
-    reuses: (obs (N, frame_dim) float32, one frame, cos of the Euler angles (N, 3), v - v_ref (N, 3)).
-    The memory columns (``observation.previous_action``, ``observation.failure``) come back as
-    zeros: :func:`fill_memory` fills them.
-    ``ref``: (r_ref, v_ref, u_ref) of an optimal reference; None: v_ref of Eq. (31) or constant.
-    ``dry_mass``: each lander's (N,) under dispersions, for the fuel fraction; None: the scenario's."""
-    sin, cos = euler_trig_from_dcm(c_eb)
-    v_ref = reference_velocity(s[:, POS], scenario.reference) if ref is None else ref[1]
-    gain = scenario.reference.plan_position_gain
-    if ref is not None and gain:  # the field about the plan: back towards r_ref horizontally
-        v_ref = v_ref.copy()
-        v_ref[:, 0:2] -= gain * (s[:, 0:2] - ref[0][:, 0:2])
-    v_err = s[:, VEL] - v_ref
-    obs = np.empty((s.shape[0], frame_dim(scenario)), dtype=np.float32)
-    obs[:, 0:3] = np.einsum("nij,nj->ni", c_eb, v_err)  # dv_b, Eq. (37)
-    obs[:, 3:9:2] = sin
-    obs[:, 4:9:2] = cos
-    obs[:, 9:12] = s[:, RATE]
-    obs[:, 12:16] = s[:, QUAT]
-    o, extra = scenario.observation, OBS_DIM
-    if o.position:
-        obs[:, extra : extra + 3] = s[:, POS] / o.position_scale
-        extra += 3
-    if o.mass:
-        lander = scenario.lander
-        obs[:, extra] = (s[:, MASS] - (lander.dry_mass if dry_mass is None else dry_mass)) / lander.fuel_mass
-        extra += 1
-    if o.plan:
-        obs[:, extra : extra + 3] = (s[:, POS] - ref[0]) / o.plan_error_scale
-        obs[:, extra + 3 : extra + 6] = np.einsum("nij,nj->ni", c_eb, ref[2]) / scenario.world.gravity
-    obs[:, memory_start(scenario) :] = 0.0  # the env's memory: fill_memory
-    return obs, cos, v_err
 
 
 def fill_memory(obs: np.ndarray, scenario: ScenarioConfig, last_action: np.ndarray, dispersed: Dispersed | None,

@@ -31,21 +31,3 @@ class PlanReference(NamedTuple):
     position: np.ndarray  # (N, K, 3)
     velocity: np.ndarray  # (N, K, 3)
     acceleration: np.ndarray  # (N, K, 3) thrust acceleration
-
-
-def plan_reference(plan: PlanReference, t: np.ndarray, touchdown_speed: float, gravity: float):
-    """(r_ref, v_ref, u_ref), each (N, 3), of every lander's plan at its time t (linear between
-    nodes). Past its end a plan goes on straight down at the touchdown speed, thrust balancing gravity."""
-    n, k = plan.position.shape[0], plan.position.shape[1] - 1
-    step = np.maximum(plan.final_time, 1e-9) / k
-    x = np.clip(t / step, 0.0, k)
-    i = np.minimum(x.astype(np.int64), k - 1)
-    f = (x - i)[:, None]
-    rows = np.arange(n)
-    out = [a[rows, i] * (1 - f) + a[rows, i + 1] * f for a in (plan.position, plan.velocity, plan.acceleration)]
-    past = (t > plan.final_time) | (plan.final_time <= 0)  # a lander without a feasible plan descends at once
-    if past.any():
-        out[0][past] = np.stack([np.zeros(past.sum()), np.zeros(past.sum()), -touchdown_speed * (t[past] - plan.final_time[past])], 1)
-        out[1][past] = (0.0, 0.0, -touchdown_speed)
-        out[2][past] = (0.0, 0.0, gravity)
-    return tuple(out)

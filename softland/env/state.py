@@ -4,9 +4,8 @@
 body and mass, each lander's clock, its wind, its dispersed parameters and failure, the
 commands still on their way to the thrusters, what its observation remembers, and the plan it
 tracks on the precision task. It is its own ``state_dict``. :func:`advance` is the
-step: ``advance(physics, state, action) -> (state, StepOutput)``, the ``physics`` being either
-kernel (:class:`~softland.env.step.NumpyStep` or :class:`~softland.env.kernel.CompiledStep`, which
-hold the landers' nominal parameters). It never writes into the state it is given: the body, clocks
+step: ``advance(physics, state, action) -> (state, StepOutput)``, the ``physics`` being the step of
+:class:`~softland.env.kernel.KernelStep`, which holds the landers' nominal parameters. It never writes into the state it is given: the body, clocks
 and delay queue it returns are new arrays, and a thruster that sticks keeps its thrust in a new
 ``dispersed.stuck``.
 
@@ -44,7 +43,7 @@ class StepOutput(NamedTuple):
 class LanderState(NamedTuple):
     """N landers at one instant."""
 
-    body: np.ndarray  # (N, 14): position, velocity, quaternion, rates, mass (softland.sim.dynamics); the NumPy step keeps columns contiguous
+    body: np.ndarray  # (N, 14): position, velocity, quaternion, rates, mass (softland.sim.dynamics), columns contiguous
     time: np.ndarray  # (N,) s since each lander's episode began
     wind: WindParams | None  # each lander's gusts (None before the first reset)
     dispersed: Dispersed | None  # dispersions: each lander of the current episodes (None without)
@@ -91,7 +90,7 @@ def _copy(x):
 
 def advance(physics, state: LanderState, action: np.ndarray) -> tuple[LanderState, StepOutput] | None:
     """One control period of ``action`` (N, act_dim) from ``state``: clipped to [-1, 1] and checked for
-    NaN and inf by the caller, except that the compiled kernel checks a step without a delay queue
+    NaN and inf by the caller, except that the step checks one without a delay queue
     itself and gives None for a NaN or inf (``state`` is then as it was).
 
     The delay queue takes ``action`` and hands on the command given ``delay_steps`` periods ago; a

@@ -17,29 +17,28 @@ import numpy as np
 
 from softland.config import ConfigError
 from softland.env import dispersions as disp
-from softland.env import kernel as compiled
+from softland.env import kernel as lander_step
 from softland.env.draws import LanderDraws
 from softland.env.memory import ObservationMemory
-from softland.env.observation import ACT_DIM, action_dim, frame_dim, observation_dim, observe
+from softland.env.observation import ACT_DIM, action_dim, frame_dim, observation_dim
 from softland.env.outcome import Ending, episode_steps
 from softland.env.planning import Planner, PlanStart, PlanTrack
-from softland.env.reference import PlanReference, plan_reference
 from softland.env.state import LanderState, StepOutput, advance
-from softland.env.step import NumpyStep, control_periods
 from softland.env.truth import truth_now
 from softland.env.wind import WindParams
 from softland.scenario import ScenarioConfig, load_scenario
 from softland.sim.dynamics import MASS, POS, QUAT, STATE_DIM, VEL, make_params
-from softland.sim.rotation import dcm_earth_to_body
 
 
-def resolve_kernel(kernel: str) -> str:
-    """The step kernel that ``sim.kernel`` names: "auto" is numba where installed, else NumPy."""
-    if kernel not in ("auto", "numpy", "numba"):
-        raise ConfigError("sim.kernel", f"must be 'auto', 'numpy' or 'numba', got {kernel!r}")
-    if kernel == "numba" and not compiled.AVAILABLE:
-        raise ConfigError("sim.kernel", "numba needs numba: pip install 'softland-rl[fast]', or set sim.kernel: numpy")
-    return ("numba" if compiled.AVAILABLE else "numpy") if kernel == "auto" else kernel
+def resolve_kernel(name: str) -> str:
+    """How the step runs, as ``sim.kernel`` names it: "numba" compiled, "python" interpreted, "auto"
+    numba where installed."""
+    if name not in ("auto", "numba", "python"):
+        hint = " (the NumPy step is the tests' oracle now; 'python' runs the one step without numba)" if name == "numpy" else ""
+        raise ConfigError("sim.kernel", f"must be 'auto', 'numba' or 'python', got {name!r}{hint}")
+    if name == "numba" and not lander_step.AVAILABLE:
+        raise ConfigError("sim.kernel", "numba needs numba: pip install 'softland-rl[fast]', or set sim.kernel: python")
+    return ("numba" if lander_step.AVAILABLE else "python") if name == "auto" else name
 
 
 def with_kernel(scenario: ScenarioConfig, kernel: str) -> ScenarioConfig:
@@ -81,11 +80,10 @@ class VectorLanderEnv:
     truncated (N,), info. Actions outside [-1, 1] are clipped; NaN/inf or a wrong
     shape raise ValueError.
 
-    ``kernel``: how a step is computed (``scenario.sim.kernel`` unless given). ``"numpy"``: the
-    array functions of :mod:`softland.sim` and this module, the reference; ``"numba"``: the same
-    arithmetic compiled into one loop (:mod:`softland.env.kernel`, the ``fast`` extra), equal to
-    rounding and several times faster; ``"auto"``: numba where installed. ``self.kernel`` and
-    ``self.scenario.sim.kernel`` say which one runs.
+    ``kernel``: how the step (:mod:`softland.env.kernel`) runs (``scenario.sim.kernel`` unless
+    given): ``"numba"`` compiled (the ``fast`` extra), ``"python"`` interpreted, equal to rounding
+    and slower; ``"auto"``: numba where installed. ``self.kernel`` and ``self.scenario.sim.kernel``
+    say which one runs.
 
     ``planner`` (``reference.mode: optimal``): what solves each reset's plan; by default a
     :class:`~softland.env.planning.Planner` here, or a :class:`~softland.env.planning.PlanPool`
@@ -111,10 +109,9 @@ class VectorLanderEnv:
         # reference.mode optimal: each lander's plan; plan_memo: plans by their inputs and start, for envs that fly the same landers
         self.plans = PlanTrack(self.scenario, self.num_envs, planner, plan_memo) if self.scenario.reference.mode == "optimal" else None
         self.retired = np.zeros(self.num_envs, dtype=bool)  # landers whose next episodes no longer matter
-        # one control period, one frame of the observation: the NumPy arrays of softland.env.step, or the same arithmetic compiled
+        # one control period, one frame of the observation
         descent = self.plans.descent if self.plans is not None else 0.0
-        self._step = (compiled.CompiledStep(self.scenario, self.params, frame_dim(self.scenario), descent)
-                      if self.kernel == "numba" else NumpyStep(self.scenario, self.params, descent))
+        self._step = lander_step.KernelStep(self.scenario, self.params, frame_dim(self.scenario), descent)
 
     @property
     def state(self) -> np.ndarray:
@@ -191,14 +188,6 @@ class VectorLanderEnv:
         commands[idx] = 0.0
         self.lander = self.lander._replace(dispersed=dispersed, commands=commands)
 
-    def reference(self, idx=slice(None)):
-        """(r_ref, v_plan, u_ref) of an optimal reference for landers ``idx`` now; None for the other modes.
-        :func:`observe` turns v_plan into v_ref (``reference.plan_position_gain``)."""
-        if self.lander.plan is None:
-            return None
-        plan = PlanReference(*(a[idx] for a in self.lander.plan))
-        return plan_reference(plan, self.time[idx], self.plans.descent, self.params.gravity)
-
     def state_dict(self) -> dict:
         """Everything needed to continue bit for bit: the landers' state, their generators, plans and memory."""
         return {
@@ -224,13 +213,9 @@ class VectorLanderEnv:
     # ------------------------------------------------------------ observation
     def observe(self, idx=slice(None)) -> np.ndarray:
         """Eq. (38) for the current states of landers ``idx``, as their navigation reports them."""
-        s = self.state[idx]
-        dry = None
-        if self.dispersed is not None:
-            d, periods = self.dispersed, control_periods(self.time, self.scenario.sim.dt)[idx]
-            s = disp.observed_state(s, d._replace(nav_noise=None if d.nav_noise is None else d.nav_noise[idx]), periods, self.dispersions)
-            dry = d.params.dry_mass[idx]
-        return self.memory.fill(observe(s, dcm_earth_to_body(s[:, QUAT]), self.scenario, self.reference(idx), dry)[0], self.lander, idx)
+        rows = np.arange(self.num_envs)[idx]
+        lander = self.lander
+        return self.memory.fill(self._step.observe(lander.body, lander.time, rows, lander.plan, lander.dispersed), lander, idx)
 
     # ------------------------------------------------------------------- step
     def step(self, action):
@@ -240,7 +225,7 @@ class VectorLanderEnv:
             raise RuntimeError("call reset() before step()")
         lander = self.lander
         delay = lander.dispersed is not None and lander.commands.shape[1]
-        if self.kernel == "numba" and not delay:  # the compiled step clips the action and finds a NaN or inf in it itself
+        if not delay:  # the step clips the action and finds a NaN or inf in it itself
             a = np.asarray(action, dtype=np.float64)
             if a.shape != (self.num_envs, self.act_dim):
                 checked_action(a, self.num_envs, self.act_dim)  # refused, naming the shape

@@ -35,12 +35,3 @@ def wind_from_uniforms(u: np.ndarray, cfg: WindConfig) -> WindParams:
     period = lo + (hi - lo) * u[:, 2 + 2 * k : 2 + 3 * k]
     phase = 2.0 * np.pi * u[:, 2 + 3 * k : 2 + 5 * k].reshape(n, k, 2)
     return WindParams(steady, amplitude, 2.0 * np.pi / period, phase)
-
-
-def wind_force(w: WindParams, t: np.ndarray) -> np.ndarray:
-    """Surface-frame wind force (N, 3) at times t (N,)."""
-    # float32 sine: several times faster on large arguments; the error (~1e-6 N) is far below the signal
-    arg = (w.omega[:, :, None] * t[:, None, None] + w.phase).astype(np.float32)
-    out = np.zeros((t.shape[0], 3))
-    out[:, :2] = w.steady + np.einsum("nkj,nkj->nj", w.amplitude, np.sin(arg))
-    return out

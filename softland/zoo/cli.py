@@ -78,13 +78,15 @@ def _off_study_card(path: Path, row: str, seed: int, study, records_dir: Path) -
     cfg = load_run_config(EXPERIMENTS_DIR / f"{row}.yaml")
     policy = load_policy(path)
     scenario = to_dict(policy.scenario)
+    from softland.env.vector import resolve_kernel
+
     inputs = {"policy_sha256": sha256_of(path), "scenario": scenario, "episodes": study.eval_episodes, "seed": study.eval_seed,
-              "kernel": "numpy"}  # the reference step, as the robustness cells fly: a record reads the same on any machine
+              "kernel": resolve_kernel("auto")}  # the step as it runs here: a record of the other is flown again
     records = KeyedRecords(records_dir, "zoo-table5", 1, scenario_differences)
     t5 = records.load(inputs, check=lambda r: None if r["episodes"] == study.eval_episodes else "another number of landers", name=path.stem)
     if t5 is None:
         plans = plan_cache() if policy.scenario.reference.mode == "optimal" else None
-        res = run_episodes(policy.scenario, lambda env: policy, study.eval_episodes, study.eval_seed, plan_memo=plans, kernel="numpy")
+        res = run_episodes(policy.scenario, lambda env: policy, study.eval_episodes, study.eval_seed, plan_memo=plans, kernel=inputs["kernel"])
         t5 = summarize_landings(res)
         records.save(inputs, t5, name=path.stem)  # a flight that cannot be kept still makes its card
     return {"algo": policy.algo, "task": _task(scenario), "config": f"{row}.yaml", "overrides": [], "seed": seed,
