@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from softland.env.dispersions import Dispersed, thruster_out
+from softland.env.navigation import Navigation
 from softland.env.observation import OBS_DIM, frame_dim, memory_start
 from softland.env.outcome import Ending, Outcome
 from softland.env.reference import PlanReference, reference_velocity
@@ -87,8 +88,9 @@ def observe(s: np.ndarray, c_eb: np.ndarray, scenario: ScenarioConfig, ref=None,
     return obs, cos, v_err
 
 
-def classify(s: np.ndarray, cos_euler: np.ndarray, exhausted: np.ndarray, t: np.ndarray, scenario: ScenarioConfig) -> Ending:
-    """Eqs. (30) and (33) on the states after a step; ``exhausted``: the fuel ran out in it."""
+def classify(s: np.ndarray, cos_euler: np.ndarray, exhausted: np.ndarray, scenario: ScenarioConfig) -> Ending:
+    """Eqs. (30) and (33) on the states after a step; ``exhausted``: the fuel ran out in it (the time
+    limit is the env's layer after the step)."""
     lim = scenario.limits
     touchdown = s[:, POS][:, 2] < 0.0
     speed = np.sqrt(np.einsum("ni,ni->n", s[:, VEL], s[:, VEL]))
@@ -101,18 +103,12 @@ def classify(s: np.ndarray, cos_euler: np.ndarray, exhausted: np.ndarray, t: np.
     attitude_crash = ~touchdown & (cos_tilt < np.cos(np.deg2rad(lim.crash_attitude_deg)))
     out_of_fuel = ~touchdown & ~attitude_crash & exhausted
     terminated = touchdown | attitude_crash | out_of_fuel
-    timed_out = ~terminated & (t >= scenario.sim.t_final - 1e-9)
-    if scenario.sim.timeout == "fail":
-        terminated, truncated = terminated | timed_out, np.zeros_like(timed_out)
-    else:
-        truncated = timed_out
     outcome = np.zeros(s.shape[0], dtype=np.int8)
     outcome[soft] = Outcome.LANDED
     outcome[touchdown & ~soft] = Outcome.HARD_LANDING
     outcome[attitude_crash] = Outcome.ATTITUDE_CRASH
     outcome[out_of_fuel] = Outcome.OUT_OF_FUEL
-    outcome[timed_out] = Outcome.TIMEOUT
-    return Ending(outcome, soft, terminated & ~soft, terminated, truncated, speed)
+    return Ending(outcome, soft, terminated & ~soft, terminated, np.zeros_like(terminated), speed)
 
 
 def reward_terms(velocity_error, mass_rate, landed, crashed, cfg: RewardConfig, position_error=0.0, touchdown_distance=0.0) -> dict:
@@ -191,11 +187,8 @@ class NumpyStep:
         time = time + dt
         ref = None if plan is None else plan_reference(plan, time, self.descent, self.params.gravity)
         dry = None if dispersed is None else params.dry_mass
-        obs, cos_euler, v_err = observe(s, dcm_earth_to_body(s[:, QUAT]), cfg, ref, dry)
-        if dispersed is not None and dispersed.nav_noise is not None:  # the policy sees the navigation's state
-            seen = observed_state(s, dispersed, control_periods(time, dt), cfg.dispersions)
-            obs = observe(seen, dcm_earth_to_body(seen[:, QUAT]), cfg, ref, dry)[0]
-        end = classify(s, cos_euler, exhausted, time, cfg)
+        obs, cos_euler, v_err = observe(s, dcm_earth_to_body(s[:, QUAT]), cfg, ref, dry)  # of the true state: the env's navigation layer
+        end = classify(s, cos_euler, exhausted, cfg)
         mass_rate = flow(thrust, params.exhaust_velocity) if couple is None else flow(thrust, params.exhaust_velocity) + couple[1]
         r_err = 0.0 if ref is None else np.linalg.norm(s[:, POS] - ref[0], axis=1)
         touchdown = (end.outcome == Outcome.LANDED) | (end.outcome == Outcome.HARD_LANDING)
@@ -215,7 +208,9 @@ class NumpyStep:
 
 
 def oracle_env(num_envs: int, scenario: ScenarioConfig | None = None, **kwargs) -> VectorLanderEnv:
-    """A :class:`VectorLanderEnv` whose steps the NumPy oracle computes (its resets are the env's own)."""
+    """A :class:`VectorLanderEnv` whose steps and observations the NumPy oracle computes (its other
+    layers, the time limit among them, are the env's own)."""
     env = VectorLanderEnv(num_envs, scenario, **kwargs)
     env._step = NumpyStep(env.scenario, env.params, env.plans.descent if env.plans is not None else 0.0)
+    env.navigation = Navigation(env.scenario, env._step)
     return env

@@ -31,8 +31,8 @@ except ImportError:  # the fast extra is optional
 AVAILABLE = numba is not None  # the loop compiled; else interpreted
 
 # which way each episode ended, as _ending names it: the code of each in the constants' OUTCOME slots
-_RUNNING, _LANDED, _HARD_LANDING, _ATTITUDE_CRASH, _OUT_OF_FUEL, _TIMEOUT = range(6)
-_ENDINGS = (Outcome.RUNNING, Outcome.LANDED, Outcome.HARD_LANDING, Outcome.ATTITUDE_CRASH, Outcome.OUT_OF_FUEL, Outcome.TIMEOUT)
+_RUNNING, _LANDED, _HARD_LANDING, _ATTITUDE_CRASH, _OUT_OF_FUEL = range(5)
+_ENDINGS = (Outcome.RUNNING, Outcome.LANDED, Outcome.HARD_LANDING, Outcome.ATTITUDE_CRASH, Outcome.OUT_OF_FUEL)
 # the reference's modes, as ReferenceConfig.mode
 REFERENCE_MODES = {"guidance": 0, "constant": 1, "optimal": 2}
 
@@ -40,15 +40,14 @@ REFERENCE_MODES = {"guidance": 0, "constant": 1, "optimal": 2}
 _SLOTS = (("DT", 1), ("SUBSTEPS", 1), ("GRAVITY", 1), ("FUEL", 1), ("TMIN", 1), ("TMAX", 1), ("WIND", 1), ("REF_MODE", 1),
           ("KV1", 1), ("KV2", 1), ("H1", 1), ("R1", 3), ("R2", 3), ("VCONST", 3),
           ("PLAN_DESCENT", 1), ("PLAN_GAIN", 1), ("OBS_POS", 1), ("POS_SCALE", 1), ("OBS_MASS", 1), ("OBS_PLAN", 1), ("PLAN_SCALE", 1),
-          ("TD_SPEED", 1), ("COS_TD_ATT", 1), ("TD_RATE", 1), ("COS_TD_YAW", 1), ("COS_CRASH", 1), ("T_FINAL", 1),
-          ("TIMEOUT_FAIL", 1), ("REWARD", len(REWARD_TERMS)), ("NOISE_PCT", 1), ("STUCK", 1), ("NAV", 4),
-          ("RCS_TORQUE", 1), ("RCS_FLOW", 1),
+          ("TD_SPEED", 1), ("COS_TD_ATT", 1), ("TD_RATE", 1), ("COS_TD_YAW", 1), ("COS_CRASH", 1), ("REWARD", len(REWARD_TERMS)),
+          ("NOISE_PCT", 1), ("STUCK", 1), ("NAV", 4), ("RCS_TORQUE", 1), ("RCS_FLOW", 1),
           # values of other modules: the compiled loop reads them here, not as globals frozen into numba's cache
-          ("TRIG_SWITCH", 1), ("GIMBAL_LOCK", 1), ("OUTCOME", 6))
+          ("TRIG_SWITCH", 1), ("GIMBAL_LOCK", 1), ("OUTCOME", len(_ENDINGS)))
 _offsets = np.cumsum([0] + [w for _, w in _SLOTS])
 (C_DT, C_SUBSTEPS, C_GRAVITY, C_FUEL, C_TMIN, C_TMAX, C_WIND, C_REF_MODE, C_KV1, C_KV2, C_H1, C_R1, C_R2,
  C_VCONST, C_PLAN_DESCENT, C_PLAN_GAIN, C_OBS_POS, C_POS_SCALE, C_OBS_MASS, C_OBS_PLAN, C_PLAN_SCALE, C_TD_SPEED, C_COS_TD_ATT, C_TD_RATE,
- C_COS_TD_YAW, C_COS_CRASH, C_T_FINAL, C_TIMEOUT_FAIL, C_REWARD, C_NOISE_PCT, C_STUCK, C_NAV, C_RCS_TORQUE, C_RCS_FLOW,
+ C_COS_TD_YAW, C_COS_CRASH, C_REWARD, C_NOISE_PCT, C_STUCK, C_NAV, C_RCS_TORQUE, C_RCS_FLOW,
  C_TRIG_SWITCH, C_GIMBAL_LOCK, C_OUTCOME) = (int(o) for o in _offsets[:-1])
 N_CONSTANTS = int(_offsets[-1])
 
@@ -69,7 +68,7 @@ def kernel_constants(scenario: ScenarioConfig, params, plan_descent: float = 0.0
     c[C_OBS_PLAN], c[C_PLAN_SCALE] = obs.plan, obs.plan_error_scale
     c[C_TD_SPEED], c[C_COS_TD_ATT], c[C_TD_RATE] = lim.touchdown_speed, np.cos(np.deg2rad(lim.touchdown_attitude_deg)), lim.touchdown_rate
     c[C_COS_TD_YAW] = -np.inf if lim.touchdown_yaw_deg is None else np.cos(np.deg2rad(lim.touchdown_yaw_deg))
-    c[C_COS_CRASH], c[C_T_FINAL], c[C_TIMEOUT_FAIL] = np.cos(np.deg2rad(lim.crash_attitude_deg)), s.t_final, s.timeout == "fail"
+    c[C_COS_CRASH] = np.cos(np.deg2rad(lim.crash_attitude_deg))
     c[C_REWARD : C_REWARD + len(REWARD_TERMS)] = [getattr(rew, k) for k in REWARD_TERMS]
     d = scenario.dispersions  # the per-lander parts come as arrays (softland.env.dispersions)
     c[C_NOISE_PCT], c[C_STUCK] = d.thrust_noise_pct, d.engine_out.mode == "stuck"
@@ -78,7 +77,7 @@ def kernel_constants(scenario: ScenarioConfig, params, plan_descent: float = 0.0
     rcs = lander.rcs  # softland.sim.thrusters.rcs_couple: torque = a * yaw_torque_nm, flow = |torque| / (arm I_sp g0)
     c[C_RCS_TORQUE], c[C_RCS_FLOW] = rcs.yaw_torque_nm, 1.0 / (rcs.arm * rcs.isp * lander.g0) if rcs.enabled else 0.0
     c[C_TRIG_SWITCH], c[C_GIMBAL_LOCK] = TRIG_SWITCH_COS, GIMBAL_LOCK_COS
-    c[C_OUTCOME : C_OUTCOME + 6] = [int(o) for o in _ENDINGS]
+    c[C_OUTCOME : C_OUTCOME + len(_ENDINGS)] = [int(o) for o in _ENDINGS]
     return c
 
 
@@ -328,9 +327,9 @@ def _rk4(x, fb, mb, mdot, ext, grav, kx, ky, kz, h, substeps, k1, k2, k3, k4, y)
             x[j] /= norm
 
 
-def _ending(x, t, cos, exhausted, c):
+def _ending(x, cos, exhausted, c):
     """Eqs. (30) and (33) (the oracle's classify): (which ending, as _RUNNING..., soft, failed,
-    terminated, truncated, touched down, speed)."""
+    terminated, touched down, speed). The time limit is a layer after the step (softland.env.time_limit)."""
     touchdown = x[2] < 0.0
     sp = math.sqrt(x[3] * x[3] + x[4] * x[4] + x[5] * x[5])
     cos_tilt = min(cos[0], cos[1])
@@ -339,13 +338,6 @@ def _ending(x, t, cos, exhausted, c):
     crash = (not touchdown) and cos_tilt < c[C_COS_CRASH]
     no_fuel = (not touchdown) and (not crash) and exhausted
     terminated = touchdown or crash or no_fuel
-    timed_out = (not terminated) and t >= c[C_T_FINAL] - 1e-9
-    truncated = False
-    if timed_out:
-        if c[C_TIMEOUT_FAIL] != 0.0:
-            terminated = True
-        else:
-            truncated = True
     code = _RUNNING
     if soft:
         code = _LANDED
@@ -355,9 +347,7 @@ def _ending(x, t, cos, exhausted, c):
         code = _ATTITUDE_CRASH
     elif no_fuel:
         code = _OUT_OF_FUEL
-    elif timed_out:
-        code = _TIMEOUT
-    return code, soft, terminated and not soft, terminated, truncated, touchdown, sp
+    return code, soft, terminated and not soft, terminated, touchdown, sp
 
 
 def _reward(x, i, c, soft, failed, touchdown, mdot, v_err, r_ref, terms):
@@ -381,16 +371,15 @@ def _reward(x, i, c, soft, failed, touchdown, mdot, v_err, r_ref, terms):
 
 
 def _step(state, time, action, steady, amplitude, omega, phase, c, plan_time, plan_r, plan_v, plan_u,
-          force_m, torque_m, lander, gain, failed_thruster, fail_time, stuck, thrust_noise, nav_noise,
+          force_m, torque_m, lander, gain, failed_thruster, fail_time, stuck, thrust_noise,
           new_state, new_time, obs, thrust, terms, reward, outcome, flags, speed, mass_rate):
-    """One control period for every lander; outputs into the arrays after ``nav_noise``.
+    """One control period for every lander; outputs into the arrays after ``thrust_noise``.
 
     The lander's own parameters come with a leading axis of N, or of 1 when the batch shares
     them: force_m, torque_m (., 3, 6); lander (., 5) = diag(I)/m (3), I_sp g0, dry mass;
     gain (., 6); failed_thruster (.,) (-1: none), fail_time, stuck (a stuck thruster's thrust, NaN until
-    it fails; updated). thrust_noise (., T, 6), nav_noise (., T + 1, 12): standard normals, used
-    where c's NOISE_PCT / NAV are non-zero. flags[:, 0:4]: landed (Eq. 30), failed (charged eta),
-    terminated, truncated. Returns -1, or the flat index of the first NaN/inf in ``action``
+    it fails; updated). thrust_noise (., T, 6): standard normals, used where c's NOISE_PCT is non-zero.
+    flags[:, 0:3]: landed (Eq. 30), failed (charged eta), terminated. Returns -1, or the flat index of the first NaN/inf in ``action``
     (the outputs are then unfinished, ``stuck`` untouched)."""
     n_env, n_act = state.shape[0], action.shape[1]  # 7 actions: the six thrusters, then the RCS's yaw couple
     for i in range(n_env):
@@ -399,13 +388,10 @@ def _step(state, time, action, steady, amplitude, omega, phase, c, plan_time, pl
                 return i * n_act + j
     dt, substeps = c[C_DT], int(c[C_SUBSTEPS])
     noisy_thrust = c[C_NOISE_PCT] != 0.0
-    noisy_nav = c[C_NAV] != 0.0 or c[C_NAV + 1] != 0.0 or c[C_NAV + 2] != 0.0 or c[C_NAV + 3] != 0.0
     x, k1, k2, k3, k4, y = np.empty(14), np.empty(14), np.empty(14), np.empty(14), np.empty(14), np.empty(14)
     fb, mb, ext = np.zeros(3), np.zeros(3), np.zeros(3)
     r_ref, v_ref, u_ref, v_err = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3)
     cm, sin, cos = np.empty((3, 3)), np.empty(3), np.empty(3)
-    xo, r_o, v_o, u_o, e_o = np.empty(14), np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3)
-    cm_o, sin_o, cos_o = np.empty((3, 3)), np.empty(3), np.empty(3)
     for i in range(n_env):
         p = i if force_m.shape[0] > 1 else 0
         kx, ky, kz, exhaust, dry = lander[p, 0], lander[p, 1], lander[p, 2], lander[p, 3], lander[p, 4]
@@ -425,16 +411,12 @@ def _step(state, time, action, steady, amplitude, omega, phase, c, plan_time, pl
         for j in range(14):
             new_state[i, j] = x[j]
         new_time[i] = t
-        # Eq. (38) of the true state (its terms serve the ending and the reward), then, with
-        # navigation noise, again of the state the navigation reports, which the policy sees
+        # Eq. (38) of the true state: its terms serve the ending and the reward (the navigation layer
+        # gives the policy that of the state its navigation reports)
         _observation(x, t, i, c, plan_time, plan_r, plan_v, plan_u, dry, obs, r_ref, v_ref, u_ref, v_err, cm, sin, cos)
-        if noisy_nav:
-            k = min(int(round(t / dt)), nav_noise.shape[1] - 1)
-            _navigation(x, nav_noise[i, k], c, xo)
-            _observation(xo, t, i, c, plan_time, plan_r, plan_v, plan_u, dry, obs, r_o, v_o, u_o, e_o, cm_o, sin_o, cos_o)
-        code, soft, failed, terminated, truncated, touchdown, sp = _ending(x, t, cos, exhausted, c)
+        code, soft, failed, terminated, touchdown, sp = _ending(x, cos, exhausted, c)
         outcome[i] = int(c[C_OUTCOME + code])
-        flags[i, 0], flags[i, 1], flags[i, 2], flags[i, 3] = soft, failed, terminated, truncated
+        flags[i, 0], flags[i, 1], flags[i, 2] = soft, failed, terminated
         speed[i] = sp
         mass_rate[i] = mdot
         reward[i] = _reward(x, i, c, soft, failed, touchdown, mdot, v_err, r_ref, terms)
@@ -486,12 +468,12 @@ class KernelStep:
         lander = self.shared_lander if dispersed is None else lander_arrays(self.params, dispersed)
         new_state, new_time = np.empty((n, state.shape[1])), np.empty(n)
         obs, thrust, terms = np.empty((n, self.obs_dim), dtype=np.float32), np.empty((n, 6)), np.empty((n, len(REWARD_TERMS)))
-        reward, outcome, flags, speed, mass_rate = np.empty(n), np.empty(n, dtype=np.int8), np.empty((n, 4), dtype=bool), np.empty(n), np.empty(n)
-        bad = step_kernel(state, time, action, *wind, self.constants, *plan, *lander,
+        reward, outcome, flags, speed, mass_rate = np.empty(n), np.empty(n, dtype=np.int8), np.empty((n, 3), dtype=bool), np.empty(n), np.empty(n)
+        bad = step_kernel(state, time, action, *wind, self.constants, *plan, *lander[:8],
                           new_state, new_time, obs, thrust, terms, reward, outcome, flags, speed, mass_rate)
         if bad >= 0:
             return None
-        end = Ending(outcome, flags[:, 0], flags[:, 1], flags[:, 2], flags[:, 3], speed)
+        end = Ending(outcome, flags[:, 0], flags[:, 1], flags[:, 2], np.zeros(n, dtype=bool), speed)  # truncated: the time limit's layer
         return new_state, new_time, obs, reward, end, dict(zip(REWARD_TERMS, terms.T)), mass_rate, thrust
 
     def observe(self, state, time, rows, plan, dispersed) -> np.ndarray:

@@ -20,10 +20,12 @@ from softland.env import dispersions as disp
 from softland.env import kernel as lander_step
 from softland.env.draws import LanderDraws
 from softland.env.memory import ObservationMemory
+from softland.env.navigation import Navigation
 from softland.env.observation import ACT_DIM, action_dim, frame_dim, observation_dim
 from softland.env.outcome import Ending, episode_steps
 from softland.env.planning import Planner, PlanStart, PlanTrack
 from softland.env.state import LanderState, StepOutput, advance
+from softland.env.time_limit import TimeLimit
 from softland.env.truth import truth_now
 from softland.env.wind import WindParams
 from softland.scenario import ScenarioConfig, load_scenario
@@ -109,9 +111,11 @@ class VectorLanderEnv:
         # reference.mode optimal: each lander's plan; plan_memo: plans by their inputs and start, for envs that fly the same landers
         self.plans = PlanTrack(self.scenario, self.num_envs, planner, plan_memo) if self.scenario.reference.mode == "optimal" else None
         self.retired = np.zeros(self.num_envs, dtype=bool)  # landers whose next episodes no longer matter
-        # one control period, one frame of the observation
+        # the layers of a step, in order (step): the delay queue and one control period (advance, the kernel's step),
+        # what the navigation reports, the time limit, then the memory, the info and the autoreset (_finish)
         descent = self.plans.descent if self.plans is not None else 0.0
         self._step = lander_step.KernelStep(self.scenario, self.params, frame_dim(self.scenario), descent)
+        self.navigation, self.time_limit = Navigation(self.scenario, self._step), TimeLimit(self.scenario)
 
     @property
     def state(self) -> np.ndarray:
@@ -235,6 +239,7 @@ class VectorLanderEnv:
         if stepped is None:
             checked_action(a, self.num_envs, self.act_dim)  # a NaN or inf, named; nothing changed
         self.lander, out = stepped
+        out = self.time_limit(self.lander.time, self.navigation(self.lander, out))
         return self._finish(out, action)
 
     def _finish(self, out: StepOutput, action):
