@@ -211,6 +211,7 @@ class ObservationConfig:
     plan_error_scale: float = 100.0  # m
     previous_action: bool = False  # append the action the policy gave in the last period (zeros after a reset)
     failure: bool = False  # dispersions' engine_out: append a one-hot of the thruster that is out (zeros until it fails)
+    disturbance: bool = False  # append the angular acceleration the lander met beyond its last action's, low-passed (softland.env.disturbance)
     history: int = 1  # frames: the observation above now, then the history - 1 before it (a new episode repeats its first)
 
     def __post_init__(self):

@@ -22,7 +22,8 @@ def action_dim(scenario: ScenarioConfig) -> int:
 
 # the optional blocks after Eq. (38), in their order, and their widths (``observation.<name>``); the
 # previous action is as wide as the action (:func:`action_dim`), the failure flag one column per main thruster
-OBSERVATION_BLOCKS = (("position", 3), ("mass", 1), ("plan", 6), ("previous_action", None), ("failure", ACT_DIM))
+OBSERVATION_BLOCKS = (("position", 3), ("mass", 1), ("plan", 6), ("previous_action", None), ("failure", ACT_DIM), ("disturbance", 3))
+MEMORY_BLOCKS = ("previous_action", "failure", "disturbance")  # the last blocks, which the memory layer fills
 
 
 def _widths(scenario: ScenarioConfig) -> list[tuple[str, int]]:
@@ -49,30 +50,34 @@ def observation_dim(scenario: ScenarioConfig) -> int:
 def memory_start(scenario: ScenarioConfig) -> int:
     """The first column of the extras the env fills from its own memory (previous action, failure
     flag: the last blocks of the table), after those :func:`observe` computes from the state."""
-    memory = sum(width for name, width in _widths(scenario) if name in ("previous_action", "failure"))
+    memory = sum(width for name, width in _widths(scenario) if name in MEMORY_BLOCKS)
     return frame_dim(scenario) - memory
 
 
 def observation_bound(scenario: ScenarioConfig) -> np.ndarray:
     """|obs_i| <= bound_i for the layout of :func:`observation_dim`: dv_b, (p, q, r), the position
     and the plan's terms are unbounded; sines, cosines, the quaternion, the fuel fraction, the
-    previous action and the failure flag lie in [-1, 1]; each frame of the history alike."""
+    previous action and the failure flag lie in [-1, 1], the disturbance estimate is unbounded; each
+    frame of the history alike."""
     o = scenario.observation
     bound = np.full(frame_dim(scenario), np.inf, dtype=np.float32)
     bound[3:9] = bound[12:OBS_DIM] = 1.0
     if o.mass:
         bound[OBS_DIM + 3 * o.position] = 1.0
     bound[memory_start(scenario):] = 1.0
+    if o.disturbance:
+        bound[-3:] = np.inf
     return np.tile(bound, o.history)
 
 
 def fill_memory(obs: np.ndarray, scenario: ScenarioConfig, last_action: np.ndarray, dispersed: Dispersed | None,
-                time: np.ndarray, idx=slice(None)) -> np.ndarray:
+                time: np.ndarray, idx=slice(None), disturbance: np.ndarray | None = None) -> np.ndarray:
     """Fill ``obs``'s last columns for landers ``idx`` from what the env remembers rather than the
     state: the policy's previous action (``last_action``, theirs), and which thruster is out
     (dispersions' engine_out). The flag is exact, like the baseline's knowledge: ``off``, before the
     first period that starts at or after the failure time (the first without thrust); ``stuck``, one
-    period later, once the thrust it holds is set, so that a policy cannot choose it."""
+    period later, once the thrust it holds is set, so that a policy cannot choose it. Then the
+    disturbance estimate (``disturbance``, theirs: :mod:`softland.env.disturbance`)."""
     o, col = scenario.observation, memory_start(scenario)
     if o.previous_action:
         obs[:, col : col + last_action.shape[1]] = last_action  # the six thrusters' and, with an RCS, its couple's
@@ -83,4 +88,7 @@ def fill_memory(obs: np.ndarray, scenario: ScenarioConfig, last_action: np.ndarr
             late = scenario.sim.dt if scenario.dispersions.engine_out.mode == "stuck" else 0.0
             rows = np.flatnonzero(thruster_out(dispersed, time - late)[idx])
             obs[rows, col + dispersed.failed[idx][rows]] = 1.0
+        col += ACT_DIM
+    if o.disturbance:
+        obs[:, col : col + 3] = disturbance[:, :3]
     return obs

@@ -52,6 +52,7 @@ class LanderState(NamedTuple):
     # else zeros); None only from a checkpoint that predates it
     frames: np.ndarray | None  # observation.history: the last frames (N, history, frame) float32, newest first
     plan: PlanReference | None  # reference.mode optimal: each lander's plan for its episode
+    disturbance: np.ndarray | None = None  # observation.disturbance: the estimate and the last frame's rates (N, 6)
 
     def copy(self) -> LanderState:
         return LanderState(self.body.copy(order="K"), *(_copy(x) for x in self[1:]))
@@ -61,7 +62,8 @@ class LanderState(NamedTuple):
         d = self.dispersed
         return {"state": self.body.copy(), "time": self.time.copy(), "wind": None if self.wind is None else [a.copy() for a in self.wind],
                 "dispersed": None if d is None else _copy([d.wet_mass, list(d.params), *d[2:]]), "commands": _copy(self.commands),
-                "last_action": self.last_action.copy(), "history": _copy(self.frames), "plan": None if self.plan is None else list(_copy(self.plan))}
+                "last_action": self.last_action.copy(), "history": _copy(self.frames), "plan": None if self.plan is None else list(_copy(self.plan)),
+                "disturbance": _copy(self.disturbance)}
 
     @classmethod
     def from_state_dict(cls, d: dict) -> LanderState:
@@ -74,7 +76,7 @@ class LanderState(NamedTuple):
         return cls(np.asfortranarray(d["state"]).copy(order="K"), d["time"].copy(),
                    None if d["wind"] is None else WindParams(*(a.copy() for a in d["wind"])), dispersed, _copy(d.get("commands")),
                    _copy(d.get("last_action")), _copy(d.get("history")),
-                   None if d.get("plan") is None else PlanReference(*(a.copy() for a in d["plan"])))
+                   None if d.get("plan") is None else PlanReference(*(a.copy() for a in d["plan"])), _copy(d.get("disturbance")))
 
 
 def _copy(x):
@@ -105,4 +107,4 @@ def advance(physics, state: LanderState, action: np.ndarray) -> tuple[LanderStat
         return None
     body, time, *rest = out
     # built whole rather than by _replace, which costs a single lander's step several microseconds
-    return LanderState(body, time, state.wind, dispersed, commands, state.last_action, state.frames, state.plan), StepOutput(*rest)
+    return LanderState(body, time, state.wind, dispersed, commands, state.last_action, state.frames, state.plan, state.disturbance), StepOutput(*rest)

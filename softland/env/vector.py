@@ -104,9 +104,9 @@ class VectorLanderEnv:
         self.params = make_params(self.scenario)
         self.obs_dim, self.act_dim = observation_dim(self.scenario), action_dim(self.scenario)
         # columns contiguous, see sim.dynamics
-        self.memory = ObservationMemory(self.scenario, self.act_dim)  # the previous action, the failure flag, the history
+        self.memory = ObservationMemory(self.scenario, self.act_dim, self.params)  # the previous action, the flags, the history
         self.lander = LanderState(np.zeros((self.num_envs, STATE_DIM), order="F"), np.zeros(self.num_envs), None, None, None,
-                                  *self.memory.empty(self.num_envs), None)
+                                  plan=None, **self.memory.empty(self.num_envs))
         self.draws = LanderDraws(self.scenario, self.params, self.num_envs, episode_steps(self.scenario))
         # reference.mode optimal: each lander's plan; plan_memo: plans by their inputs and start, for envs that fly the same landers
         self.plans = PlanTrack(self.scenario, self.num_envs, planner, plan_memo) if self.scenario.reference.mode == "optimal" else None
@@ -203,10 +203,12 @@ class VectorLanderEnv:
         if d["state"].shape != self.state.shape:
             raise ValueError(f"env state has shape {d['state'].shape}, this env needs {self.state.shape}")
         lander = LanderState.from_state_dict(d)
-        last_action, frames = self.memory.empty(self.num_envs)
-        if (frames is None) != (lander.frames is None):
-            raise ValueError(f"env state {'has' if frames is None else 'lacks'} an observation history, which this env "
-                             f"{'does not keep' if frames is None else 'needs'}")
+        empty = self.memory.empty(self.num_envs)
+        last_action = empty["last_action"]
+        for key, what in (("frames", "an observation history"), ("disturbance", "a disturbance estimate")):
+            if (empty[key] is None) != (getattr(lander, key) is None):
+                raise ValueError(f"env state {'has' if empty[key] is None else 'lacks'} {what}, which this env "
+                                 f"{'does not keep' if empty[key] is None else 'needs'}")
         if self.plans is None and lander.plan is not None:
             raise ValueError("env state holds plans, and this env flies no optimal reference")
         self.lander = lander._replace(last_action=last_action if lander.last_action is None else lander.last_action)
