@@ -111,8 +111,7 @@ class VectorLanderEnv:
         # reference.mode optimal: each lander's plan; plan_memo: plans by their inputs and start, for envs that fly the same landers
         self.plans = PlanTrack(self.scenario, self.num_envs, planner, plan_memo) if self.scenario.reference.mode == "optimal" else None
         self.retired = np.zeros(self.num_envs, dtype=bool)  # landers whose next episodes no longer matter
-        # the layers of a step, in order (step): the delay queue and one control period (advance, the kernel's step),
-        # what the navigation reports, the time limit, then the memory, the info and the autoreset (_finish)
+        # the layers of a step (composed in step, in this order)
         descent = self.plans.descent if self.plans is not None else 0.0
         self._step = lander_step.KernelStep(self.scenario, self.params, frame_dim(self.scenario), descent)
         self.navigation, self.time_limit = Navigation(self.scenario, self._step), TimeLimit(self.scenario)
@@ -225,8 +224,11 @@ class VectorLanderEnv:
 
     # ------------------------------------------------------------------- step
     def step(self, action):
-        """Thrust (Eq. 39, fuel-limited), dynamics, observation (Eq. 38), ending (Eqs. 30, 33),
-        reward (Eqs. 30-36), then same-step autoreset of the landers whose episode ended."""
+        """One control period through the layers, in order: the delay queue and the step (``advance``
+        and the kernel: thrust, Eq. 39, fuel-limited; dynamics; Eq. 38 of the true state; the ending,
+        Eqs. 30 and 33; the reward, Eqs. 30-36), the navigation (what the policy observes), the time
+        limit, then the observation's memory, the info and the same-step autoreset of the landers
+        whose episode ended (``_finish``)."""
         if self.draws.rngs is None:
             raise RuntimeError("call reset() before step()")
         lander = self.lander
