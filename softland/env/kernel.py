@@ -14,6 +14,7 @@ scenario option, and requires them to agree to rounding.
 from __future__ import annotations
 
 import math
+import types
 
 import numpy as np
 
@@ -446,10 +447,12 @@ def _observe(state, time, rows, c, plan_time, plan_r, plan_v, plan_u, lander, na
 
 class KernelStep:
     """:meth:`softland.env.vector.VectorLanderEnv.step`'s arithmetic for a scenario, in one call of
-    :data:`step_kernel` that also clips the action and finds NaN/inf in it; :meth:`observe` gives a
-    reset's first observation through the same functions."""
+    ``_step`` that also clips the action and finds NaN/inf in it; :meth:`observe` gives a reset's first
+    observation through the same functions. ``kernel``: "numba" (:data:`COMPILED`) or "python"
+    (:data:`INTERPRETED`)."""
 
-    def __init__(self, scenario: ScenarioConfig, params, obs_dim: int, plan_descent: float = 0.0):
+    def __init__(self, scenario: ScenarioConfig, params, obs_dim: int, plan_descent: float, kernel: str):
+        self.step_loop, self.observe_loop = COMPILED if kernel == "numba" else INTERPRETED
         self.constants = kernel_constants(scenario, params, plan_descent)
         self.params, self.shared_lander, self.obs_dim = params, lander_arrays(params), obs_dim
         self.writes_stuck = scenario.dispersions.engine_out.mode == "stuck"  # a failed thruster's held thrust
@@ -469,8 +472,8 @@ class KernelStep:
         new_state, new_time = np.empty((n, state.shape[1])), np.empty(n)
         obs, thrust, terms = np.empty((n, self.obs_dim), dtype=np.float32), np.empty((n, 6)), np.empty((n, len(REWARD_TERMS)))
         reward, outcome, flags, speed, mass_rate = np.empty(n), np.empty(n, dtype=np.int8), np.empty((n, 3), dtype=bool), np.empty(n), np.empty(n)
-        bad = step_kernel(state, time, action, *wind, self.constants, *plan, *lander[:8],
-                          new_state, new_time, obs, thrust, terms, reward, outcome, flags, speed, mass_rate)
+        bad = self.step_loop(state, time, action, *wind, self.constants, *plan, *lander[:8],
+                            new_state, new_time, obs, thrust, terms, reward, outcome, flags, speed, mass_rate)
         if bad >= 0:
             return None
         end = Ending(outcome, flags[:, 0], flags[:, 1], flags[:, 2], np.zeros(n, dtype=bool), speed)  # truncated: the time limit's layer
@@ -483,17 +486,30 @@ class KernelStep:
         state = np.ascontiguousarray(state)
         lander = self.shared_lander if dispersed is None else lander_arrays(self.params, dispersed)
         obs = np.zeros((state.shape[0], self.obs_dim), dtype=np.float32)
-        observe_kernel(state, time, np.asarray(rows, dtype=np.int64), self.constants, *plan, lander[2], lander[8], obs)
+        self.observe_loop(state, time, np.asarray(rows, dtype=np.int64), self.constants, *plan, lander[2], lander[8], obs)
         return obs[rows]
 
 
-if AVAILABLE:
+_PARTS = ("_derivative", "_unit", "_euler_trig", "_dcm", "_reference", "_observation", "_navigation", "_thrust", "_fuel_limit",
+          "_loads", "_rk4", "_ending", "_reward")
+
+
+def _interpreted() -> tuple:
+    """(step, observe) as the interpreter runs them: the functions as written, each calling the others
+    as written, whatever numba makes of this module's own names."""
+    names = dict(globals())
+    for name in (*_PARTS, "_step", "_observe"):
+        f = names[name]
+        names[name] = types.FunctionType(f.__code__, names, f.__name__, f.__defaults__, f.__closure__)
+    return names["_step"], names["_observe"]
+
+
+INTERPRETED = _interpreted()  # sim.kernel: python
+if AVAILABLE:  # sim.kernel: numba
     # error_model numpy: a division by zero gives inf/nan as in the interpreter's NumPy floats, with no check per division
     _inline = {"inline": "always", "error_model": "numpy"}
-    for _name in ("_derivative", "_unit", "_euler_trig", "_dcm", "_reference", "_observation", "_navigation", "_thrust", "_fuel_limit",
-                  "_loads", "_rk4", "_ending", "_reward"):
+    for _name in _PARTS:
         globals()[_name] = numba.njit(cache=True, **_inline)(globals()[_name])
-    step_kernel = numba.njit(cache=True, error_model="numpy")(_step)
-    observe_kernel = numba.njit(cache=True, error_model="numpy")(_observe)
+    COMPILED = (numba.njit(cache=True, error_model="numpy")(_step), numba.njit(cache=True, error_model="numpy")(_observe))
 else:
-    step_kernel, observe_kernel = _step, _observe
+    COMPILED = None

@@ -113,7 +113,7 @@ class VectorLanderEnv:
         self.retired = np.zeros(self.num_envs, dtype=bool)  # landers whose next episodes no longer matter
         # the layers of a step (composed in step, in this order)
         descent = self.plans.descent if self.plans is not None else 0.0
-        self._step = lander_step.KernelStep(self.scenario, self.params, frame_dim(self.scenario), descent)
+        self._step = lander_step.KernelStep(self.scenario, self.params, frame_dim(self.scenario), descent, self.kernel)
         self.navigation, self.time_limit = Navigation(self.scenario, self._step), TimeLimit(self.scenario)
 
     @property
