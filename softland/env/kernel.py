@@ -193,8 +193,8 @@ def _reference(x, t, i, c, plan_time, plan_r, plan_v, plan_u, r_ref, v_ref, u_re
                 u_ref[j] = plan_u[i, n, j] * (1 - f) + plan_u[i, n + 1, j] * f
 
 
-def _observation(x, t, i, c, plan_time, plan_r, plan_v, plan_u, dry, obs, r_ref, v_ref, u_ref, v_err, cm, sin, cos):
-    """Eq. (38) of state x into obs[i] (the oracle's observe); leaves the reference, C_e^b,
+def _observation(x, t, i, c, plan_time, plan_r, plan_v, plan_u, dry, o, r_ref, v_ref, u_ref, v_err, cm, sin, cos):
+    """Eq. (38) of state x into the frame o (the oracle's observe), lander i's plan where it has one; leaves the reference, C_e^b,
     the Euler sines and cosines and v - v_ref of x in the work arrays."""
     _reference(x, t, i, c, plan_time, plan_r, plan_v, plan_u, r_ref, v_ref, u_ref)
     if c[C_REF_MODE] == 2.0 and c[C_PLAN_GAIN] != 0.0:  # reference.plan_position_gain: the field about the plan
@@ -205,24 +205,24 @@ def _observation(x, t, i, c, plan_time, plan_r, plan_v, plan_u, dry, obs, r_ref,
     for j in range(3):
         v_err[j] = x[3 + j] - v_ref[j]
     for j in range(3):
-        obs[i, j] = cm[j, 0] * v_err[0] + cm[j, 1] * v_err[1] + cm[j, 2] * v_err[2]
-        obs[i, 3 + 2 * j] = sin[j]
-        obs[i, 4 + 2 * j] = cos[j]
-        obs[i, 9 + j] = x[10 + j]
+        o[j] = cm[j, 0] * v_err[0] + cm[j, 1] * v_err[1] + cm[j, 2] * v_err[2]
+        o[3 + 2 * j] = sin[j]
+        o[4 + 2 * j] = cos[j]
+        o[9 + j] = x[10 + j]
     for j in range(4):
-        obs[i, 12 + j] = x[6 + j]
+        o[12 + j] = x[6 + j]
     extra = 16
     if c[C_OBS_POS] != 0.0:
         for j in range(3):
-            obs[i, extra + j] = x[j] / c[C_POS_SCALE]
+            o[extra + j] = x[j] / c[C_POS_SCALE]
         extra += 3
     if c[C_OBS_MASS] != 0.0:
-        obs[i, extra] = (x[13] - dry) / c[C_FUEL]
+        o[extra] = (x[13] - dry) / c[C_FUEL]
         extra += 1
     if c[C_REF_MODE] == 2.0 and c[C_OBS_PLAN] != 0.0:
         for j in range(3):
-            obs[i, extra + j] = (x[j] - r_ref[j]) / c[C_PLAN_SCALE]
-            obs[i, extra + 3 + j] = (cm[j, 0] * u_ref[0] + cm[j, 1] * u_ref[1] + cm[j, 2] * u_ref[2]) / c[C_GRAVITY]
+            o[extra + j] = (x[j] - r_ref[j]) / c[C_PLAN_SCALE]
+            o[extra + 3 + j] = (cm[j, 0] * u_ref[0] + cm[j, 1] * u_ref[1] + cm[j, 2] * u_ref[2]) / c[C_GRAVITY]
 
 
 def _navigation(x, e, c, out):
@@ -414,7 +414,7 @@ def _step(state, time, action, steady, amplitude, omega, phase, c, plan_time, pl
         new_time[i] = t
         # Eq. (38) of the true state: its terms serve the ending and the reward (the navigation layer
         # gives the policy that of the state its navigation reports)
-        _observation(x, t, i, c, plan_time, plan_r, plan_v, plan_u, dry, obs, r_ref, v_ref, u_ref, v_err, cm, sin, cos)
+        _observation(x, t, i, c, plan_time, plan_r, plan_v, plan_u, dry, obs[i], r_ref, v_ref, u_ref, v_err, cm, sin, cos)
         code, soft, failed, terminated, touchdown, sp = _ending(x, cos, exhausted, c)
         outcome[i] = int(c[C_OUTCOME + code])
         flags[i, 0], flags[i, 1], flags[i, 2] = soft, failed, terminated
@@ -425,24 +425,26 @@ def _step(state, time, action, steady, amplitude, omega, phase, c, plan_time, pl
 
 
 def _observe(state, time, rows, c, plan_time, plan_r, plan_v, plan_u, lander, nav_noise, obs):
-    """Eq. (38) into obs[i] for each lander i of ``rows``, of the state its navigation reports at its
-    time (a reset's first observation; the step's own comes out of :func:`_step`)."""
+    """Eq. (38) into obs[r] for lander rows[r], of the state its navigation reports at its time (a
+    reset's first observation, and the navigation layer's); ``state`` and ``time``: those landers', in
+    the order of ``rows``; the plans, parameters and noise: every lander's."""
     dt = c[C_DT]
     noisy_nav = c[C_NAV] != 0.0 or c[C_NAV + 1] != 0.0 or c[C_NAV + 2] != 0.0 or c[C_NAV + 3] != 0.0
     x, xo = np.empty(14), np.empty(14)
     r_ref, v_ref, u_ref, v_err = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3)
     cm, sin, cos = np.empty((3, 3)), np.empty(3), np.empty(3)
-    for i in rows:
+    for r in range(rows.shape[0]):
+        i = rows[r]
         p = i if lander.shape[0] > 1 else 0
         for j in range(14):
-            x[j] = state[i, j]
-        t = time[i]
+            x[j] = state[r, j]
+        t = time[r]
         if noisy_nav:
             k = min(int(round(t / dt)), nav_noise.shape[1] - 1)
             _navigation(x, nav_noise[i, k], c, xo)
             for j in range(14):
                 x[j] = xo[j]
-        _observation(x, t, i, c, plan_time, plan_r, plan_v, plan_u, lander[p, 4], obs, r_ref, v_ref, u_ref, v_err, cm, sin, cos)
+        _observation(x, t, i, c, plan_time, plan_r, plan_v, plan_u, lander[p, 4], obs[r], r_ref, v_ref, u_ref, v_err, cm, sin, cos)
 
 
 class KernelStep:
@@ -483,11 +485,11 @@ class KernelStep:
         """Eq. (38) (N', frame) float32 of landers ``rows`` (N',) of ``state`` at ``time``, as their
         navigation reports it; the memory columns zero (the memory layer fills them)."""
         plan = self.no_plan if plan is None else plan
-        state = np.ascontiguousarray(state)
+        rows = np.asarray(rows, dtype=np.int64)
         lander = self.shared_lander if dispersed is None else lander_arrays(self.params, dispersed)
-        obs = np.zeros((state.shape[0], self.obs_dim), dtype=np.float32)
-        self.observe_loop(state, time, np.asarray(rows, dtype=np.int64), self.constants, *plan, lander[2], lander[8], obs)
-        return obs[rows]
+        obs = np.zeros((rows.shape[0], self.obs_dim), dtype=np.float32)
+        self.observe_loop(np.ascontiguousarray(state[rows]), time[rows], rows, self.constants, *plan, lander[2], lander[8], obs)
+        return obs
 
 
 _PARTS = ("_derivative", "_unit", "_euler_trig", "_dcm", "_reference", "_observation", "_navigation", "_thrust", "_fuel_limit",
