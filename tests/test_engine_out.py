@@ -183,5 +183,5 @@ def test_no_lander_the_yaw_ceiling_calls_unlandable_lands_in_any_committed_cell(
         unlandable = np.array([f == "0" for f in flags])
         assert not (outcome[:, unlandable] == Outcome.LANDED).any(), (row, column)
         counted += int(unlandable.sum()) * outcome.shape[0]
-    # 113, 1,137, 118, 118 and 204 unlandable landers of the misalignment, together, its two delay and harsh columns, times 33 fliers
-    assert counted == 55770
+    # 113, 1,137, 118, 118 and 204 unlandable landers of the misalignment, together, its two delay and harsh columns, times 35 fliers
+    assert counted == 59150
