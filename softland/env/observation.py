@@ -49,7 +49,8 @@ def observation_dim(scenario: ScenarioConfig) -> int:
 
 def memory_start(scenario: ScenarioConfig) -> int:
     """The first column of the extras the env fills from its own memory (previous action, failure
-    flag: the last blocks of the table), after those :func:`observe` computes from the state."""
+    flag, disturbance estimate: the last blocks of the table), after those the step computes from the
+    state (softland.env.kernel._observation)."""
     memory = sum(width for name, width in _widths(scenario) if name in MEMORY_BLOCKS)
     return frame_dim(scenario) - memory
 
