@@ -52,8 +52,8 @@ def run_episodes(
     told which landers' episodes are recorded, so it can stop spending effort (an optimiser's
     solves) on the episodes that follow them.
     ``plan_memo``: a dict that keeps the precision task's plans for the next evaluation of the same landers.
-    ``kernel``: the env's (:class:`VectorLanderEnv`; default ``scenario.sim.kernel``); the compiled one
-    equals the reference to rounding. ``kernel`` of the result names the one that ran.
+    ``kernel``: the env's (:class:`VectorLanderEnv`; default ``scenario.sim.kernel``); the step compiled and
+    interpreted agree to rounding. ``kernel`` of the result names the one that ran.
     """
     lander = VectorLanderEnv(episodes, scenario, plan_memo=plan_memo, kernel=kernel)
     policy = make_policy(lander)

@@ -201,6 +201,26 @@ def test_time_limit_can_be_a_failure(calm):
     np.testing.assert_array_equal(env.time, 0.0)  # the reset landers start with the whole time left
 
 
+@pytest.mark.parametrize("timeout", ["truncate", "fail"])
+def test_a_touchdown_in_the_period_that_reaches_t_f_is_a_touchdown_not_a_timeout(calm, timeout):
+    """The time limit's layer ends only the episodes still flying: a lander that lands softly (or
+    hard) in the last period keeps its ending, is not truncated and is not charged eta for the time."""
+    short = dataclasses.replace(calm, sim=dataclasses.replace(calm.sim, t_final=1.0, timeout=timeout))
+    env = VectorLanderEnv(3, short)
+    env.reset(seed=0)
+    for _ in range(4):
+        env.step(np.zeros((3, 6)))
+    env.state[:2, 2] = 0.05  # two landers just above the ground, one high up
+    env.state[:2, 3:6] = [0.0, 0.0, -1.0]  # a soft descent
+    env.state[1, 5] = -4.0  # too fast: a hard landing
+    _, _, terminated, truncated, info = env.step(np.zeros((3, 6)))
+    assert info["outcome"].tolist() == [Outcome.LANDED, Outcome.HARD_LANDING, Outcome.TIMEOUT]
+    assert terminated[:2].all() and not truncated[:2].any()
+    assert info["reward_terms"]["crash"][0] == 0.0 and info["reward_terms"]["crash"][1] == calm.reward.crash
+    assert bool(terminated[2]) == (timeout == "fail") and bool(truncated[2]) == (timeout == "truncate")
+    assert info["reward_terms"]["crash"][2] == (calm.reward.crash if timeout == "fail" else 0.0)
+
+
 def test_running_out_of_fuel_ends_the_episode(calm):
     low = dataclasses.replace(calm, lander=dataclasses.replace(calm.lander, fuel_mass=2.0))
     env = VectorLanderEnv(1, low)

@@ -1,6 +1,6 @@
 """How an episode ends: the outcome codes that the env's ``info["outcome"]``, the step and every
 record use, and the :class:`Ending` that the step (:func:`softland.env.kernel._ending`: Eqs. (30)
-and (33), the time limit) fills."""
+and (33)) and the time limit's layer (:mod:`softland.env.time_limit`) fill."""
 
 from __future__ import annotations
 
@@ -28,7 +28,7 @@ OUTCOME_NAMES = {o: o.name.lower() for o in Outcome if o is not Outcome.RUNNING}
 
 
 def episode_steps(scenario: ScenarioConfig) -> int:
-    """Control periods in an episode that runs to T_f: the first k with k dt >= T_f (the time limit of :func:`softland.env.kernel._ending`)."""
+    """Control periods in an episode that runs to T_f: the first k with k dt >= T_f (:mod:`softland.env.time_limit`)."""
     return math.ceil((scenario.sim.t_final - 1e-9) / scenario.sim.dt - 1e-9)
 
 
