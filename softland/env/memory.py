@@ -1,5 +1,5 @@
 """What a lander's observation remembers beyond its state, as one layer after the step: the policy's
-previous action and the failure flag (the memory columns, :func:`softland.env.observation.fill_memory`),
+previous action, the failure flag and the disturbance estimate (the memory columns, :func:`softland.env.observation.fill_memory`),
 and the last frames (``observation.history``: the observation now, then the ones before it, newest
 first, so that a policy without memory of its own can tell what its dispersions do from how its
 lander answers; issue 34, item 4). The step computes one frame; this layer fills its memory columns
@@ -17,8 +17,8 @@ from softland.scenario import ScenarioConfig
 
 class ObservationMemory:
     """The memory layer of ``scenario``'s landers that take ``act_dim`` actions. What it remembers is
-    in the env's :class:`~softland.env.state.LanderState` (``last_action``, ``frames``); this holds
-    only how to fill and move it on."""
+    in the env's :class:`~softland.env.state.LanderState` (``last_action``, ``frames``, ``disturbance``);
+    this holds only how to fill and move it on."""
 
     def __init__(self, scenario: ScenarioConfig, act_dim: int, params):
         self.scenario, self.observation, self.act_dim = scenario, scenario.observation, act_dim
@@ -63,9 +63,9 @@ class ObservationMemory:
         ``frame``'s memory columns are filled in place (without a history it is the observation)."""
         o = self.observation
         if o.previous_action or o.disturbance:
-            state = state._replace(last_action=np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0))
-        if o.disturbance:
-            state = state._replace(disturbance=self.disturbance.update(state.disturbance, frame, state.last_action))
+            last = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
+            state = (state._replace(last_action=last) if self.disturbance is None else
+                     state._replace(last_action=last, disturbance=self.disturbance.update(state.disturbance, frame, last)))
         if o.previous_action or o.failure or o.disturbance:  # nothing to fill otherwise: keep the step's hot path as it was
             self.fill(frame, state)
         if state.frames is None:

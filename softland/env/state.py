@@ -4,10 +4,10 @@
 body and mass, each lander's clock, its wind, its dispersed parameters and failure, the
 commands still on their way to the thrusters, what its observation remembers, and the plan it
 tracks on the precision task. It is its own ``state_dict``. :func:`advance` is the
-step: ``advance(physics, state, action) -> (state, StepOutput)``, the ``physics`` being the step of
-:class:`~softland.env.kernel.KernelStep`, which holds the landers' nominal parameters. It never writes into the state it is given: the body, clocks
-and delay queue it returns are new arrays, and a thruster that sticks keeps its thrust in a new
-``dispersed.stuck``.
+step: ``advance(physics, state, action) -> (state, StepOutput)``, the ``physics`` being a
+:class:`~softland.env.kernel.KernelStep`, which holds the landers' nominal parameters. It never writes
+into the state it is given: the body, clocks and delay queue it returns are new arrays, and a thruster
+that sticks keeps its thrust in a new ``dispersed.stuck``.
 
 Around it, :class:`~softland.env.vector.VectorLanderEnv` composes the layers: the observation's
 memory (:class:`~softland.env.memory.ObservationMemory`), and the draws, dispersions and plans of
