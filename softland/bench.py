@@ -58,7 +58,7 @@ def bench_sim(sizes=(1, 64, 1024, 4096), steps_per_env: int = 20000, repeats: in
             env = VectorLanderEnv(n, scenario, kernel=kernel)
             env.reset(seed=0)
             steps = max(20, steps_per_env // n) if n > 1 else 5000
-            if kernel == "python":  # interpreted: ~6 times slower than compiled at one lander, ~150 at thousands
+            if kernel == "python":  # interpreted: 4-6 times slower than compiled at one lander, ~140 at thousands
                 steps = max(5, steps // 10)
             rng = np.random.default_rng(0)
             actions = rng.uniform(-0.2, 0.2, size=(16, n, 6))
