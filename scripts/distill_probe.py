@@ -1,0 +1,127 @@
+#!/usr/bin/env python
+"""Issue 34, item 4: a probe of teacher-student distillation (DAgger, Ross, Gordon & Bagnell 2011).
+
+The teacher is the observer controller on the RCS lander (softland.control.observer; privileged: it reads each
+lander's truth and is told its delay). The student is the SAC actor network on the adaptive observation (position,
+fuel, previous action, disturbance estimate; three frames) and sees its observation only.
+
+Each round the landers fly the student's action (the teacher's with probability 0.7**round; round 0 the teacher's
+alone) plus Gaussian noise of NOISE on every command (DART); the teacher labels every state visited, and the student
+is fit to all labels so far: the mean squared error of the actions plus WCOL times that of the mean of the six
+thrusts (the collective, which sets the descent); with LOW (m), half of each minibatch is drawn from the states
+observed below that height. Inputs are standardised by round 0's data; ``--fold`` writes the
+student as a softland-policy file with the standardisation folded into its first layer.
+
+    CAMP=experiments/dispersions/nominal.yaml DELAYS=0,1 NOISE=0.1 WCOL=20 OUT=/tmp/student.pt \\
+        python scripts/distill_probe.py 256 20 800      # landers per delay, rounds, updates per round
+    python scripts/distill_probe.py --fold /tmp/student.pt /tmp/student_policy.pt
+    python -m softland.evaluate --policy /tmp/student_policy.pt --episodes 100 --seed 31337 --dispersions nominal
+
+A probe, not a library feature: docs/experiments-log.md ("Distilling the observer controller") has its results.
+Minibatches come from torch's global generator at its default seed, so a rerun on the same machine repeats them.
+"""
+
+import dataclasses
+import os
+import sys
+import time
+
+import numpy as np
+import torch
+
+from softland.agents import ALGORITHMS
+from softland.control.observer import ObserverController
+from softland.env.outcome import Outcome
+from softland.env.vector import VectorLanderEnv
+from softland.policy import save_policy
+from softland.scenario import ObservationConfig, load_dispersions, load_scenario
+
+OBSERVATION = ObservationConfig(position=True, mass=True, previous_action=True, disturbance=True, history=3)
+HEIGHT = 18  # the observed height's column: Eq. (38)'s 16, then the position (x, y, h) / position_scale
+
+
+def student_scenario():
+    base = load_scenario("experiments/scenarios/rcs.yaml")
+    return dataclasses.replace(base, observation=OBSERVATION, sim=dataclasses.replace(base.sim, timeout="fail"))
+
+
+def new_actor(obs_dim, act_dim):
+    spec = ALGORITHMS["sac"]
+    cfg = spec.config(hidden=(200, 200, 200))
+    return spec.agent.actor_network(obs_dim, act_dim, cfg, torch.Generator().manual_seed(0)), cfg
+
+
+def distill(landers: int, rounds: int, updates: int) -> None:
+    torch.set_num_threads(int(os.environ.get("THREADS", "1")))
+    low = float(os.environ.get("LOW", "0"))  # m: half of every minibatch from states below this height (0: none)
+    campaign = load_dispersions(os.environ.get("CAMP", "experiments/dispersions/adaptive-training.yaml"))
+    delays = [int(x) for x in os.environ.get("DELAYS", "0,1,2").split(",")]
+    noise, wcol, lr = float(os.environ.get("NOISE", "0.1")), float(os.environ.get("WCOL", "20")), 1e-3
+    sc = student_scenario()
+    envs = [VectorLanderEnv(landers, dataclasses.replace(sc, dispersions=dataclasses.replace(campaign, delay_steps=d))) for d in delays]
+    teachers = [ObserverController(e) for e in envs]  # one per delay: the observer is told its lander's delay
+    actor, _ = new_actor(envs[0].obs_dim, envs[0].act_dim)
+    mu, sd = torch.zeros(envs[0].obs_dim), torch.ones(envs[0].obs_dim)
+    opt = torch.optim.Adam(actor.parameters(), lr=lr)
+    starts = [e.reset(seed=10 + i) for i, e in enumerate(envs)]
+    obs, truth = [s[0] for s in starts], [s[1]["truth"] for s in starts]
+    seen, labels = [], []
+    rng = np.random.default_rng(0)
+    for k in range(rounds):
+        beta = 0.7**k
+        t0, landed, ended = time.time(), 0, 0
+        for _ in range(150):
+            for i, (env, teacher) in enumerate(zip(envs, teachers)):
+                label = teacher(obs[i], truth[i])
+                with torch.no_grad():
+                    student = actor((torch.as_tensor(obs[i], dtype=torch.float32) - mu) / sd).numpy().astype(np.float64)
+                flown = np.where((rng.random(landers) < beta)[:, None], label, student)
+                action = np.clip(flown + noise * rng.standard_normal(label.shape), -1, 1)
+                teacher.sent[:, -1] = action  # the observer pairs each period with the command that acted
+                seen.append(obs[i].astype(np.float32))
+                labels.append(label.astype(np.float32))
+                obs[i], _, term, trunc, info = env.step(action)
+                truth[i] = info["truth"]
+                done = term | trunc
+                ended += int(done.sum())
+                landed += int((info["outcome"][done] == Outcome.LANDED).sum())
+        t1 = time.time()
+        x, y = torch.as_tensor(np.concatenate(seen)), torch.as_tensor(np.concatenate(labels))
+        if k == 0:
+            mu[:], sd[:] = x.mean(0), x.std(0).clamp_min(1e-3)
+        near = torch.nonzero(x[:, HEIGHT] * OBSERVATION.position_scale < low).flatten() if low > 0 else None
+        for g in opt.param_groups:
+            g["lr"] = lr * 0.9**k
+        for _ in range(updates):
+            j = torch.randint(0, len(x), (2048,)) if near is None or len(near) == 0 else \
+                torch.cat([torch.randint(0, len(x), (1024,)), near[torch.randint(0, len(near), (1024,))]])
+            err = actor((x[j] - mu) / sd) - y[j]
+            loss = (err**2).mean() + wcol * (err[:, :6].mean(1) ** 2).mean()
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+        print(f"round {k} beta {beta:.3f} landed {landed}/{ended} samples {len(x)} loss {loss.item():.4f} "
+              f"flown {t1 - t0:.1f}s fit {time.time() - t1:.1f}s", flush=True)
+    torch.save({"actor": actor.state_dict(), "mu": mu, "sd": sd}, os.environ.get("OUT", "/tmp/student.pt"))
+
+
+def fold_policy(src: str, dst: str) -> None:
+    """The student with x' = (x - mu) / sd folded into its first layer (x' @ w + b), as a softland-policy file."""
+    d = torch.load(src)
+    sc = student_scenario()
+    actor, cfg = new_actor(d["mu"].numel(), 7)
+    actor.load_state_dict(d["actor"])
+    mu, sd = d["mu"].double(), d["sd"].double()
+    with torch.no_grad():
+        w, b = actor.heads.weights[0], actor.heads.biases[0]  # (2, in, h), (2, 1, h)
+        w64 = w.double() / sd[None, :, None]
+        b.copy_((b.double() - torch.einsum("i,nih->nh", mu, w64)[:, None, :]).float())
+        w.copy_(w64.float())
+    save_policy(actor, "sac", cfg, d["mu"].numel(), 7, sc, None, dst)
+
+
+if __name__ == "__main__":
+    if sys.argv[1] == "--fold":
+        fold_policy(sys.argv[2], sys.argv[3])
+    else:
+        distill(*(int(a) for a in sys.argv[1:4]))
