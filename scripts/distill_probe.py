@@ -31,13 +31,14 @@ import torch
 
 from softland.agents import ALGORITHMS
 from softland.control.observer import ObserverController
+from softland.env.observation import OBS_DIM, action_dim, observation_dim
 from softland.env.outcome import Outcome
 from softland.env.vector import VectorLanderEnv
 from softland.policy import save_policy
 from softland.scenario import ObservationConfig, load_dispersions, load_scenario
 
 OBSERVATION = ObservationConfig(position=True, mass=True, previous_action=True, disturbance=True, history=3)
-HEIGHT = 18  # the observed height's column: Eq. (38)'s 16, then the position (x, y, h) / position_scale
+HEIGHT = OBS_DIM + 2  # the observed height's column: Eq. (38), then the position (x, y, h) / position_scale
 
 
 def student_scenario():
@@ -107,9 +108,10 @@ def distill(landers: int, rounds: int, updates: int) -> None:
 
 def fold_policy(src: str, dst: str) -> None:
     """The student with x' = (x - mu) / sd folded into its first layer (x' @ w + b), as a softland-policy file."""
-    d = torch.load(src)
+    d = torch.load(src, weights_only=True)  # a student file is data: tensors only
     sc = student_scenario()
-    actor, cfg = new_actor(d["mu"].numel(), 7)
+    obs_dim, act_dim = observation_dim(sc), action_dim(sc)
+    actor, cfg = new_actor(obs_dim, act_dim)
     actor.load_state_dict(d["actor"])
     mu, sd = d["mu"].double(), d["sd"].double()
     with torch.no_grad():
@@ -117,7 +119,7 @@ def fold_policy(src: str, dst: str) -> None:
         w64 = w.double() / sd[None, :, None]
         b.copy_((b.double() - torch.einsum("i,nih->nh", mu, w64)[:, None, :]).float())
         w.copy_(w64.float())
-    save_policy(actor, "sac", cfg, d["mu"].numel(), 7, sc, None, dst)
+    save_policy(actor, "sac", cfg, obs_dim, act_dim, sc, None, dst)
 
 
 if __name__ == "__main__":
