@@ -9,11 +9,14 @@ Each round the landers fly the student's action (the teacher's with probability 
 alone) plus Gaussian noise of NOISE on every command (DART); the teacher labels every state visited, and the student
 is fit to all labels so far: the mean squared error of the actions plus WCOL times that of the mean of the six
 thrusts (the collective, which sets the descent); with LOW (m), half of each minibatch is drawn from the states
-observed below that height. Inputs are standardised by round 0's data; ``--fold`` writes the
-student as a softland-policy file with the standardisation folded into its first layer.
+observed below that height; with STOP=0 the student's observation lacks ``observation.stopping_speed``. Inputs
+are standardised by round 0's data. The student is saved to OUT after every round; ``--eval`` flies it on the 100
+validation landers of seed 31337 under nothing dispersed, ``nominal.yaml`` and ``nominal.yaml`` with delay 1, and
+``--fold`` writes it as a softland-policy file with the standardisation folded into its first layer.
 
     CAMP=experiments/dispersions/nominal.yaml DELAYS=0,1 NOISE=0.1 WCOL=20 OUT=/tmp/student.pt \\
         python scripts/distill_probe.py 256 20 800      # landers per delay, rounds, updates per round
+    python scripts/distill_probe.py --eval /tmp/student.pt
     python scripts/distill_probe.py --fold /tmp/student.pt /tmp/student_policy.pt
     python -m softland.evaluate --policy /tmp/student_policy.pt --episodes 100 --seed 31337 --dispersions nominal
 
@@ -34,16 +37,18 @@ from softland.control.observer import ObserverController
 from softland.env.observation import OBS_DIM, action_dim, observation_dim
 from softland.env.outcome import Outcome
 from softland.env.vector import VectorLanderEnv
+from softland.evaluate import run_episodes, summarize_landings
 from softland.policy import save_policy
-from softland.scenario import ObservationConfig, load_dispersions, load_scenario
+from softland.scenario import load_dispersions, load_scenario
 
-OBSERVATION = ObservationConfig(position=True, mass=True, previous_action=True, disturbance=True, history=3)
 HEIGHT = OBS_DIM + 2  # the observed height's column: Eq. (38), then the position (x, y, h) / position_scale
 
 
-def student_scenario():
-    base = load_scenario("experiments/scenarios/rcs.yaml")
-    return dataclasses.replace(base, observation=OBSERVATION, sim=dataclasses.replace(base.sim, timeout="fail"))
+def student_scenario(stop: bool = True):
+    """The student's lander and observation, ``experiments/scenarios/rcs-student.yaml``; without
+    ``observation.stopping_speed`` unless ``stop`` (probes A-E, which ran before it existed)."""
+    sc = load_scenario("experiments/scenarios/rcs-student.yaml")
+    return dataclasses.replace(sc, observation=dataclasses.replace(sc.observation, stopping_speed=stop))
 
 
 def new_actor(obs_dim, act_dim):
@@ -58,7 +63,8 @@ def distill(landers: int, rounds: int, updates: int) -> None:
     campaign = load_dispersions(os.environ.get("CAMP", "experiments/dispersions/adaptive-training.yaml"))
     delays = [int(x) for x in os.environ.get("DELAYS", "0,1,2").split(",")]
     noise, wcol, lr = float(os.environ.get("NOISE", "0.1")), float(os.environ.get("WCOL", "20")), 1e-3
-    sc = student_scenario()
+    stop = os.environ.get("STOP", "1") == "1"
+    sc = student_scenario(stop)
     envs = [VectorLanderEnv(landers, dataclasses.replace(sc, dispersions=dataclasses.replace(campaign, delay_steps=d))) for d in delays]
     teachers = [ObserverController(e) for e in envs]  # one per delay: the observer is told its lander's delay
     actor, _ = new_actor(envs[0].obs_dim, envs[0].act_dim)
@@ -90,7 +96,7 @@ def distill(landers: int, rounds: int, updates: int) -> None:
         x, y = torch.as_tensor(np.concatenate(seen)), torch.as_tensor(np.concatenate(labels))
         if k == 0:
             mu[:], sd[:] = x.mean(0), x.std(0).clamp_min(1e-3)
-        near = torch.nonzero(x[:, HEIGHT] * OBSERVATION.position_scale < low).flatten() if low > 0 else None
+        near = torch.nonzero(x[:, HEIGHT] * sc.observation.position_scale < low).flatten() if low > 0 else None
         for g in opt.param_groups:
             g["lr"] = lr * 0.9**k
         for _ in range(updates):
@@ -103,13 +109,36 @@ def distill(landers: int, rounds: int, updates: int) -> None:
             opt.step()
         print(f"round {k} beta {beta:.3f} landed {landed}/{ended} samples {len(x)} loss {loss.item():.4f} "
               f"flown {t1 - t0:.1f}s fit {time.time() - t1:.1f}s", flush=True)
-    torch.save({"actor": actor.state_dict(), "mu": mu, "sd": sd}, os.environ.get("OUT", "/tmp/student.pt"))
+        torch.save({"actor": actor.state_dict(), "mu": mu, "sd": sd, "stop": torch.tensor(stop), "round": torch.tensor(k)},
+                   os.environ.get("OUT", "/tmp/student.pt"))  # every round: a stopped probe keeps its last student
+
+
+def evaluate_student(src: str) -> None:
+    """The student flown on the 100 validation landers of seed 31337: nothing dispersed, nominal.yaml, and it with
+    delay 1 (what ``--fold`` and three ``softland.evaluate --dispersions`` runs give, in one call)."""
+    d = torch.load(src, weights_only=True)  # a student file is data: tensors only
+    base = student_scenario(bool(d["stop"]))
+    campaign = load_dispersions("experiments/dispersions/nominal.yaml")
+    for name, dispersed in (("none", None), ("together", campaign), ("delay 1", dataclasses.replace(campaign, delay_steps=1))):
+        sc = base if dispersed is None else dataclasses.replace(base, dispersions=dispersed)
+
+        def make_policy(env):
+            actor, _ = new_actor(env.obs_dim, env.act_dim)
+            actor.load_state_dict(d["actor"])
+
+            def policy(obs):
+                with torch.no_grad():
+                    return actor((torch.as_tensor(obs, dtype=torch.float32) - d["mu"]) / d["sd"]).numpy().astype(np.float64)
+            return policy
+
+        outcomes = summarize_landings(run_episodes(sc, make_policy, 100, 31337))["outcomes"]
+        print(f"{name}: landed {outcomes['landed']}/100 {outcomes}", flush=True)
 
 
 def fold_policy(src: str, dst: str) -> None:
     """The student with x' = (x - mu) / sd folded into its first layer (x' @ w + b), as a softland-policy file."""
     d = torch.load(src, weights_only=True)  # a student file is data: tensors only
-    sc = student_scenario()
+    sc = student_scenario(bool(d["stop"]))
     obs_dim, act_dim = observation_dim(sc), action_dim(sc)
     actor, cfg = new_actor(obs_dim, act_dim)
     actor.load_state_dict(d["actor"])
@@ -123,7 +152,9 @@ def fold_policy(src: str, dst: str) -> None:
 
 
 if __name__ == "__main__":
-    if sys.argv[1] == "--fold":
+    if sys.argv[1] == "--eval":
+        evaluate_student(sys.argv[2])
+    elif sys.argv[1] == "--fold":
         fold_policy(sys.argv[2], sys.argv[3])
     else:
         distill(*(int(a) for a in sys.argv[1:4]))

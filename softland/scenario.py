@@ -207,6 +207,7 @@ class ObservationConfig:
     position: bool = False  # append r / position_scale (x, y, h)
     position_scale: float = 100.0  # m
     mass: bool = False  # append the fuel fraction left, (m - m_dry) / m_fuel
+    stopping_speed: bool = False  # append sqrt(2 g h) / 10 m/s of the height h: the descent speed a deceleration of g stops within h
     plan: bool = False  # optimal reference: append (r - r_ref) / plan_error_scale and C_e^b u_ref / g
     plan_error_scale: float = 100.0  # m
     previous_action: bool = False  # append the action the policy gave in the last period (zeros after a reset)

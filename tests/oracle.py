@@ -81,6 +81,9 @@ def observe(s: np.ndarray, c_eb: np.ndarray, scenario: ScenarioConfig, ref=None,
         lander = scenario.lander
         obs[:, extra] = (s[:, MASS] - (lander.dry_mass if dry_mass is None else dry_mass)) / lander.fuel_mass
         extra += 1
+    if o.stopping_speed:
+        obs[:, extra] = np.sqrt(2.0 * scenario.world.gravity * np.maximum(s[:, POS][:, 2], 0.0)) / 10.0
+        extra += 1
     if o.plan:
         obs[:, extra : extra + 3] = (s[:, POS] - ref[0]) / o.plan_error_scale
         obs[:, extra + 3 : extra + 6] = np.einsum("nij,nj->ni", c_eb, ref[2]) / scenario.world.gravity

@@ -10,7 +10,7 @@ from softland.env.outcome import Outcome
 from softland.env.reference import reference_velocity
 from softland.env.reward import REWARD_TERMS
 from softland.env.vector import VectorLanderEnv
-from softland.scenario import ObservationConfig, ReferenceConfig
+from softland.scenario import DispersionConfig, ObservationConfig, ReferenceConfig, load_dispersions
 from softland.sim.rotation import dcm_earth_to_body, quat_from_euler
 from softland.sim.thrusters import action_from_thrust, thrust_from_action
 
@@ -64,6 +64,24 @@ def test_observation_extras_append_position_and_fuel(paper):
     dry, fuel = paper.lander.wet_mass - paper.lander.fuel_mass, paper.lander.fuel_mass
     np.testing.assert_allclose(obs[:, 19], (env.state[:, 13] - dry) / fuel, rtol=1e-6)
     assert (obs[:, 19] < 1.0).all()
+
+
+def test_stopping_speed_is_sqrt_2gh_of_the_height_the_navigation_reports(paper):
+    campaign = load_dispersions("experiments/dispersions/nominal.yaml")
+    scenario = dataclasses.replace(paper, observation=ObservationConfig(position=True, mass=True, stopping_speed=True), dispersions=campaign)
+    env = VectorLanderEnv(64, scenario)
+    assert env.obs_dim == OBS_DIM + 5
+    obs, info = env.reset(seed=3)
+    for _ in range(40):
+        h = obs[:, 18] * 100.0  # the observed height (position block), nav noise and all
+        np.testing.assert_allclose(obs[:, 20], np.sqrt(2.0 * env.params.gravity * np.maximum(h, 0.0)) / 10.0, rtol=1e-5, atol=1e-6)
+        assert not np.allclose(h, info["truth"].state[:, 2])  # the noise is there: the block reads the navigated height
+        obs, _, _, _, info = env.step(np.full((64, 6), -0.3))
+    ground = dataclasses.replace(scenario, dispersions=DispersionConfig())
+    env = VectorLanderEnv(3, ground)
+    env.reset(seed=0)
+    env.state[:, 2] = [-0.2, 0.0, 2.0]  # below the ground, at it, and 2 m up
+    np.testing.assert_allclose(env.observe()[:, 20], [0.0, 0.0, np.sqrt(4.0 * env.params.gravity) / 10.0], rtol=1e-6)
 
 
 def test_observation_bound_follows_the_layout(paper):

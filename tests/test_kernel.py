@@ -37,7 +37,7 @@ def _variants():
                                                dispersions=dataclasses.replace(campaign, engine_out=stuck))
     yield "dispersed-off-extras", dataclasses.replace(
         paper, dispersions=dataclasses.replace(campaign, engine_out=dataclasses.replace(stuck, mode="off")),
-        observation=ObservationConfig(position=True, mass=True))
+        observation=ObservationConfig(position=True, mass=True, stopping_speed=True))
     pytest.importorskip("cvxpy")
     yield "precision", load_scenario("experiments/scenarios/precision.yaml")
     precision = load_scenario("experiments/scenarios/precision.yaml")

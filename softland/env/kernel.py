@@ -40,14 +40,14 @@ REFERENCE_MODES = {"guidance": 0, "constant": 1, "optimal": 2}
 # the constants vector: slot names and widths, in order (see kernel_constants)
 _SLOTS = (("DT", 1), ("SUBSTEPS", 1), ("GRAVITY", 1), ("FUEL", 1), ("TMIN", 1), ("TMAX", 1), ("WIND", 1), ("REF_MODE", 1),
           ("KV1", 1), ("KV2", 1), ("H1", 1), ("R1", 3), ("R2", 3), ("VCONST", 3),
-          ("PLAN_DESCENT", 1), ("PLAN_GAIN", 1), ("OBS_POS", 1), ("POS_SCALE", 1), ("OBS_MASS", 1), ("OBS_PLAN", 1), ("PLAN_SCALE", 1),
+          ("PLAN_DESCENT", 1), ("PLAN_GAIN", 1), ("OBS_POS", 1), ("POS_SCALE", 1), ("OBS_MASS", 1), ("OBS_STOP", 1), ("OBS_PLAN", 1), ("PLAN_SCALE", 1),
           ("TD_SPEED", 1), ("COS_TD_ATT", 1), ("TD_RATE", 1), ("COS_TD_YAW", 1), ("COS_CRASH", 1), ("REWARD", len(REWARD_TERMS)),
           ("NOISE_PCT", 1), ("STUCK", 1), ("NAV", 4), ("RCS_TORQUE", 1), ("RCS_FLOW", 1),
           # values of other modules: the compiled loop reads them here, not as globals frozen into numba's cache
           ("TRIG_SWITCH", 1), ("GIMBAL_LOCK", 1), ("OUTCOME", len(_ENDINGS)))
 _offsets = np.cumsum([0] + [w for _, w in _SLOTS])
 (C_DT, C_SUBSTEPS, C_GRAVITY, C_FUEL, C_TMIN, C_TMAX, C_WIND, C_REF_MODE, C_KV1, C_KV2, C_H1, C_R1, C_R2,
- C_VCONST, C_PLAN_DESCENT, C_PLAN_GAIN, C_OBS_POS, C_POS_SCALE, C_OBS_MASS, C_OBS_PLAN, C_PLAN_SCALE, C_TD_SPEED, C_COS_TD_ATT, C_TD_RATE,
+ C_VCONST, C_PLAN_DESCENT, C_PLAN_GAIN, C_OBS_POS, C_POS_SCALE, C_OBS_MASS, C_OBS_STOP, C_OBS_PLAN, C_PLAN_SCALE, C_TD_SPEED, C_COS_TD_ATT, C_TD_RATE,
  C_COS_TD_YAW, C_COS_CRASH, C_REWARD, C_NOISE_PCT, C_STUCK, C_NAV, C_RCS_TORQUE, C_RCS_FLOW,
  C_TRIG_SWITCH, C_GIMBAL_LOCK, C_OUTCOME) = (int(o) for o in _offsets[:-1])
 N_CONSTANTS = int(_offsets[-1])
@@ -66,7 +66,7 @@ def kernel_constants(scenario: ScenarioConfig, params, plan_descent: float = 0.0
     c[C_R1 : C_R1 + 3], c[C_R2 : C_R2 + 3], c[C_VCONST : C_VCONST + 3] = ref.r1, ref.r2, ref.velocity
     c[C_PLAN_DESCENT], c[C_PLAN_GAIN] = plan_descent, ref.plan_position_gain
     c[C_OBS_POS], c[C_POS_SCALE], c[C_OBS_MASS] = obs.position, obs.position_scale, obs.mass
-    c[C_OBS_PLAN], c[C_PLAN_SCALE] = obs.plan, obs.plan_error_scale
+    c[C_OBS_STOP], c[C_OBS_PLAN], c[C_PLAN_SCALE] = obs.stopping_speed, obs.plan, obs.plan_error_scale
     c[C_TD_SPEED], c[C_COS_TD_ATT], c[C_TD_RATE] = lim.touchdown_speed, np.cos(np.deg2rad(lim.touchdown_attitude_deg)), lim.touchdown_rate
     c[C_COS_TD_YAW] = -np.inf if lim.touchdown_yaw_deg is None else np.cos(np.deg2rad(lim.touchdown_yaw_deg))
     c[C_COS_CRASH] = np.cos(np.deg2rad(lim.crash_attitude_deg))
@@ -218,6 +218,9 @@ def _observation(x, t, i, c, plan_time, plan_r, plan_v, plan_u, dry, o, r_ref, v
         extra += 3
     if c[C_OBS_MASS] != 0.0:
         o[extra] = (x[13] - dry) / c[C_FUEL]
+        extra += 1
+    if c[C_OBS_STOP] != 0.0:  # steep at the ground, where the height column alone resolves the last metres poorly
+        o[extra] = math.sqrt(2.0 * c[C_GRAVITY] * max(x[2], 0.0)) / 10.0
         extra += 1
     if c[C_REF_MODE] == 2.0 and c[C_OBS_PLAN] != 0.0:
         for j in range(3):
