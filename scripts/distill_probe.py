@@ -9,10 +9,11 @@ Each round the landers fly the student's action (the teacher's with probability 
 alone) plus Gaussian noise of NOISE on every command (DART); the teacher labels every state visited, and the student
 is fit to all labels so far: the mean squared error of the actions plus WCOL times that of the mean of the six
 thrusts (the collective, which sets the descent); with LOW (m), half of each minibatch is drawn from the states
-observed below that height; with STOP=0 the student's observation lacks ``observation.stopping_speed``. Inputs
-are standardised by round 0's data. The student is saved to OUT after every round; ``--eval`` flies it on the 100
-validation landers of seed 31337 under nothing dispersed, ``nominal.yaml`` and ``nominal.yaml`` with delay 1, and
-``--fold`` writes it as a softland-policy file with the standardisation folded into its first layer.
+observed below that height. VTD (m/s) sets the teacher's touchdown speed; with STOP=0 the student's observation
+lacks ``observation.stopping_speed``. Inputs are standardised by round 0's data. The student is saved to OUT
+after every round; ``--eval`` flies it on the 100 validation landers of seed 31337 under nothing dispersed,
+``nominal.yaml`` and ``nominal.yaml`` with delay 1, and ``--fold`` writes it as a softland-policy file with the
+standardisation folded into its first layer.
 
     CAMP=experiments/dispersions/nominal.yaml DELAYS=0,1 NOISE=0.1 WCOL=20 OUT=/tmp/student.pt \\
         python scripts/distill_probe.py 256 20 800      # landers per delay, rounds, updates per round
@@ -33,7 +34,7 @@ import numpy as np
 import torch
 
 from softland.agents import ALGORITHMS
-from softland.control.observer import ObserverController
+from softland.control.observer import ObserverController, ObserverGains
 from softland.env.observation import OBS_DIM, action_dim, observation_dim
 from softland.env.outcome import Outcome
 from softland.env.vector import VectorLanderEnv
@@ -66,7 +67,8 @@ def distill(landers: int, rounds: int, updates: int) -> None:
     stop = os.environ.get("STOP", "1") == "1"
     sc = student_scenario(stop)
     envs = [VectorLanderEnv(landers, dataclasses.replace(sc, dispersions=dataclasses.replace(campaign, delay_steps=d))) for d in delays]
-    teachers = [ObserverController(e) for e in envs]  # one per delay: the observer is told its lander's delay
+    gains = ObserverGains(touchdown_speed=float(os.environ.get("VTD", ObserverGains.touchdown_speed)))
+    teachers = [ObserverController(e, gains) for e in envs]  # one per delay: the observer is told its lander's delay
     actor, _ = new_actor(envs[0].obs_dim, envs[0].act_dim)
     mu, sd = torch.zeros(envs[0].obs_dim), torch.ones(envs[0].obs_dim)
     opt = torch.optim.Adam(actor.parameters(), lr=lr)
