@@ -9,9 +9,10 @@ Each round the landers fly the student's action (the teacher's with probability 
 alone) plus Gaussian noise of NOISE on every command (DART); the teacher labels every state visited, and the student
 is fit to all labels so far: the mean squared error of the actions plus WCOL times that of the mean of the six
 thrusts (the collective, which sets the descent); with LOW (m), half of each minibatch is drawn from the states
-observed below that height. VTD (m/s) sets the teacher's touchdown speed; with STOP=0 the student's observation
-lacks ``observation.stopping_speed``. Inputs are standardised by round 0's data. The student is saved to OUT
-after every round; ``--eval`` flies it on the 100 validation landers of seed 31337 under nothing dispersed,
+observed below that height. VTD (m/s) sets the teacher's touchdown speed, and NAVIGATED (a filter gain, 0 for
+none) has it fly the state the navigation reports (scripts/navigated_observer_probe.py) instead of the truth; with
+STOP=0 the student's observation lacks ``observation.stopping_speed``. Inputs are standardised by round 0's data.
+The student is saved to OUT after every round; ``--eval`` flies it on the 100 validation landers of seed 31337 under nothing dispersed,
 ``nominal.yaml`` and ``nominal.yaml`` with delay 1, and ``--fold`` writes it as a softland-policy file with the
 standardisation folded into its first layer.
 
@@ -32,6 +33,7 @@ import time
 
 import numpy as np
 import torch
+from navigated_observer_probe import NavigatedObserver  # scripts/, beside this one
 
 from softland.agents import ALGORITHMS
 from softland.control.observer import ObserverController, ObserverGains
@@ -68,7 +70,8 @@ def distill(landers: int, rounds: int, updates: int) -> None:
     sc = student_scenario(stop)
     envs = [VectorLanderEnv(landers, dataclasses.replace(sc, dispersions=dataclasses.replace(campaign, delay_steps=d))) for d in delays]
     gains = ObserverGains(touchdown_speed=float(os.environ.get("VTD", ObserverGains.touchdown_speed)))
-    teachers = [ObserverController(e, gains) for e in envs]  # one per delay: the observer is told its lander's delay
+    gain = float(os.environ.get("NAVIGATED", "-1"))  # >= 0: the teacher flies the reported state, through a filter of this gain
+    teachers = [ObserverController(e, gains) if gain < 0 else NavigatedObserver(e, gain, gains) for e in envs]  # one per delay
     actor, _ = new_actor(envs[0].obs_dim, envs[0].act_dim)
     mu, sd = torch.zeros(envs[0].obs_dim), torch.ones(envs[0].obs_dim)
     opt = torch.optim.Adam(actor.parameters(), lr=lr)
@@ -86,7 +89,7 @@ def distill(landers: int, rounds: int, updates: int) -> None:
                     student = actor((torch.as_tensor(obs[i], dtype=torch.float32) - mu) / sd).numpy().astype(np.float64)
                 flown = np.where((rng.random(landers) < beta)[:, None], label, student)
                 action = np.clip(flown + noise * rng.standard_normal(label.shape), -1, 1)
-                teacher.sent[:, -1] = action  # the observer pairs each period with the command that acted
+                getattr(teacher, "inner", teacher).sent[:, -1] = action  # the observer pairs each period with the command that acted
                 seen.append(obs[i].astype(np.float32))
                 labels.append(label.astype(np.float32))
                 obs[i], _, term, trunc, info = env.step(action)
