@@ -16,8 +16,8 @@ The student is saved to OUT after every round; ``--eval`` flies it on the 100 va
 ``nominal.yaml`` and ``nominal.yaml`` with delay 1, and ``--fold`` writes it as a softland-policy file with the
 standardisation folded into its first layer.
 
-    CAMP=experiments/dispersions/nominal.yaml DELAYS=0,1 NOISE=0.1 WCOL=20 OUT=/tmp/student.pt \\
-        python scripts/distill_probe.py 256 20 800      # landers per delay, rounds, updates per round
+    CAMP=experiments/dispersions/nominal.yaml DELAYS=0,1 NOISE=0.1 WCOL=20 VTD=1.0 OUT=/tmp/student.pt \\
+        python scripts/distill_probe.py 256 30 800      # landers per delay, rounds, updates per round (probe ev)
     python scripts/distill_probe.py --eval /tmp/student.pt
     python scripts/distill_probe.py --fold /tmp/student.pt /tmp/student_policy.pt
     python -m softland.evaluate --policy /tmp/student_policy.pt --episodes 100 --seed 31337 --dispersions nominal
