@@ -40,7 +40,8 @@ REFERENCE_MODES = {"guidance": 0, "constant": 1, "optimal": 2}
 # the constants vector: slot names and widths, in order (see kernel_constants)
 _SLOTS = (("DT", 1), ("SUBSTEPS", 1), ("GRAVITY", 1), ("FUEL", 1), ("TMIN", 1), ("TMAX", 1), ("WIND", 1), ("REF_MODE", 1),
           ("KV1", 1), ("KV2", 1), ("H1", 1), ("R1", 3), ("R2", 3), ("VCONST", 3),
-          ("PLAN_DESCENT", 1), ("PLAN_GAIN", 1), ("OBS_POS", 1), ("POS_SCALE", 1), ("OBS_MASS", 1), ("OBS_STOP", 1), ("OBS_PLAN", 1), ("PLAN_SCALE", 1),
+          ("PLAN_DESCENT", 1), ("PLAN_GAIN", 1), ("OBS_POS", 1), ("POS_SCALE", 1), ("OBS_MASS", 1), ("OBS_STOP", 1), ("OBS_PLAN", 1),
+          ("PLAN_SCALE", 1),
           ("TD_SPEED", 1), ("COS_TD_ATT", 1), ("TD_RATE", 1), ("COS_TD_YAW", 1), ("COS_CRASH", 1), ("REWARD", len(REWARD_TERMS)),
           ("NOISE_PCT", 1), ("STUCK", 1), ("NAV", 4), ("RCS_TORQUE", 1), ("RCS_FLOW", 1),
           # values of other modules: the compiled loop reads them here, not as globals frozen into numba's cache

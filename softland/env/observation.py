@@ -22,7 +22,8 @@ def action_dim(scenario: ScenarioConfig) -> int:
 
 # the optional blocks after Eq. (38), in their order, and their widths (``observation.<name>``); the
 # previous action is as wide as the action (:func:`action_dim`), the failure flag one column per main thruster
-OBSERVATION_BLOCKS = (("position", 3), ("mass", 1), ("stopping_speed", 1), ("plan", 6), ("previous_action", None), ("failure", ACT_DIM), ("disturbance", 3))
+OBSERVATION_BLOCKS = (("position", 3), ("mass", 1), ("stopping_speed", 1), ("plan", 6),
+                      ("previous_action", None), ("failure", ACT_DIM), ("disturbance", 3))
 MEMORY_BLOCKS = ("previous_action", "failure", "disturbance")  # the last blocks, which the memory layer fills
 
 
