@@ -1,6 +1,6 @@
 """The observation of Eq. (38) over a batch of landers, its optional blocks after it (position,
-fuel, the plan, and the memory columns: the previous action and the failure flag), their layout
-and bounds."""
+fuel, the stopping speed, the plan, and the memory columns: the previous action, the failure flag
+and the disturbance estimate), their layout and bounds."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import numpy as np
 from softland.env.dispersions import Dispersed, thruster_out
 from softland.scenario import ScenarioConfig
 
-OBS_DIM = 16  # Eq. (38); scenario.observation can append position, fuel, the plan and the memory (observation_dim)
+OBS_DIM = 16  # Eq. (38); scenario.observation can append position, fuel, the stopping speed, the plan and the memory (observation_dim)
 
 
 ACT_DIM = 6  # the main thrusters' actions (Eq. 39); an RCS adds one (action_dim)
@@ -57,8 +57,8 @@ def memory_start(scenario: ScenarioConfig) -> int:
 
 
 def observation_bound(scenario: ScenarioConfig) -> np.ndarray:
-    """|obs_i| <= bound_i for the layout of :func:`observation_dim`: dv_b, (p, q, r), the position
-    and the plan's terms are unbounded; sines, cosines, the quaternion, the fuel fraction, the
+    """|obs_i| <= bound_i for the layout of :func:`observation_dim`: dv_b, (p, q, r), the position,
+    the stopping speed and the plan's terms are unbounded; sines, cosines, the quaternion, the fuel fraction, the
     previous action and the failure flag lie in [-1, 1], the disturbance estimate is unbounded; each
     frame of the history alike."""
     o = scenario.observation
