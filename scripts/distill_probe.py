@@ -12,9 +12,9 @@ thrusts (the collective, which sets the descent); with LOW (m), half of each min
 observed below that height. VTD (m/s) sets the teacher's touchdown speed, and NAVIGATED (a filter gain, 0 for
 none) has it fly the state the navigation reports (scripts/navigated_observer_probe.py) instead of the truth; with
 STOP=0 the student's observation lacks ``observation.stopping_speed``. Inputs are standardised by round 0's data.
-The student is saved to OUT after every round; ``--eval`` flies it on the 100 validation landers of seed 31337 under nothing dispersed,
-``nominal.yaml`` and ``nominal.yaml`` with delay 1, and ``--fold`` writes it as a softland-policy file with the
-standardisation folded into its first layer.
+The student is saved to OUT after every round; ``--eval`` flies it on the 100 validation landers of seed 31337
+under nothing dispersed, ``nominal.yaml`` and ``nominal.yaml`` with delay 1, and ``--fold`` writes it as a
+softland-policy file with the standardisation folded into its first layer.
 
     CAMP=experiments/dispersions/nominal.yaml DELAYS=0,1 NOISE=0.1 WCOL=20 VTD=1.0 OUT=/tmp/student.pt \\
         python scripts/distill_probe.py 256 30 800      # landers per delay, rounds, updates per round (probe ev)
@@ -33,14 +33,13 @@ import time
 
 import numpy as np
 import torch
-from navigated_observer_probe import NavigatedObserver  # scripts/, beside this one
+from navigated_observer_probe import NavigatedObserver, fly_validation, validation_campaigns  # scripts/, beside this one
 
 from softland.agents import ALGORITHMS
 from softland.control.observer import ObserverController, ObserverGains
 from softland.env.observation import OBS_DIM, action_dim, observation_dim
 from softland.env.outcome import Outcome
 from softland.env.vector import VectorLanderEnv
-from softland.evaluate import run_episodes, summarize_landings
 from softland.policy import save_policy
 from softland.scenario import load_dispersions, load_scenario
 
@@ -89,7 +88,7 @@ def distill(landers: int, rounds: int, updates: int) -> None:
                     student = actor((torch.as_tensor(obs[i], dtype=torch.float32) - mu) / sd).numpy().astype(np.float64)
                 flown = np.where((rng.random(landers) < beta)[:, None], label, student)
                 action = np.clip(flown + noise * rng.standard_normal(label.shape), -1, 1)
-                getattr(teacher, "inner", teacher).sent[:, -1] = action  # the observer pairs each period with the command that acted
+                teacher.sent[:, -1] = action  # the observer pairs each period with the command that acted
                 seen.append(obs[i].astype(np.float32))
                 labels.append(label.astype(np.float32))
                 obs[i], _, term, trunc, info = env.step(action)
@@ -122,22 +121,17 @@ def evaluate_student(src: str) -> None:
     """The student flown on the 100 validation landers of seed 31337: nothing dispersed, nominal.yaml, and it with
     delay 1 (what ``--fold`` and three ``softland.evaluate --dispersions`` runs give, in one call)."""
     d = torch.load(src, weights_only=True)  # a student file is data: tensors only
-    base = student_scenario(bool(d["stop"]))
-    campaign = load_dispersions("experiments/dispersions/nominal.yaml")
-    for name, dispersed in (("none", None), ("together", campaign), ("delay 1", dataclasses.replace(campaign, delay_steps=1))):
-        sc = base if dispersed is None else dataclasses.replace(base, dispersions=dispersed)
 
-        def make_policy(env):
-            actor, _ = new_actor(env.obs_dim, env.act_dim)
-            actor.load_state_dict(d["actor"])
+    def make_policy(env):
+        actor, _ = new_actor(env.obs_dim, env.act_dim)
+        actor.load_state_dict(d["actor"])
 
-            def policy(obs):
-                with torch.no_grad():
-                    return actor((torch.as_tensor(obs, dtype=torch.float32) - d["mu"]) / d["sd"]).numpy().astype(np.float64)
-            return policy
+        def policy(obs):
+            with torch.no_grad():
+                return actor((torch.as_tensor(obs, dtype=torch.float32) - d["mu"]) / d["sd"]).numpy().astype(np.float64)
+        return policy
 
-        outcomes = summarize_landings(run_episodes(sc, make_policy, 100, 31337))["outcomes"]
-        print(f"{name}: landed {outcomes['landed']}/100 {outcomes}", flush=True)
+    fly_validation(student_scenario(bool(d["stop"])), make_policy, validation_campaigns()[:3])
 
 
 def fold_policy(src: str, dst: str) -> None:

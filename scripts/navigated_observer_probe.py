@@ -37,6 +37,11 @@ class NavigatedObserver(Privileged):
     def __init__(self, env, gain: float, gains: ObserverGains):
         self.inner, self.scenario, self.gain, self.filtered = ObserverController(env, gains), env.scenario, gain, None
 
+    @property
+    def sent(self):
+        """The commands sent, which a flier that perturbs them writes into (as it does the observer's)."""
+        return self.inner.sent
+
     def __call__(self, obs, truth):
         sc, lander = self.scenario, self.scenario.lander
         s = np.empty_like(truth.state)
@@ -58,20 +63,31 @@ class NavigatedObserver(Privileged):
         return self.inner(obs, truth._replace(state=s))
 
 
+def validation_campaigns() -> tuple:
+    """(name, campaign or None) of the probes' columns: nothing dispersed, ``nominal.yaml``, it with delay 1, it
+    without navigation noise, and it with the position noise alone."""
+    campaign = load_dispersions("experiments/dispersions/nominal.yaml")
+    position_alone = NavNoiseConfig(position_m=campaign.nav_noise.position_m)
+    return (("nothing dispersed", None), ("together", campaign), ("together, delay 1", dataclasses.replace(campaign, delay_steps=1)),
+            ("together, no navigation noise", dataclasses.replace(campaign, nav_noise=NavNoiseConfig())),
+            ("together, position noise alone", dataclasses.replace(campaign, nav_noise=position_alone)))
+
+
+def fly_validation(base, make_policy, cases) -> None:
+    """Print the landings of ``make_policy`` on the 100 validation landers of seed 31337 of ``base`` under each case."""
+    for name, dispersed in cases:
+        sc = base if dispersed is None else dataclasses.replace(base, dispersions=dispersed)
+        outcomes = summarize_landings(run_episodes(sc, make_policy, 100, 31337))["outcomes"]
+        print(f"{name}: landed {outcomes['landed']}/100 {outcomes}", flush=True)
+
+
 def main(which: str) -> None:
     gain = float(os.environ.get("GAIN", "0"))
     gains = ObserverGains(touchdown_speed=float(os.environ.get("VTD", ObserverGains.touchdown_speed)))
     base = load_scenario("experiments/scenarios/rcs.yaml")
     base = dataclasses.replace(base, observation=dataclasses.replace(base.observation, position=True, mass=True))
-    campaign = load_dispersions("experiments/dispersions/nominal.yaml")
-    cases = (("nothing dispersed", None), ("together", campaign), ("together, delay 1", dataclasses.replace(campaign, delay_steps=1)),
-             ("together, no navigation noise", dataclasses.replace(campaign, nav_noise=NavNoiseConfig())),
-             ("together, position noise alone", dataclasses.replace(campaign, nav_noise=NavNoiseConfig(position_m=campaign.nav_noise.position_m))))
     flier = (lambda env: ObserverController(env, gains)) if which == "truth" else (lambda env: NavigatedObserver(env, gain, gains))
-    for name, dispersed in cases:
-        sc = base if dispersed is None else dataclasses.replace(base, dispersions=dispersed)
-        outcomes = summarize_landings(run_episodes(sc, flier, 100, 31337))["outcomes"]
-        print(f"{name}: landed {outcomes['landed']}/100 {outcomes}", flush=True)
+    fly_validation(base, flier, validation_campaigns())
 
 
 if __name__ == "__main__":
