@@ -23,7 +23,8 @@ softland-policy file with the standardisation folded into its first layer.
     python -m softland.evaluate --policy /tmp/student_policy.pt --episodes 100 --seed 31337 --dispersions nominal
 
 A probe, not a library feature: docs/experiments-log.md ("Distilling the observer controller") has its results.
-Minibatches come from torch's global generator at its default seed, so a rerun on the same machine repeats them.
+Minibatches come from a generator of seed 0, so a rerun on the same machine with the same THREADS repeats them (the
+probes up to this session's en drew them unseeded: a rerun of those differs by that draw).
 """
 
 import dataclasses
@@ -77,7 +78,7 @@ def distill(landers: int, rounds: int, updates: int) -> None:
     starts = [e.reset(seed=10 + i) for i, e in enumerate(envs)]
     obs, truth = [s[0] for s in starts], [s[1]["truth"] for s in starts]
     seen, labels = [], []
-    rng = np.random.default_rng(0)
+    rng, draw = np.random.default_rng(0), torch.Generator().manual_seed(0)  # the flights' noise, the minibatches
     for k in range(rounds):
         beta = 0.7**k
         t0, landed, ended = time.time(), 0, 0
@@ -104,8 +105,8 @@ def distill(landers: int, rounds: int, updates: int) -> None:
         for g in opt.param_groups:
             g["lr"] = lr * 0.9**k
         for _ in range(updates):
-            j = torch.randint(0, len(x), (2048,)) if near is None or len(near) == 0 else \
-                torch.cat([torch.randint(0, len(x), (1024,)), near[torch.randint(0, len(near), (1024,))]])
+            j = torch.randint(0, len(x), (2048,), generator=draw) if near is None or len(near) == 0 else \
+                torch.cat([torch.randint(0, len(x), (1024,), generator=draw), near[torch.randint(0, len(near), (1024,), generator=draw)]])
             err = actor((x[j] - mu) / sd) - y[j]
             loss = (err**2).mean() + wcol * (err[:, :6].mean(1) ** 2).mean()
             opt.zero_grad()
