@@ -34,9 +34,10 @@ import time
 
 import numpy as np
 import torch
-from navigated_observer_probe import NavigatedObserver, fly_validation, validation_campaigns  # scripts/, beside this one
+from navigated_observer_probe import fly_validation, validation_campaigns  # scripts/, beside this one
 
 from softland.agents import ALGORITHMS
+from softland.control.navigated import Navigated
 from softland.control.observer import ObserverController, ObserverGains
 from softland.env.observation import OBS_DIM, action_dim, observation_dim
 from softland.env.outcome import Outcome
@@ -71,7 +72,7 @@ def distill(landers: int, rounds: int, updates: int) -> None:
     envs = [VectorLanderEnv(landers, dataclasses.replace(sc, dispersions=dataclasses.replace(campaign, delay_steps=d))) for d in delays]
     gains = ObserverGains(touchdown_speed=float(os.environ.get("VTD", ObserverGains.touchdown_speed)))
     gain = float(os.environ.get("NAVIGATED", "-1"))  # >= 0: the teacher flies the reported state, through a filter of this gain
-    teachers = [ObserverController(e, gains) if gain < 0 else NavigatedObserver(e, gain, gains) for e in envs]  # one per delay
+    teachers = [ObserverController(e, gains) if gain < 0 else Navigated(e, ObserverController(e, gains), gain) for e in envs]  # one per delay
     actor, _ = new_actor(envs[0].obs_dim, envs[0].act_dim)
     mu, sd = torch.zeros(envs[0].obs_dim), torch.ones(envs[0].obs_dim)
     opt = torch.optim.Adam(actor.parameters(), lr=lr)

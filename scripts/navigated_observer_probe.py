@@ -2,65 +2,26 @@
 """Issue 34: how much of the observer controller's landing under navigation noise is its truth?
 
 ``observer`` reads each lander's true state (softland.control.observer), so navigation noise cannot touch it. Here it
-flies the RCS lander on the state its navigation reports instead, rebuilt exactly from the observation (position,
-attitude, rates and the fuel fraction are in it; the velocity is C_e^b' dv_b + v_ref(r), Eq. 38), optionally through a
-constant-gain position filter (GAIN: r <- r + v dt, then r <- r + GAIN (r_nav - r)). The 100 validation landers of
+flies the RCS lander on the state its navigation reports instead (softland.control.navigated: rebuilt from the
+observation, the position through a constant-gain filter of gain GAIN, 0 for none). The 100 validation landers of
 seed 31337, under nothing dispersed, ``nominal.yaml``, it with delay 1, it without navigation noise, and it with
 the position noise alone:
 
     python scripts/navigated_observer_probe.py truth           # the truth, as the observer row flies
-    python scripts/navigated_observer_probe.py navigated       # the reported state
-    GAIN=0.1 python scripts/navigated_observer_probe.py navigated
+    python scripts/navigated_observer_probe.py navigated       # the reported state, filtered
+    GAIN=0 VTD=0.7 python scripts/navigated_observer_probe.py navigated
 
-A probe, not a library feature: docs/experiments-log.md ("What the observer's truth is worth") has its results.
+docs/experiments-log.md ("What the observer's truth is worth") has its results.
 """
 
 import dataclasses
 import os
 import sys
 
-import numpy as np
-
+from softland.control.navigated import POSITION_GAIN, Navigated
 from softland.control.observer import ObserverController, ObserverGains
-from softland.control.privileged import Privileged
-from softland.env.observation import OBS_DIM
-from softland.env.reference import reference_velocity
 from softland.evaluate import run_episodes, summarize_landings
 from softland.scenario import NavNoiseConfig, load_dispersions, load_scenario
-from softland.sim.dynamics import MASS, POS, QUAT, RATE, VEL
-from softland.sim.rotation import dcm_earth_to_body
-
-
-class NavigatedObserver(Privileged):
-    """The observer controller handed the state the navigation reports (from ``obs``) in place of the truth's."""
-
-    def __init__(self, env, gain: float, gains: ObserverGains):
-        self.inner, self.scenario, self.gain, self.filtered = ObserverController(env, gains), env.scenario, gain, None
-
-    @property
-    def sent(self):
-        """The commands sent, which a flier that perturbs them writes into (as it does the observer's)."""
-        return self.inner.sent
-
-    def __call__(self, obs, truth):
-        sc, lander = self.scenario, self.scenario.lander
-        s = np.empty_like(truth.state)
-        s[:, POS] = obs[:, OBS_DIM : OBS_DIM + 3] * sc.observation.position_scale
-        s[:, QUAT], s[:, RATE] = obs[:, 12:16], obs[:, 9:12]
-        s[:, MASS] = obs[:, OBS_DIM + 3] * lander.fuel_mass + lander.dry_mass  # the nominal dry mass: a drawn one is not known
-        s[:, VEL] = np.einsum("nji,nj->ni", dcm_earth_to_body(s[:, QUAT]), obs[:, 0:3]) + reference_velocity(s[:, POS], sc.reference)
-        if self.scenario.dispersions.nav_noise == NavNoiseConfig():  # the rebuilt state is the truth, to float32 rounding
-            gap = np.abs(s - truth.state)[:, : MASS + int(not self.scenario.dispersions.active)].max()  # a drawn wet mass is not observed
-            assert gap < 1e-3, f"the state rebuilt from the observation is {gap} off the truth"
-        if self.gain:
-            if self.filtered is None:
-                self.filtered, self.velocity = s[:, POS].copy(), s[:, VEL].copy()
-            self.filtered += 0.5 * (self.velocity + s[:, VEL]) * sc.sim.dt
-            self.filtered += self.gain * (s[:, POS] - self.filtered)
-            start = truth.episode_start
-            self.filtered[start], self.velocity = s[start][:, POS], s[:, VEL].copy()
-            s[:, POS] = self.filtered
-        return self.inner(obs, truth._replace(state=s))
 
 
 def validation_campaigns() -> tuple:
@@ -82,11 +43,11 @@ def fly_validation(base, make_policy, cases) -> None:
 
 
 def main(which: str) -> None:
-    gain = float(os.environ.get("GAIN", "0"))
+    gain = float(os.environ.get("GAIN", POSITION_GAIN))
     gains = ObserverGains(touchdown_speed=float(os.environ.get("VTD", ObserverGains.touchdown_speed)))
     base = load_scenario("experiments/scenarios/rcs.yaml")
     base = dataclasses.replace(base, observation=dataclasses.replace(base.observation, position=True, mass=True))
-    flier = (lambda env: ObserverController(env, gains)) if which == "truth" else (lambda env: NavigatedObserver(env, gain, gains))
+    flier = (lambda env: ObserverController(env, gains)) if which == "truth" else (lambda env: Navigated(env, ObserverController(env, gains), gain))
     fly_validation(base, flier, validation_campaigns())
 
 

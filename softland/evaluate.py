@@ -206,7 +206,26 @@ def observer_policy(env: VectorLanderEnv) -> Policy:
     return ObserverController(env)
 
 
-CONTROLLERS = {"baseline": baseline_policy, "lcvx": lcvx_policy, "observer": observer_policy}
+def navigated_observer_policy(env: VectorLanderEnv) -> Policy:
+    """The observer flown on the state its navigation reports (needs ``observation.position`` and ``mass``)."""
+    from softland.control.navigated import Navigated
+    from softland.control.observer import ObserverController
+
+    return Navigated(env, ObserverController(env))
+
+
+CONTROLLERS = {"baseline": baseline_policy, "lcvx": lcvx_policy, "observer": observer_policy, "observer-navigated": navigated_observer_policy}
+
+
+def controller_gains(name: str) -> dict:
+    """The gains and settings a controller of :data:`CONTROLLERS` flies with, as data: what its records are made from."""
+    from softland.control.baseline import BaselineGains
+    from softland.control.lcvx import LcvxSettings
+    from softland.control.navigated import POSITION_GAIN
+    from softland.control.observer import ObserverGains
+
+    gains = {"baseline": BaselineGains, "lcvx": LcvxSettings, "observer": ObserverGains, "observer-navigated": ObserverGains}[name]()
+    return {**to_dict(gains), "navigation_position_gain": POSITION_GAIN} if name == "observer-navigated" else to_dict(gains)
 
 
 BOUND_NODES = 40  # converged to ~0.1% of the optimum (tests/test_optimal.py)

@@ -7,8 +7,9 @@ Monte Carlo with Wilson intervals.
     python -m softland.robustness --rows baseline sac-tuned --landers 200 --together 1000
 
 Rows: the classical controllers ``baseline`` (the Eq. 31 tracker), ``observer`` (braking guidance and a
-disturbance observer) and ``observer-rcs`` (the same on the lander of ``experiments/scenarios/rcs.yaml``,
-with a yaw RCS), each told of a failed thruster in every engine-out column, where it recovers, and the committed policies
+disturbance observer), ``observer-rcs`` (the same on the lander of ``experiments/scenarios/rcs.yaml``,
+with a yaw RCS) and ``observer-navigated-rcs`` (that flown on its navigation, not the truth), each told of a
+failed thruster in every engine-out column, where it recovers, and the committed policies
 ``results/policies/{row}_seed{k}.pt``, every seed flying the same landers (pooled, as Table 5).
 The landers are the Table 5 landers' stream (seed 20211201): its first 100 are Table 5's.
 Each cell is kept under ``results/robustness/`` (``ROW__COLUMN__N.json``) beside what it was flown from
@@ -34,7 +35,7 @@ from softland.checkpoint import KeyedRecords, sha256_of
 from softland.config import EXPERIMENTS_DIR, check, shipped_names, to_dict
 from softland.control.recovery import RecoveryGains, recovering
 from softland.env.outcome import OUTCOME_NAMES, Outcome
-from softland.evaluate import CONTROLLERS, plan_cache, run_episodes
+from softland.evaluate import CONTROLLERS, controller_gains, plan_cache, run_episodes
 from softland.plotting import row_colours
 from softland.scenario import DispersionConfig, EngineOutConfig, ScenarioConfig, load_dispersions, main_engine_inputs, scenario_differences
 from softland.sim.dynamics import POS, RATE, VEL
@@ -42,11 +43,15 @@ from softland.stats import wilson_interval
 from softland.version import __version__
 
 SEED = 20211201  # the Table 5 landers' stream
-DEFAULT_ROWS = ("baseline", "observer", "observer-rcs", "sac", "td3", "ddpg", "sac-tuned", "td3-tuned", "ddpg-tuned", "sac-precision",
+DEFAULT_ROWS = ("baseline", "observer", "observer-rcs", "observer-navigated-rcs", "sac", "td3", "ddpg", "sac-tuned", "td3-tuned", "ddpg-tuned",
+                "sac-precision",
                 "td3-precision", "ddpg-precision", "sac-robust", "sac-precision-robust")
 ENGINE_OUT = EngineOutConfig(probability=1.0, time=(0.0, 45.0), mode="off")
-CLASSICAL = ("baseline", "observer", "observer-rcs")  # rows flown by a controller of softland.evaluate.CONTROLLERS with its gains
-RCS_SCENARIO = EXPERIMENTS_DIR / "scenarios" / "rcs.yaml"  # the lander of a classical "-rcs" row: the paper's with a yaw RCS
+# rows flown by a controller of softland.evaluate.CONTROLLERS (the row's name less "-rcs") with its gains, on the paper's
+# lander (None) or a shipped scenario's: rcs.yaml's has a yaw RCS; rcs-navigated.yaml's also observes what a controller
+# flown on its navigation rebuilds the state from
+CLASSICAL = {"baseline": None, "observer": None, "observer-rcs": EXPERIMENTS_DIR / "scenarios" / "rcs.yaml",
+             "observer-navigated-rcs": EXPERIMENTS_DIR / "scenarios" / "rcs-navigated.yaml"}
 TOLD_OF_FAILURES = frozenset(CLASSICAL)  # rows told of a failed thruster in every engine-out column, as a GNC stack is: they recover
 HARSH = EXPERIMENTS_DIR / "dispersions" / "harsh.yaml"  # every key of nominal.yaml 1.4-2x
 SCALARS = ("wet_mass_pct", "isp_pct", "thrust_bias_pct", "thrust_noise_pct", "misalignment_deg", "com_offset_m", "inertia_pct",
@@ -79,12 +84,12 @@ def columns(campaign: DispersionConfig) -> dict[str, DispersionConfig]:
 
 
 def row_policies(row: str, policies_dir: Path) -> list:
-    """The row's fliers: a classical controller (on the paper's lander, the scenario None, or for a "-rcs"
-    row on :data:`RCS_SCENARIO`'s), or its committed policy files, seed by seed."""
+    """The row's fliers: a classical controller (on the paper's lander, the scenario None, or on its scenario of
+    :data:`CLASSICAL`), or its committed policy files, seed by seed."""
     if row in CLASSICAL:
         from softland.scenario import load_scenario
 
-        return [(row, CONTROLLERS[row.removesuffix("-rcs")], load_scenario(RCS_SCENARIO) if row.endswith("-rcs") else None)]
+        return [(row, CONTROLLERS[row.removesuffix("-rcs")], CLASSICAL[row] and load_scenario(CLASSICAL[row]))]
     from softland.policy import load_policy
 
     files = sorted(policies_dir.glob(f"{row}_seed*.pt"))
@@ -161,10 +166,7 @@ def column_landable(records: KeyedRecords, scenario: ScenarioConfig, landers: in
 
 def classical_gains(row: str) -> dict | None:
     """A classical row's gains as data (what its cells are flown with), None for a learned row."""
-    from softland.control.baseline import BaselineGains
-    from softland.control.observer import ObserverGains
-
-    return to_dict({"baseline": BaselineGains(), "observer": ObserverGains()}[row.removesuffix("-rcs")]) if row in CLASSICAL else None
+    return controller_gains(row.removesuffix("-rcs")) if row in CLASSICAL else None
 
 
 CELL_VERSION = 1  # of the cell records (KeyedRecords): bump when what a cell holds or how it is flown changes
@@ -416,11 +418,14 @@ def _write_markdown(args: argparse.Namespace, cells: dict, cols: dict, landable:
              f"its 95% Wilson interval, and the most frequent failure below it. Every flier of a row (its committed seeds, pooled) "
              f"flies the same {args.landers} landers of the Table 5 stream (seed {SEED}; its first 100 are Table 5's), "
              f"{args.together} for 'together'. The rows: the classical controllers baseline (the Eq. 31 tracker), observer "
-             "(braking guidance and a disturbance observer, softland.control.observer) and observer-rcs (the same on the lander of "
-             "experiments/scenarios/rcs.yaml, with a 400 N m yaw RCS), then the committed learned policies; every row but "
-             "observer-rcs flies the paper's lander, which has no yaw authority. The columns:", "",
+             "(braking guidance with disturbance and acceleration observers, softland.control.observer) and observer-rcs (the same on the "
+             "lander of experiments/scenarios/rcs.yaml, with a 400 N m yaw RCS) read the true state; observer-navigated-rcs is "
+             "observer-rcs flown on the state its navigation reports instead (softland.control.navigated: rebuilt from the "
+             "observation of experiments/scenarios/rcs-navigated.yaml, the position filtered), the same information a learned "
+             "policy has. Then the committed learned policies; every row but the two -rcs ones flies the paper's lander, which has "
+             "no yaw authority. The columns:", "",
              "- *nominal*, then each dispersion of the campaign alone (docs/paper-notes.md, 'Dispersions', defines each key);",
-             "- *engine out*: one thruster, uniform, off at a time uniform in 0-45 s. The classical rows (baseline, observer, observer-rcs) are "
+             "- *engine out*: one thruster, uniform, off at a time uniform in 0-45 s. The classical rows are "
              "told which and when, and recover;",
              "- *engine out in flight*: the same landers, counted only where the thruster failed in flight, in a control period "
              "before the last. A failure drawn later never happens, so fast fliers meet fewer. The figure counts only these;",

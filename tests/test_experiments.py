@@ -193,6 +193,23 @@ def test_other_seeds_join_and_a_stale_record_is_refused(quick, capsys):
     assert json.loads(out.read_text())["episodes"] == 5
 
 
+def test_a_controller_record_made_with_other_gains_is_refused(quick, monkeypatch):
+    """A classical trial's record keeps the gains it was flown with: the same controller with other gains is
+    another trial, and its record is refused, naming the gains."""
+    import softland.evaluate
+    from softland.study.config import load_study, plan_trials
+    from softland.study.records import StaleRecordError, load_record
+
+    _, _, study_path, _ = quick
+    study, base = load_study(study_path, quick=True)
+    spec = next(s for s in plan_trials(study, base) if s.controller == "baseline")
+    assert load_record(spec).name == "baseline"
+    gains = softland.evaluate.controller_gains
+    monkeypatch.setattr(softland.evaluate, "controller_gains", lambda name: {**gains(name), "velocity_vertical": 2.0})
+    with pytest.raises(StaleRecordError, match=r"gains: .*'velocity_vertical': 1.0.* -> .*'velocity_vertical': 2.0"):
+        load_record(spec)
+
+
 def _committed_rows() -> list[str]:
     table = ROOT / "results" / "table5.json"
     rows = json.loads(table.read_text()) if table.exists() else {}

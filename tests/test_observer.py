@@ -5,14 +5,16 @@ import dataclasses
 import numpy as np
 import pytest
 
-from softland.control.observer import DisturbanceObserver, ObserverController, ObserverGains
+from softland.control.observer import AccelerationObserver, DisturbanceObserver, ObserverController, ObserverGains
 from softland.env.outcome import Outcome
 from softland.env.truth import truth_now
 from softland.env.vector import VectorLanderEnv
 from softland.evaluate import run_episodes
 from softland.robustness import columns
 from softland.scenario import DispersionConfig, load_dispersions
-from softland.sim.dynamics import MASS, RATE
+from softland.sim.dynamics import MASS, POS, QUAT, RATE, VEL
+from softland.sim.rotation import dcm_earth_to_body
+from softland.sim.thrusters import force_matrix
 
 
 def test_the_observer_finds_a_constant_torque_at_its_first_order_rate(paper):
@@ -76,3 +78,39 @@ def test_the_observer_knows_the_delay_and_lands_with_it(paper):
     aware, _ = _landed(delayed, 30)
     unaware, _ = _landed(delayed, 30, ObserverGains(delay_phase=1e9))
     assert aware >= 29 and unaware <= 10, (aware, unaware)
+
+
+def test_the_acceleration_observer_finds_a_constant_acceleration_at_its_first_order_rate(paper):
+    """Landers tilted as they are drawn, pushed by their thrusts (Eq. 2, rotated to the surface), gravity and a
+    constant d: each update after the first sees exactly d, so after k periods the estimate is d (1 - (1 - dt/tau)^(k-1))."""
+    env = VectorLanderEnv(2, paper)
+    state = env.reset(seed=0)[1]["truth"].state.copy()
+    observer, dt, tau = AccelerationObserver(env, 2.0), paper.sim.dt, 2.0
+    d = np.array([[0.3, -0.1, 0.2], [-0.05, 0.0, -0.4]])
+    thrust = np.full((2, 6), 1500.0)
+    thrust[:, 0] += 300.0
+    c_be = np.transpose(dcm_earth_to_body(state[:, QUAT]), (0, 2, 1))
+    given = np.einsum("nij,nj->ni", c_be, np.einsum("ij,nj->ni", force_matrix(paper.lander), thrust)) / state[:, MASS][:, None]
+    given[:, 2] -= paper.world.gravity
+    start = np.array([True, True])
+    for _ in range(12):
+        observer.update(truth_now(state, np.zeros(2), start, None), thrust)
+        start = np.array([False, False])
+        state[:, VEL] += dt * (given + d)
+    np.testing.assert_allclose(observer.estimate, d * (1.0 - (1.0 - dt / tau) ** 11), rtol=1e-9, atol=1e-12)
+
+
+def test_the_braking_feed_forward_is_the_deceleration_that_reaches_the_touchdown_speed_at_the_ground(paper):
+    """Upright landers over the target, descending: the commanded vertical force per kg is g + (w^2 - v_td^2) / 2h
+    (at most a_b, none below v_td or at the ground) + k_v (w - w_ref), w_ref = sqrt(v_td^2 + 2 a_b h)."""
+    env = VectorLanderEnv(5, paper)
+    controller = ObserverController(env)
+    k, a_b = controller.gains, controller.braking
+    state = env.reset(seed=0)[1]["truth"].state.copy()
+    h, w = np.array([40.0, 2.0, 2.0, 1.0, 0.0]), np.array([30.0, 3.0, 0.5, 2.0, 1.5])
+    state[:, POS], state[:, VEL] = np.column_stack([np.zeros(5), np.zeros(5), h]), np.column_stack([np.zeros(5), np.zeros(5), -w])
+    force = controller.guidance(truth_now(state, np.zeros(5), np.ones(5, dtype=bool), None))
+    w_ref = np.sqrt(k.touchdown_speed**2 + 2.0 * a_b * h)
+    to_go = np.clip((w**2 - k.touchdown_speed**2) / np.maximum(2.0 * h, 1e-12), 0.0, a_b) * (h > 0)
+    np.testing.assert_allclose(force[:, 2] / state[:, MASS], paper.world.gravity + to_go + k.velocity_gain * (w - w_ref), rtol=1e-12)
+    assert to_go[0] == a_b and 0.0 < to_go[1] < a_b and to_go[2] == 0.0 and to_go[4] == 0.0  # above, on the way below, under v_td, down

@@ -4,6 +4,9 @@ before a dispersed lander flies.
 - **Braking guidance.** Coast, then brake along the curve ``w^2 = v_td^2 + 2 a_b h`` (w the descent
   speed, h the height) at a fixed share of the nominal lander's most upright deceleration: flights
   of about 20 s, half the Eq. (31) field's, so that a misaligned lander's yaw rate has less time to grow.
+  Its feed-forward is the deceleration that takes the lander from where it is to v_td at the ground,
+  ``(w^2 - v_td^2) / 2h``, at most a_b: a lander below the curve brakes less, not a_b. Six thrusters at
+  T_min out-lift a light lander, so one slowed too early cannot sink back: it stops above the ground and climbs.
   The horizontal velocity is steered towards the target within the time to go, no faster than a
   half-tilt deceleration can take out before touchdown.
 - **A roll/pitch disturbance observer**: each period's torque the lander met but was not
@@ -11,6 +14,10 @@ before a dispersed lander flies.
   thrusts that acted, which a delay of ``dispersions.delay_steps`` periods makes the ones sent that
   many periods earlier), low-passed over ``observer_time_s``; the attitude loop's torque is
   corrected by it. A centre-of-mass offset or a misalignment gives such a torque.
+- **An acceleration observer**: each period's acceleration the lander met beyond gravity's and the one its
+  thrusts were meant to give (Eq. 1 with the nominal force matrix and the mass the controller knows),
+  low-passed over ``acceleration_observer_time_s``, taken out of the commanded force. A drawn wet mass, an
+  I_sp or thrust bias, or wind gives such an acceleration.
 - **Delay awareness**: besides pairing each period's motion with the command that acted in it, the
   attitude loop's bandwidth is lowered so that the delay costs it at most ``delay_phase`` of phase
   (1.5 rad/s, the baseline's, is unstable with two periods of delay).
@@ -35,19 +42,21 @@ from softland.control.attitude import ThrustVectorControl
 from softland.control.privileged import Privileged
 from softland.env.truth import Truth
 from softland.env.vector import VectorLanderEnv
-from softland.sim.dynamics import MASS, POS, RATE, VEL
-from softland.sim.thrusters import thrust_from_action
+from softland.sim.dynamics import MASS, POS, QUAT, RATE, VEL
+from softland.sim.rotation import dcm_earth_to_body
+from softland.sim.thrusters import force_matrix, thrust_from_action
 
 
 @dataclass(frozen=True)
 class ObserverGains:
     braking_share: float = 0.6  # of the nominal lander's most upright deceleration at its wet mass
-    touchdown_speed: float = 0.7  # m/s, aimed at (the limit is 2)
+    touchdown_speed: float = 1.0  # m/s, aimed at (the limit is 2): 96 of 100 validation landers against 92 at 0.7 flown on navigation, delay 1
     velocity_gain: float = 1.0  # 1/s
     max_horizontal_speed: float = 5.0  # m/s, towards the target
     settle_s: float = 1.5  # s before touchdown with no horizontal velocity asked for
     max_tilt_deg: float = 8.0
     observer_time_s: float = 1.0
+    acceleration_observer_time_s: float = 4.0
     attitude_bandwidth: float = 1.5  # rad/s, without delay
     attitude_damping: float = 1.0
     delay_phase: float = 0.4  # rad: the bandwidth is lowered to this over the actuation delay, where that is less
@@ -79,6 +88,28 @@ class DisturbanceObserver:
         return self.estimate
 
 
+class AccelerationObserver:
+    """The acceleration (N, 3), surface frame, each lander met beyond gravity's and its thrusts', low-passed:
+    ``update(truth, thrust)`` with the thrusts that acted over the period that just ended."""
+
+    def __init__(self, env: VectorLanderEnv, time_s: float):
+        self.force_matrix, self.gravity, self.dt = force_matrix(env.scenario.lander), env.params.gravity, env.scenario.sim.dt
+        self.gain = min(1.0, self.dt / time_s)
+        self.estimate = np.zeros((env.num_envs, 3))
+        self.velocity = np.zeros((env.num_envs, 3))  # each lander's velocity at the last call
+
+    def update(self, truth: Truth, thrust: np.ndarray) -> np.ndarray:
+        s = truth.state
+        body = np.einsum("ij,nj->ni", self.force_matrix, thrust)  # T_b = F T, Eq. (2)
+        given = np.einsum("nji,nj->ni", dcm_earth_to_body(s[:, QUAT]), body) / s[:, MASS][:, None]
+        given[:, 2] -= self.gravity
+        met = (s[:, VEL] - self.velocity) / self.dt - given
+        self.estimate += self.gain * (met - self.estimate)
+        self.estimate[truth.episode_start] = 0.0
+        self.velocity = s[:, VEL].copy()
+        return self.estimate
+
+
 class ObserverController(Privileged):
     """``controller(obs, truth) -> action (N, 6)``, (N, 7) with an RCS: braking guidance and a
     disturbance observer around the baseline's thrust-vector attitude loop, aware of the actuation delay."""
@@ -97,6 +128,7 @@ class ObserverController(Privileged):
         most = 6.0 * lander.t_max * np.cos(np.deg2rad(lander.cant_deg)) / lander.wet_mass - self.gravity
         self.braking = k.braking_share * most  # a_b, m/s^2
         self.observer = DisturbanceObserver(env, k.observer_time_s)
+        self.acceleration = AccelerationObserver(env, k.acceleration_observer_time_s)
         self.sent = np.zeros((env.num_envs, delay + 1, env.act_dim))  # the last actions sent, oldest first: [0] acted over the last period
 
     def guidance(self, truth: Truth) -> np.ndarray:
@@ -115,8 +147,10 @@ class ObserverController(Privileged):
         v_ref[:, :2] *= (np.minimum(np.minimum(k.max_horizontal_speed, stoppable) / np.maximum(speed, 1e-9), 1.0))[:, None]
         v_ref[:, 2] = -w_ref
         acc = k.velocity_gain * (v_ref - v)
-        acc[:, 2] += self.gravity + self.braking * np.clip(w / w_ref, 0.0, 1.0)  # the curve's own deceleration once on it
-        force = m[:, None] * acc
+        v2 = k.touchdown_speed**2
+        to_go = np.where(h > 0.0, np.clip((w * w - v2) / np.maximum(w_ref * w_ref - v2, 1e-9), 0.0, 1.0), 0.0)  # (w^2 - v_td^2) / 2h a_b
+        acc[:, 2] += self.gravity + self.braking * to_go
+        force = m[:, None] * (acc - self.acceleration.estimate)
         vert = np.maximum(force[:, 2], 1e-6)
         horiz = np.hypot(force[:, 0], force[:, 1])
         most = vert * np.tan(np.deg2rad(k.max_tilt_deg))
@@ -129,7 +163,9 @@ class ObserverController(Privileged):
         acted = self.sent[:, 0]
         rcs = self.lander.rcs
         yaw = acted[:, 6] * rcs.yaw_torque_nm if rcs.enabled else 0.0
-        disturbance = self.observer.update(truth, thrust_from_action(acted[:, :6], self.lander), yaw)
+        thrust = thrust_from_action(acted[:, :6], self.lander)
+        disturbance = self.observer.update(truth, thrust, yaw)
+        self.acceleration.update(truth, thrust)
         torque, axial = self.attitude.command(self.guidance(truth), truth)
         torque -= disturbance if rcs.enabled else np.pad(disturbance[:, :2], ((0, 0), (0, 1)))  # yaw only where an RCS can answer it
         action = self.attitude.allocate(torque, axial, truth)

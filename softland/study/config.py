@@ -31,13 +31,15 @@ class TrialEntry:
 
     name: str
     config: str | None = None  # run config YAML relative to the study file
-    controller: str | None = None  # "baseline", "observer" or "lcvx": a classical controller, evaluated once
+    controller: str | None = None  # a classical controller of softland.evaluate.CONTROLLERS, evaluated once
     overrides: tuple[str, ...] = ()
 
     def __post_init__(self):
         check_plain_name(self.name, "name")  # it names the trial's run, record and policy files
         check((self.config is None) != (self.controller is None), "config", "give exactly one of config and controller")
-        check(self.controller in (None, "baseline", "observer", "lcvx"), "controller", f"baseline, observer or lcvx, got {self.controller!r}")
+        from softland.evaluate import CONTROLLERS
+
+        check(self.controller in (None, *CONTROLLERS), "controller", f"one of {', '.join(CONTROLLERS)}, got {self.controller!r}")
 
 
 @dataclass(frozen=True)
@@ -97,7 +99,7 @@ class TrialSpec:
     record_dir: str  # results/trials/NAME-seedK: committed
     policy_path: str  # results/policies/NAME_seedK.pt
     config: dict | None  # the resolved run config; None for a classical controller
-    controller: str | None  # "baseline", "observer", "lcvx", or None for a learning trial
+    controller: str | None  # a classical controller of softland.evaluate.CONTROLLERS, or None for a learning trial
     scenario: dict  # the scenario its policy is evaluated on
     tracking_scenario: dict  # Fig. 6's scenario (data, so that a remote worker needs no files)
     eval_episodes: int

@@ -70,7 +70,10 @@ RECORD_VERSION = 1  # of the trial records (result.json): bump when what a recor
 
 def record_inputs(spec: TrialSpec) -> dict:
     """What a trial's record answers for: a record of other inputs is never used."""
+    from softland.evaluate import controller_gains
+
     return {"config": spec.config, "scenario": spec.scenario, "controller": spec.controller,
+            "gains": None if spec.controller is None else controller_gains(spec.controller),
             "eval_episodes": spec.eval_episodes, "eval_seed": spec.eval_seed}
 
 
@@ -79,7 +82,8 @@ def _record_changes(stored, wanted) -> list[str]:
         return ["no inputs"]
     return (config_changes(_with_defaults(stored.get("config"), "config"), wanted["config"])
             + config_changes(_with_defaults(stored.get("scenario"), "scenario"), wanted["scenario"])
-            + [f"{k}: {stored.get(k)!r} -> {wanted[k]!r}" for k in ("controller", "eval_episodes", "eval_seed") if stored.get(k) != wanted[k]])
+            + [f"{k}: {stored.get(k)!r} -> {wanted[k]!r}" for k in ("controller", "gains", "eval_episodes", "eval_seed")
+               if stored.get(k) != wanted[k]])
 
 
 def _with_defaults(recorded, kind: str):
