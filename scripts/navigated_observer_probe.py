@@ -45,8 +45,7 @@ def fly_validation(base, make_policy, cases) -> None:
 def main(which: str) -> None:
     gain = float(os.environ.get("GAIN", POSITION_GAIN))
     gains = ObserverGains(touchdown_speed=float(os.environ.get("VTD", ObserverGains.touchdown_speed)))
-    base = load_scenario("experiments/scenarios/rcs.yaml")
-    base = dataclasses.replace(base, observation=dataclasses.replace(base.observation, position=True, mass=True))
+    base = load_scenario("experiments/scenarios/rcs-navigated.yaml")
     flier = (lambda env: ObserverController(env, gains)) if which == "truth" else (lambda env: Navigated(env, ObserverController(env, gains), gain))
     fly_validation(base, flier, validation_campaigns())
 
