@@ -11,7 +11,9 @@ is fit to all labels so far: the mean squared error of the actions plus WCOL tim
 thrusts (the collective, which sets the descent); with LOW (m), half of each minibatch is drawn from the states
 observed below that height. VTD (m/s) sets the teacher's touchdown speed, and NAVIGATED (a filter gain, 0 for
 none) has it fly the state the navigation reports (scripts/navigated_observer_probe.py) instead of the truth; with
-STOP=0 the student's observation lacks ``observation.stopping_speed``. Inputs are standardised by round 0's data.
+STOP=0 the student's observation lacks ``observation.stopping_speed``; with EXTRA=1 (and NAVIGATED) it also sees the
+navigated teacher's filtered position and acceleration estimate, computed from its observations and the commands sent
+(a learned controller on a classical navigation filter). Inputs are standardised by round 0's data.
 The student is saved to OUT after every round; ``--eval`` flies it on the 100 validation landers of seed 31337
 under nothing dispersed, ``nominal.yaml`` and ``nominal.yaml`` with delay 1, and ``--fold`` writes it as a
 softland-policy file with the standardisation folded into its first layer.
@@ -39,6 +41,7 @@ from navigated_observer_probe import fly_validation, validation_campaigns  # scr
 from softland.agents import ALGORITHMS
 from softland.control.navigated import Navigated
 from softland.control.observer import ObserverController, ObserverGains
+from softland.control.privileged import Privileged
 from softland.env.observation import OBS_DIM, action_dim, observation_dim
 from softland.env.outcome import Outcome
 from softland.env.vector import VectorLanderEnv
@@ -53,6 +56,28 @@ def student_scenario(stop: bool = True):
     ``observation.stopping_speed`` unless ``stop`` (probes A-E, which ran before it existed)."""
     sc = load_scenario("experiments/scenarios/rcs-student.yaml")
     return dataclasses.replace(sc, observation=dataclasses.replace(sc.observation, stopping_speed=stop))
+
+
+def estimates(teacher) -> np.ndarray:
+    """The navigated teacher's filtered position / 100 m and acceleration estimate / g (N, 6): with EXTRA=1 the
+    student sees them beside its observation, computed from its observations and the commands sent alone."""
+    inner = teacher.inner
+    return np.concatenate([teacher.navigation.filtered / 100.0, inner.acceleration.estimate / inner.gravity], axis=1).astype(np.float32)
+
+
+class StudentWithEstimates(Privileged):
+    """The student flown with a navigated teacher beside it for its estimates (its commands unused)."""
+
+    def __init__(self, env, actor, mu, sd, gain):
+        self.teacher, self.actor, self.mu, self.sd = Navigated(env, ObserverController(env), gain), actor, mu, sd
+
+    def __call__(self, obs, truth):
+        self.teacher(obs, truth)
+        x = np.concatenate([obs.astype(np.float32), estimates(self.teacher)], axis=1)
+        with torch.no_grad():
+            action = self.actor((torch.as_tensor(x) - self.mu) / self.sd).numpy().astype(np.float64)
+        self.teacher.sent[:, -1] = action
+        return action
 
 
 def new_actor(obs_dim, act_dim):
@@ -73,8 +98,10 @@ def distill(landers: int, rounds: int, updates: int) -> None:
     gains = ObserverGains(touchdown_speed=float(os.environ.get("VTD", ObserverGains.touchdown_speed)))
     gain = float(os.environ.get("NAVIGATED", "-1"))  # >= 0: the teacher flies the reported state, through a filter of this gain
     teachers = [ObserverController(e, gains) if gain < 0 else Navigated(e, ObserverController(e, gains), gain) for e in envs]  # one per delay
-    actor, _ = new_actor(envs[0].obs_dim, envs[0].act_dim)
-    mu, sd = torch.zeros(envs[0].obs_dim), torch.ones(envs[0].obs_dim)
+    extra = 6 if os.environ.get("EXTRA") == "1" else 0
+    assert not extra or gain >= 0, "EXTRA=1 takes its estimates from a navigated teacher (NAVIGATED >= 0)"
+    actor, _ = new_actor(envs[0].obs_dim + extra, envs[0].act_dim)
+    mu, sd = torch.zeros(envs[0].obs_dim + extra), torch.ones(envs[0].obs_dim + extra)
     opt = torch.optim.Adam(actor.parameters(), lr=lr)
     starts = [e.reset(seed=10 + i) for i, e in enumerate(envs)]
     obs, truth = [s[0] for s in starts], [s[1]["truth"] for s in starts]
@@ -86,12 +113,13 @@ def distill(landers: int, rounds: int, updates: int) -> None:
         for _ in range(150):
             for i, (env, teacher) in enumerate(zip(envs, teachers)):
                 label = teacher(obs[i], truth[i])
+                x_i = np.concatenate([obs[i].astype(np.float32), estimates(teacher)], axis=1) if extra else obs[i].astype(np.float32)
                 with torch.no_grad():
-                    student = actor((torch.as_tensor(obs[i], dtype=torch.float32) - mu) / sd).numpy().astype(np.float64)
+                    student = actor((torch.as_tensor(x_i) - mu) / sd).numpy().astype(np.float64)
                 flown = np.where((rng.random(landers) < beta)[:, None], label, student)
                 action = np.clip(flown + noise * rng.standard_normal(label.shape), -1, 1)
                 teacher.sent[:, -1] = action  # the observer pairs each period with the command that acted
-                seen.append(obs[i].astype(np.float32))
+                seen.append(x_i)
                 labels.append(label.astype(np.float32))
                 obs[i], _, term, trunc, info = env.step(action)
                 truth[i] = info["truth"]
@@ -115,7 +143,8 @@ def distill(landers: int, rounds: int, updates: int) -> None:
             opt.step()
         print(f"round {k} beta {beta:.3f} landed {landed}/{ended} samples {len(x)} loss {loss.item():.4f} "
               f"flown {t1 - t0:.1f}s fit {time.time() - t1:.1f}s", flush=True)
-        torch.save({"actor": actor.state_dict(), "mu": mu, "sd": sd, "stop": torch.tensor(stop), "round": torch.tensor(k)},
+        torch.save({"actor": actor.state_dict(), "mu": mu, "sd": sd, "stop": torch.tensor(stop), "round": torch.tensor(k),
+                    "extra": torch.tensor(extra), "gain": torch.tensor(gain)},
                    os.environ.get("OUT", "/tmp/student.pt"))  # every round: a stopped probe keeps its last student
 
 
@@ -124,9 +153,13 @@ def evaluate_student(src: str) -> None:
     delay 1 (what ``--fold`` and three ``softland.evaluate --dispersions`` runs give, in one call)."""
     d = torch.load(src, weights_only=True)  # a student file is data: tensors only
 
+    extra = int(d.get("extra", 0))
+
     def make_policy(env):
-        actor, _ = new_actor(env.obs_dim, env.act_dim)
+        actor, _ = new_actor(env.obs_dim + extra, env.act_dim)
         actor.load_state_dict(d["actor"])
+        if extra:
+            return StudentWithEstimates(env, actor, d["mu"], d["sd"], float(d["gain"]))
 
         def policy(obs):
             with torch.no_grad():
@@ -139,6 +172,8 @@ def evaluate_student(src: str) -> None:
 def fold_policy(src: str, dst: str) -> None:
     """The student with x' = (x - mu) / sd folded into its first layer (x' @ w + b), as a softland-policy file."""
     d = torch.load(src, weights_only=True)  # a student file is data: tensors only
+    if int(d.get("extra", 0)):
+        raise SystemExit("a student with EXTRA=1 estimates flies beside its navigated teacher: --eval it; it folds into no policy file")
     sc = student_scenario(bool(d["stop"]))
     obs_dim, act_dim = observation_dim(sc), action_dim(sc)
     actor, cfg = new_actor(obs_dim, act_dim)

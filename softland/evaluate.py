@@ -428,6 +428,8 @@ def main(argv: list[str] | None = None) -> int:
             from softland.control.recovery import recovering
 
             make_policy, title = recovering(make_policy), title + ", told of failed thrusters (recovery)"
+        if args.controller:
+            make_policy(VectorLanderEnv(1, scenario))  # a scenario the controller cannot fly is refused here, before any flight
     except (ValueError, OSError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -74,3 +74,11 @@ def test_the_acceleration_observer_lands_the_landers_whose_mass_the_navigation_g
         res = run_episodes(drawn, lambda env, g=gains: Navigated(env, ObserverController(env, g)), 40, 31337)
         landed[name] = int((res["outcome"] == Outcome.LANDED).sum())
     assert landed["with"] == 40 and landed["without"] <= 36, landed
+
+
+def test_the_evaluate_command_refuses_a_scenario_the_controller_cannot_fly_in_one_line(capsys):
+    from softland.evaluate import main
+
+    assert main(["--controller", "observer-navigated", "--episodes", "3"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: observation.position:"), err
