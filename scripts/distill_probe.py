@@ -13,7 +13,8 @@ observed below that height. VTD (m/s) sets the teacher's touchdown speed, and NA
 none) has it fly the state the navigation reports (scripts/navigated_observer_probe.py) instead of the truth; with
 STOP=0 the student's observation lacks ``observation.stopping_speed``; with EXTRA=1 (and NAVIGATED) it also sees the
 navigated teacher's filtered position and acceleration estimate, computed from its observations and the commands sent
-(a learned controller on a classical navigation filter). Inputs are standardised by round 0's data.
+(a learned controller on a classical navigation filter), and with EXTRA=2 the stopping speed of the filtered height
+too. Inputs are standardised by round 0's data.
 The student is saved to OUT after every round; ``--eval`` flies it on the 100 validation landers of seed 31337
 under nothing dispersed, ``nominal.yaml`` and ``nominal.yaml`` with delay 1, and ``--fold`` writes it as a
 softland-policy file with the standardisation folded into its first layer.
@@ -58,22 +59,26 @@ def student_scenario(stop: bool = True):
     return dataclasses.replace(sc, observation=dataclasses.replace(sc.observation, stopping_speed=stop))
 
 
-def estimates(teacher) -> np.ndarray:
-    """The navigated teacher's filtered position / 100 m and acceleration estimate / g (N, 6): with EXTRA=1 the
-    student sees them beside its observation, computed from its observations and the commands sent alone."""
-    inner = teacher.inner
-    return np.concatenate([teacher.navigation.filtered / 100.0, inner.acceleration.estimate / inner.gravity], axis=1).astype(np.float32)
+def estimates(teacher, width: int = 6) -> np.ndarray:
+    """The navigated teacher's filtered position / 100 m and acceleration estimate / g (N, 6), and with ``width`` 7 the
+    stopping speed of the filtered height (as ``observation.stopping_speed``): with EXTRA=1 (or 2) the student sees them
+    beside its observation, computed from its observations and the commands sent alone."""
+    inner, r = teacher.inner, teacher.navigation.filtered
+    cols = [r / 100.0, inner.acceleration.estimate / inner.gravity]
+    if width == 7:
+        cols.append(np.sqrt(2.0 * inner.gravity * np.maximum(r[:, 2:3], 0.0)) / 10.0)
+    return np.concatenate(cols, axis=1).astype(np.float32)
 
 
 class StudentWithEstimates(Privileged):
     """The student flown with a navigated teacher beside it for its estimates (its commands unused)."""
 
-    def __init__(self, env, actor, mu, sd, gain):
-        self.teacher, self.actor, self.mu, self.sd = Navigated(env, ObserverController(env), gain), actor, mu, sd
+    def __init__(self, env, actor, mu, sd, gain, width):
+        self.teacher, self.actor, self.mu, self.sd, self.width = Navigated(env, ObserverController(env), gain), actor, mu, sd, width
 
     def __call__(self, obs, truth):
         self.teacher(obs, truth)
-        x = np.concatenate([obs.astype(np.float32), estimates(self.teacher)], axis=1)
+        x = np.concatenate([obs.astype(np.float32), estimates(self.teacher, self.width)], axis=1)
         with torch.no_grad():
             action = self.actor((torch.as_tensor(x) - self.mu) / self.sd).numpy().astype(np.float64)
         self.teacher.sent[:, -1] = action
@@ -98,7 +103,7 @@ def distill(landers: int, rounds: int, updates: int) -> None:
     gains = ObserverGains(touchdown_speed=float(os.environ.get("VTD", ObserverGains.touchdown_speed)))
     gain = float(os.environ.get("NAVIGATED", "-1"))  # >= 0: the teacher flies the reported state, through a filter of this gain
     teachers = [ObserverController(e, gains) if gain < 0 else Navigated(e, ObserverController(e, gains), gain) for e in envs]  # one per delay
-    extra = 6 if os.environ.get("EXTRA") == "1" else 0
+    extra = {"1": 6, "2": 7}.get(os.environ.get("EXTRA", ""), 0)
     assert not extra or gain >= 0, "EXTRA=1 takes its estimates from a navigated teacher (NAVIGATED >= 0)"
     actor, _ = new_actor(envs[0].obs_dim + extra, envs[0].act_dim)
     mu, sd = torch.zeros(envs[0].obs_dim + extra), torch.ones(envs[0].obs_dim + extra)
@@ -113,7 +118,7 @@ def distill(landers: int, rounds: int, updates: int) -> None:
         for _ in range(150):
             for i, (env, teacher) in enumerate(zip(envs, teachers)):
                 label = teacher(obs[i], truth[i])
-                x_i = np.concatenate([obs[i].astype(np.float32), estimates(teacher)], axis=1) if extra else obs[i].astype(np.float32)
+                x_i = np.concatenate([obs[i].astype(np.float32), estimates(teacher, extra)], axis=1) if extra else obs[i].astype(np.float32)
                 with torch.no_grad():
                     student = actor((torch.as_tensor(x_i) - mu) / sd).numpy().astype(np.float64)
                 flown = np.where((rng.random(landers) < beta)[:, None], label, student)
@@ -159,7 +164,7 @@ def evaluate_student(src: str) -> None:
         actor, _ = new_actor(env.obs_dim + extra, env.act_dim)
         actor.load_state_dict(d["actor"])
         if extra:
-            return StudentWithEstimates(env, actor, d["mu"], d["sd"], float(d["gain"]))
+            return StudentWithEstimates(env, actor, d["mu"], d["sd"], float(d["gain"]), extra)
 
         def policy(obs):
             with torch.no_grad():
