@@ -218,14 +218,17 @@ CONTROLLERS = {"baseline": baseline_policy, "lcvx": lcvx_policy, "observer": obs
 
 
 def controller_gains(name: str) -> dict:
-    """The gains and settings a controller of :data:`CONTROLLERS` flies with, as data: what its records are made from."""
-    from softland.control.baseline import BaselineGains
-    from softland.control.lcvx import LcvxSettings
+    """The gains and settings a controller of :data:`CONTROLLERS` flies with, and the version of its flight, as data:
+    what its records are made from."""
+    from softland.control.baseline import BaselineController, BaselineGains
+    from softland.control.lcvx import LcvxController, LcvxSettings
     from softland.control.navigated import POSITION_GAIN
-    from softland.control.observer import ObserverGains
+    from softland.control.observer import ObserverController, ObserverGains
 
-    gains = {"baseline": BaselineGains, "lcvx": LcvxSettings, "observer": ObserverGains, "observer-navigated": ObserverGains}[name]()
-    return {**to_dict(gains), "navigation_position_gain": POSITION_GAIN} if name == "observer-navigated" else to_dict(gains)
+    cls, gains = {"baseline": (BaselineController, BaselineGains), "lcvx": (LcvxController, LcvxSettings),
+                  "observer": (ObserverController, ObserverGains), "observer-navigated": (ObserverController, ObserverGains)}[name]
+    out = {**to_dict(gains()), "version": cls.VERSION}
+    return {**out, "navigation_position_gain": POSITION_GAIN} if name == "observer-navigated" else out
 
 
 BOUND_NODES = 40  # converged to ~0.1% of the optimum (tests/test_optimal.py)

@@ -12,7 +12,7 @@ from softland.env.outcome import Outcome
 from softland.env.vector import VectorLanderEnv
 from softland.evaluate import run_episodes
 from softland.scenario import DispersionConfig, NavNoiseConfig, load_scenario
-from softland.sim.dynamics import MASS, POS
+from softland.sim.dynamics import MASS, POS, QUAT, RATE, VEL
 
 
 @pytest.fixture
@@ -37,7 +37,8 @@ def test_the_reported_state_is_the_truth_without_navigation_noise(navigated):
     """Nothing dispersed: the state rebuilt from the observation is the truth to float32 rounding, and the
     filtered position stays within a centimetre of it (the filter's prediction is the trapezoid rule)."""
     reported, filtered, true = _fly(navigated, 40)
-    np.testing.assert_allclose(reported, true, atol=2e-3 * np.abs(true).max(), rtol=1e-5)
+    for cols, tol in ((POS, 1e-3), (VEL, 1e-4), (QUAT, 1e-6), (RATE, 1e-6), (slice(MASS, MASS + 1), 1e-2)):  # m, m/s, -, rad/s, kg
+        np.testing.assert_allclose(reported[..., cols], true[..., cols], atol=tol, rtol=0)
     assert np.abs(filtered[..., POS] - true[..., POS]).max() < 0.01
 
 
@@ -59,10 +60,30 @@ def test_the_mass_is_the_nominal_lander_s_when_the_wet_mass_is_drawn(navigated):
     assert np.abs(reported[..., MASS] - true[..., MASS]).max() > 10.0
 
 
-def test_a_controller_flown_on_its_navigation_needs_the_position_and_the_mass_observed(paper):
-    env = VectorLanderEnv(2, paper)
-    with pytest.raises(ConfigError, match=r"observation.position: a controller flown on its navigation rebuilds the state"):
+@pytest.mark.parametrize("missing", ["position", "mass"])
+def test_a_controller_flown_on_its_navigation_needs_the_position_and_the_mass_observed(navigated, missing):
+    scenario = dataclasses.replace(navigated, observation=dataclasses.replace(navigated.observation, **{missing: False}))
+    env = VectorLanderEnv(2, scenario)
+    with pytest.raises(ConfigError, match=rf"observation.{missing}: a controller flown on its navigation rebuilds the state"):
         Navigated(env, ObserverController(env))
+
+
+def test_a_controller_flown_on_its_navigation_refuses_a_planned_reference():
+    """The precision task's dv_b is about each lander's plan, which the rebuilt state does not know."""
+    env = VectorLanderEnv(2, load_scenario(EXPERIMENTS_DIR / "scenarios" / "precision.yaml"))
+    with pytest.raises(ConfigError, match=r"reference.mode: .* not a plan: got 'optimal'"):
+        NavigatedState(env)
+
+
+def test_a_study_trial_of_a_controller_its_scenario_cannot_fly_is_refused_when_planned(tmp_path):
+    """A study names observer-navigated on the paper's lander (no position observed): planning the trials refuses it."""
+    from softland.study.config import load_study, plan_trials
+
+    study = tmp_path / "study.yaml"
+    study.write_text("name: s\nseeds: [0]\ntrials:\n  - {name: nav, controller: observer-navigated}\n")
+    cfg, base = load_study(study)
+    with pytest.raises(ConfigError, match=r"trials.nav.controller: observation.position: "):
+        plan_trials(cfg, base)
 
 
 def test_the_acceleration_observer_lands_the_landers_whose_mass_the_navigation_gets_wrong(navigated):

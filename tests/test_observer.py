@@ -101,16 +101,17 @@ def test_the_acceleration_observer_finds_a_constant_acceleration_at_its_first_or
 
 
 def test_the_braking_feed_forward_is_the_deceleration_that_reaches_the_touchdown_speed_at_the_ground(paper):
-    """Upright landers over the target, descending: the commanded vertical force per kg is g + (w^2 - v_td^2) / 2h
-    (at most a_b, none below v_td or at the ground) + k_v (w - w_ref), w_ref = sqrt(v_td^2 + 2 a_b h)."""
-    env = VectorLanderEnv(5, paper)
+    """Upright landers over the target: the commanded vertical force per kg is g + (w|w| - v_td^2) / 2h (at most a_b,
+    none below v_td, climbing or at the ground) + k_v (w - w_ref), w_ref = sqrt(v_td^2 + 2 a_b h)."""
+    env = VectorLanderEnv(6, paper)
     controller = ObserverController(env)
     k, a_b = controller.gains, controller.braking
     state = env.reset(seed=0)[1]["truth"].state.copy()
-    h, w = np.array([40.0, 2.0, 2.0, 1.0, 0.0]), np.array([30.0, 3.0, 0.5, 2.0, 1.5])
-    state[:, POS], state[:, VEL] = np.column_stack([np.zeros(5), np.zeros(5), h]), np.column_stack([np.zeros(5), np.zeros(5), -w])
-    force = controller.guidance(truth_now(state, np.zeros(5), np.ones(5, dtype=bool), None))
+    h, w = np.array([40.0, 2.0, 2.0, 1.0, 0.0, 1.0]), np.array([30.0, 3.0, 0.5, 2.0, 1.5, -3.0])  # the last one climbing
+    state[:, POS], state[:, VEL] = np.column_stack([np.zeros(6), np.zeros(6), h]), np.column_stack([np.zeros(6), np.zeros(6), -w])
+    force = controller.guidance(truth_now(state, np.zeros(6), np.ones(6, dtype=bool), None))
     w_ref = np.sqrt(k.touchdown_speed**2 + 2.0 * a_b * h)
-    to_go = np.clip((w**2 - k.touchdown_speed**2) / np.maximum(2.0 * h, 1e-12), 0.0, a_b) * (h > 0)
-    np.testing.assert_allclose(force[:, 2] / state[:, MASS], paper.world.gravity + to_go + k.velocity_gain * (w - w_ref), rtol=1e-12)
-    assert to_go[0] == a_b and 0.0 < to_go[1] < a_b and to_go[2] == 0.0 and to_go[4] == 0.0  # above, on the way below, under v_td, down
+    to_go = np.clip((w * np.abs(w) - k.touchdown_speed**2) / np.maximum(2.0 * h, 1e-12), 0.0, a_b) * (h > 0)
+    wanted = paper.world.gravity + to_go + k.velocity_gain * (w - w_ref)
+    np.testing.assert_allclose(force[:, 2], np.maximum(state[:, MASS] * wanted, 1e-6), rtol=1e-12)  # no thrust asked below zero
+    assert to_go[0] == a_b and 0.0 < to_go[1] < a_b and to_go[2] == to_go[4] == to_go[5] == 0.0  # above, below, under v_td, down, up

@@ -34,6 +34,8 @@ class BaselineGains:
 class BaselineController(Privileged):
     """``controller(obs, truth) -> action (N, 6)`` for the landers of a :class:`VectorLanderEnv`."""
 
+    VERSION = 1  # of its flight for the same gains; records keep it: bump when the same gains fly otherwise
+
     def __init__(self, env: VectorLanderEnv, gains: BaselineGains | None = None):
         self.reference, self.gravity = env.scenario.reference, env.params.gravity
         self.gains = gains or BaselineGains()

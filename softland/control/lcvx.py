@@ -31,6 +31,8 @@ class LcvxSettings:
 class LcvxController(Privileged):
     """``controller(obs, truth) -> action (N, 6)`` for the landers of a :class:`VectorLanderEnv`, planning from the true state."""
 
+    VERSION = 1  # of its flight for the same gains; records keep it: bump when the same gains fly otherwise
+
     def __init__(self, env: VectorLanderEnv, settings: LcvxSettings | None = None):
         self.gravity, self.cfg = env.params.gravity, settings or LcvxSettings()
         c = self.cfg

@@ -8,7 +8,9 @@ The state is rebuilt from the observation's first frame (Eq. 38 with ``observati
 then ``r <- r + gain (r_nav - r)``: the navigation's position noise is white and its velocity's ten
 times smaller per period (``dispersions.nav_noise``), and the observer's braking curve is steep at the
 ground. What the controller is told besides the state (time, episode starts, a failed thruster) is the
-truth's, as it is for the truth-reading rows.
+truth's, as it is for the truth-reading rows; so is the state of the recovery guidance
+(:mod:`softland.control.recovery`) a lander told of a failed thruster switches to, which reads the truth
+(the robustness table's engine-out columns have no navigation noise, so there the two agree).
 """
 
 from __future__ import annotations
@@ -36,6 +38,9 @@ class NavigatedState:
             if not getattr(sc.observation, key):
                 raise ConfigError(f"observation.{key}", "a controller flown on its navigation rebuilds the state from the observation: "
                                   "it must be true")
+        if sc.reference.mode == "optimal":  # dv_b is then about each lander's plan, which this does not rebuild
+            raise ConfigError("reference.mode", "a controller flown on its navigation rebuilds the velocity from Eq. (38) about "
+                              "the Eq. (31) field or a constant reference, not a plan: got 'optimal'")
         self.scenario, self.gain, self.dt = sc, gain, sc.sim.dt
         self.filtered = np.zeros((env.num_envs, 3))
         self.velocity = np.zeros((env.num_envs, 3))  # the last period's, for the filter's prediction

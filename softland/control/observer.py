@@ -114,6 +114,8 @@ class ObserverController(Privileged):
     """``controller(obs, truth) -> action (N, 6)``, (N, 7) with an RCS: braking guidance and a
     disturbance observer around the baseline's thrust-vector attitude loop, aware of the actuation delay."""
 
+    VERSION = 2  # of its flight for the same gains (2: the acceleration observer and feed-forward); records keep it
+
     def __init__(self, env: VectorLanderEnv, gains: ObserverGains | None = None):
         self.gains = k = gains or ObserverGains()
         lander, self.gravity, self.dt = env.scenario.lander, env.params.gravity, env.scenario.sim.dt
@@ -148,7 +150,7 @@ class ObserverController(Privileged):
         v_ref[:, 2] = -w_ref
         acc = k.velocity_gain * (v_ref - v)
         v2 = k.touchdown_speed**2
-        to_go = np.where(h > 0.0, np.clip((w * w - v2) / np.maximum(w_ref * w_ref - v2, 1e-9), 0.0, 1.0), 0.0)  # (w^2 - v_td^2) / 2h a_b
+        to_go = np.where(h > 0.0, np.clip((w * np.abs(w) - v2) / np.maximum(w_ref * w_ref - v2, 1e-9), 0.0, 1.0), 0.0)  # (w|w| - v_td^2) / 2h a_b
         acc[:, 2] += self.gravity + self.braking * to_go
         force = m[:, None] * (acc - self.acceleration.estimate)
         vert = np.maximum(force[:, 2], 1e-6)

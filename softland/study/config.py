@@ -12,6 +12,7 @@ from pathlib import Path
 
 from softland.config import (
     EXPERIMENTS_DIR,
+    ConfigError,
     apply_overrides,
     check,
     check_bounds,
@@ -110,6 +111,19 @@ class TrialSpec:
         return self.config["train"]["total_steps"] if self.config else 0
 
 
+def _check_controller(entry: TrialEntry, scenario) -> None:
+    """The trial's controller built for one lander of ``scenario``: one it cannot fly is refused now, not in a worker."""
+    from softland.env.vector import VectorLanderEnv
+    from softland.evaluate import CONTROLLERS
+
+    try:
+        CONTROLLERS[entry.controller](VectorLanderEnv(1, scenario))
+    except ConfigError as e:
+        raise ConfigError(f"trials.{entry.name}.controller", str(e)) from None
+    except ImportError:  # lcvx without the optimal extra: its flight says so, and a report from its record needs none
+        pass
+
+
 def plan_trials(study: StudyConfig, base: Path) -> list[TrialSpec]:
     """The (trial, seed) specs of a study, every config validated now, not in a worker."""
     from softland.runconfig import from_mapping, resolve
@@ -125,7 +139,9 @@ def plan_trials(study: StudyConfig, base: Path) -> list[TrialSpec]:
                 check(not bad, f"trials.{entry.name}.overrides", f"a controller trial takes only env.* overrides, got {bad}")
                 env_overrides = [o for o in (*entry.overrides, *study.overrides) if o.startswith("env.")]
                 cfg, scenario = None, apply_overrides({"env": to_dict(load_scenario())}, env_overrides)["env"]
-                scenario = to_dict(from_dict(ScenarioConfig, scenario, "env"))
+                scenario = from_dict(ScenarioConfig, scenario, "env")
+                _check_controller(entry, scenario)
+                scenario = to_dict(scenario)
             else:
                 path = base / entry.config
                 data = resolve(read_yaml(path), path.parent)
