@@ -26,8 +26,9 @@ softland-policy file with the standardisation folded into its first layer.
     python -m softland.evaluate --policy /tmp/student_policy.pt --episodes 100 --seed 31337 --dispersions nominal
 
 A probe, not a library feature: docs/experiments-log.md ("Distilling the observer controller") has its results.
-Minibatches come from a generator of seed 0, so a rerun on the same machine with the same THREADS repeats them (the
-probes up to this session's en drew them unseeded: a rerun of those differs by that draw).
+Minibatches come from a generator of seed SEED (0 unless set; it also seeds the network, the landers and the flights'
+noise), so a rerun on the same machine with the same THREADS repeats them (the probes up to the thirtieth session's en
+drew them unseeded: a rerun of those differs by that draw).
 """
 
 import dataclasses
@@ -85,10 +86,10 @@ class StudentWithEstimates(Privileged):
         return action
 
 
-def new_actor(obs_dim, act_dim):
+def new_actor(obs_dim, act_dim, seed: int = 0):
     spec = ALGORITHMS["sac"]
     cfg = spec.config(hidden=(200, 200, 200))
-    return spec.agent.actor_network(obs_dim, act_dim, cfg, torch.Generator().manual_seed(0)), cfg
+    return spec.agent.actor_network(obs_dim, act_dim, cfg, torch.Generator().manual_seed(seed)), cfg
 
 
 def distill(landers: int, rounds: int, updates: int) -> None:
@@ -105,13 +106,14 @@ def distill(landers: int, rounds: int, updates: int) -> None:
     teachers = [ObserverController(e, gains) if gain < 0 else Navigated(e, ObserverController(e, gains), gain) for e in envs]  # one per delay
     extra = {"1": 6, "2": 7}.get(os.environ.get("EXTRA", ""), 0)
     assert not extra or gain >= 0, "EXTRA=1 takes its estimates from a navigated teacher (NAVIGATED >= 0)"
-    actor, _ = new_actor(envs[0].obs_dim + extra, envs[0].act_dim)
+    seed = int(os.environ.get("SEED", "0"))  # the network's initialisation, the landers, the flights' noise, the minibatches
+    actor, _ = new_actor(envs[0].obs_dim + extra, envs[0].act_dim, seed)
     mu, sd = torch.zeros(envs[0].obs_dim + extra), torch.ones(envs[0].obs_dim + extra)
     opt = torch.optim.Adam(actor.parameters(), lr=lr)
-    starts = [e.reset(seed=10 + i) for i, e in enumerate(envs)]
+    starts = [e.reset(seed=10 + i + 1000 * seed) for i, e in enumerate(envs)]
     obs, truth = [s[0] for s in starts], [s[1]["truth"] for s in starts]
     seen, labels = [], []
-    rng, draw = np.random.default_rng(0), torch.Generator().manual_seed(0)  # the flights' noise, the minibatches
+    rng, draw = np.random.default_rng(seed), torch.Generator().manual_seed(seed)  # the flights' noise, the minibatches
     for k in range(rounds):
         beta = 0.7**k
         t0, landed, ended = time.time(), 0, 0
