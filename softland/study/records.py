@@ -5,7 +5,7 @@
 Records are small and committed, so a fresh clone rebuilds the report and skips finished trials
 without the run directories. ``result.json`` is a :class:`softland.checkpoint.KeyedRecords`
 record: beside the result it keeps what the trial was made from (its config, scenario,
-controller and Table 5 landers) and its policy's SHA-256. A record made from other inputs than
+controller with its gains and version, and Table 5 landers) and its policy's SHA-256. A record made from other inputs than
 the study's now, or beside another policy, is an error (:class:`StaleRecordError`), never
 silently reused.
 """
