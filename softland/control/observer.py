@@ -5,7 +5,7 @@ before a dispersed lander flies.
   speed, h the height) at a fixed share of the nominal lander's most upright deceleration: flights
   of about 20 s, half the Eq. (31) field's, so that a misaligned lander's yaw rate has less time to grow.
   Its feed-forward is the deceleration that takes the lander from where it is to v_td at the ground,
-  ``(w^2 - v_td^2) / 2h``, at most a_b: a lander below the curve brakes less, not a_b. Six thrusters at
+  ``(w|w| - v_td^2) / 2h``, at most a_b (none climbing): a lander below the curve brakes less, not a_b. Six thrusters at
   T_min out-lift a light lander, so one slowed too early cannot sink back: it stops above the ground and climbs.
   The horizontal velocity is steered towards the target within the time to go, no faster than a
   half-tilt deceleration can take out before touchdown.
