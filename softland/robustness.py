@@ -294,38 +294,44 @@ def format_table(cells: dict, rows: list[str], cols: list[str], landable: dict |
 
 def engine_out_figure(cells: dict, rows: list[str], out: Path) -> Path | None:
     """Success against the failure time, 5 s bins, one line per row; failures in flight only. Left
-    as the rows fly, right handed to the recovery guidance once the thruster is out."""
+    as the rows fly, right handed to the recovery guidance once the thruster is out. Rows whose
+    curves are the same in both (the classical rows all recover alike) share one line and one label."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(12.5, 4.2), sharey=True)
+    columns = ("engine_out", "engine_out_recovery")
     edges = np.arange(0.0, 50.0, 5.0)
-    drawn, colours = False, row_colours(rows)
-    for ax, column, title in zip(axes, ("engine_out", "engine_out_recovery"), ("as the row flies", "handed to the recovery guidance")):
-        for r in rows:
+    curves: dict[tuple, list[str]] = {}  # the row's (centres, rates) in each column -> the rows that drew it
+    for r in rows:
+        curve = []
+        for column in columns:
             cell = cells.get((r, column))
             if cell is None:
+                curve.append(None)
                 continue
             t, landed = np.asarray(cell["fail_time"]), np.array([int(o) for o in cell["outcome"]]) == Outcome.LANDED
             if "in_flight" in cell:  # only the failures that came in flight
                 flying = _flags(cell)
                 t, landed = t[flying], landed[flying]
-            rates, centres = [], []
-            for lo, hi in zip(edges[:-1], edges[1:]):
-                sel = (t >= lo) & (t < hi)
-                if sel.any():
-                    rates.append(100 * landed[sel].mean())
-                    centres.append(0.5 * (lo + hi))
-            ax.plot(centres, rates, marker="o", label=r, color=colours[r])
-            drawn = True
+            bins = [(0.5 * (lo + hi), 100 * landed[(t >= lo) & (t < hi)].mean()) for lo, hi in zip(edges[:-1], edges[1:])
+                    if ((t >= lo) & (t < hi)).any()]
+            curve.append(tuple(bins))
+        if any(c is not None for c in curve):
+            curves.setdefault(tuple(curve), []).append(r)
+    if not curves:
+        return None
+    fig, axes = plt.subplots(1, 2, figsize=(12.5, 4.2), sharey=True)
+    colours = row_colours(rows)
+    for curve, same in curves.items():
+        for ax, bins in zip(axes, curve):
+            if bins:
+                ax.plot([c for c, _ in bins], [v for _, v in bins], marker="o", label="\n= ".join(same), color=colours[same[0]])
+    for ax, title in zip(axes, ("as the row flies", "handed to the recovery guidance")):
         ax.set_xlabel("time of the thruster failure (s)")
         ax.set_title(f"One thruster off, failures in flight: {title}", fontsize=10)
         ax.grid(alpha=0.3)
-    if not drawn:
-        plt.close(fig)
-        return None
     axes[0].set_ylabel("landed (%)")
     axes[0].set_ylim(-2, 102)
     fig.tight_layout(rect=(0.0, 0.0, 0.88, 1.0))
