@@ -217,6 +217,12 @@ def navigated_observer_policy(env: VectorLanderEnv) -> Policy:
 CONTROLLERS = {"baseline": baseline_policy, "lcvx": lcvx_policy, "observer": observer_policy, "observer-navigated": navigated_observer_policy}
 
 
+def check_controller(name: str, scenario: ScenarioConfig) -> None:
+    """Build controller ``name`` for one lander of ``scenario``: a scenario it cannot fly raises its
+    :class:`~softland.config.ConfigError` here, before any flight."""
+    CONTROLLERS[name](VectorLanderEnv(1, scenario))
+
+
 def controller_gains(name: str) -> dict:
     """The gains and settings a controller of :data:`CONTROLLERS` flies with, and the version of its flight, as data:
     what its records are made from."""
@@ -432,7 +438,7 @@ def main(argv: list[str] | None = None) -> int:
 
             make_policy, title = recovering(make_policy), title + ", told of failed thrusters (recovery)"
         if args.controller:
-            make_policy(VectorLanderEnv(1, scenario))  # a scenario the controller cannot fly is refused here, before any flight
+            check_controller(args.controller, scenario)
     except (ValueError, OSError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -113,11 +113,10 @@ class TrialSpec:
 
 def _check_controller(entry: TrialEntry, scenario) -> None:
     """The trial's controller built for one lander of ``scenario``: one it cannot fly is refused now, not in a worker."""
-    from softland.env.vector import VectorLanderEnv
-    from softland.evaluate import CONTROLLERS
+    from softland.evaluate import check_controller
 
     try:
-        CONTROLLERS[entry.controller](VectorLanderEnv(1, scenario))
+        check_controller(entry.controller, scenario)
     except ConfigError as e:
         raise ConfigError(f"trials.{entry.name}.controller", str(e)) from None
     except ImportError:  # lcvx without the optimal extra: its flight says so, and a report from its record needs none
